@@ -1,0 +1,3 @@
+from prtv_bench.cli import main
+
+main()

@@ -1,0 +1,172 @@
+"""Planner parameters: one frozen dataclass, validated once at the edge.
+
+Every field has the paper's value (or, where the paper is silent, the default of
+``PLANNER_NOTES.md``) as its default. Field names carry their unit (``_m`` metres,
+``_ratio`` a fraction of the current nominal length L̂). The core never sees raw dicts:
+:meth:`PlannerParams.with_overrides` is the only way a YAML mapping becomes parameters.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields
+from typing import Any
+
+from prtv_bench.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class PlannerParams:
+    """Parameters of Algorithms 1-4 and eqs. (5)-(7).
+
+    Roadmap (Algorithm 1 lines 1-3, Algorithm 2, eq. 5):
+
+    - ``boundary_spacing_m``: spacing of Voronoi reference points on obstacle boundaries.
+    - ``border_margin_m``: padding of the obstacles' bounding box for the virtual border.
+    - ``resample_spacing_m``: spacing at which the Voronoi path is resampled before
+      Algorithm 2 looks for sign changes of Δd_min.
+    - ``stopover_threshold_factor`` / ``stopover_threshold_min_m``: Algorithm 2 line 6
+      threshold = max(factor · d_min(V_i), min).
+    - ``alpha``, ``max_nominal_length_m`` (L̂_max), ``min_nominal_length_m`` (L̂_min): eq. (5),
+      clamped from below by L̂_min.
+    - ``prune_narrow``: drop Voronoi edges whose clearance is below the one L̂_min needs
+      (L̂_min / (α·√3)); off reproduces the paper literally.
+
+    Polygon search (Algorithms 3 and 4, eqs. 6 and 7):
+
+    - ``initial_nominal_length_m``: edge of the initial polygon of PRT-V (paper: 1.25 m).
+    - ``fixed_nominal_length_m``: the fixed L̂ of ``prt`` and ``prt-stopover`` (paper: 0.2 m).
+    - ``mixing_factor``: probability that the objective point is the next stopover (0.3).
+    - ``distortion_margin_ratio``: radius of the distortion disc, as a fraction of L̂.
+    - ``clearance_margin_ratio``: the footprint is the triangle grown by this fraction of L̂.
+    - ``n_step_initial``, ``ratio_band``: eq. (6), N_step grows until r is inside the band.
+    - ``threshold_margin_k``: d_thr = k · d_C, eq. (7).
+    - ``max_iterations_min`` / ``max_iterations_per_length``: iteration limit of one segment,
+      max(min, per_length · D / L̂) with D the straight distance to the segment's stopover.
+    - ``max_resets``: resets of a segment before stepping back to the previous stopover.
+    - ``max_backtracks``: steps back to a previous stopover before the run fails.
+    - ``max_total_iterations``: iteration budget of the whole run (caps a runaway search).
+    - ``max_tree_size``: polygon budget of one segment tree.
+    """
+
+    # roadmap
+    boundary_spacing_m: float = 0.5
+    border_margin_m: float = 2.0
+    resample_spacing_m: float = 0.25
+    stopover_threshold_factor: float = 2.0
+    stopover_threshold_min_m: float = 1.0
+    alpha: float = 0.5
+    max_nominal_length_m: float = 2.5
+    min_nominal_length_m: float = 0.2
+    prune_narrow: bool = True
+    # polygon search
+    initial_nominal_length_m: float = 1.25
+    fixed_nominal_length_m: float = 0.2
+    mixing_factor: float = 0.3
+    distortion_margin_ratio: float = 0.12
+    clearance_margin_ratio: float = 0.1
+    n_step_initial: int = 6
+    ratio_band: tuple[float, float] = field(default=(0.75, 1.25))
+    threshold_margin_k: float = 1.5
+    max_iterations_min: int = 2000
+    max_iterations_per_length: float = 100.0
+    max_resets: int = 3
+    max_backtracks: int = 10
+    max_total_iterations: int = 500_000
+    max_tree_size: int = 200_000
+
+    def __post_init__(self) -> None:
+        positive = [
+            "boundary_spacing_m", "resample_spacing_m", "stopover_threshold_factor",
+            "alpha", "max_nominal_length_m", "min_nominal_length_m",
+            "initial_nominal_length_m", "fixed_nominal_length_m", "threshold_margin_k",
+            "max_iterations_per_length", "n_step_initial", "max_iterations_min",
+            "max_total_iterations", "max_tree_size",
+        ]
+        non_negative = [
+            "border_margin_m", "stopover_threshold_min_m", "distortion_margin_ratio",
+            "clearance_margin_ratio", "max_resets", "max_backtracks",
+        ]
+        for name in positive:
+            if not getattr(self, name) > 0:
+                raise ConfigError(f"must be > 0, got {getattr(self, name)!r}", field=name)
+        for name in non_negative:
+            if not getattr(self, name) >= 0:
+                raise ConfigError(f"must be >= 0, got {getattr(self, name)!r}", field=name)
+        if not 0.0 <= self.mixing_factor <= 1.0:
+            raise ConfigError(f"must be in [0, 1], got {self.mixing_factor!r}",
+                              field="mixing_factor")
+        lo, hi = self.ratio_band
+        if not 0.0 < lo < 1.0 < hi:
+            raise ConfigError(f"must satisfy 0 < low < 1 < high, got {list(self.ratio_band)}",
+                              field="ratio_band")
+        if self.min_nominal_length_m > self.max_nominal_length_m:
+            raise ConfigError("min_nominal_length_m must not exceed max_nominal_length_m",
+                              field="min_nominal_length_m")
+        if self.distortion_margin_ratio >= 0.5:
+            raise ConfigError("must be < 0.5 (a larger disc lets a foot cross its edge)",
+                              field="distortion_margin_ratio")
+
+    # ------------------------------------------------------------------ conversions
+    def to_dict(self) -> dict[str, Any]:
+        """Plain, JSON-ready mapping of every parameter (``ratio_band`` as a list)."""
+        out = dataclasses.asdict(self)
+        out["ratio_band"] = list(self.ratio_band)
+        return out
+
+    def with_overrides(self, overrides: Mapping[str, Any] | None, *,
+                       where: str = "parameters") -> PlannerParams:
+        """Return a copy with ``overrides`` applied, each value checked and coerced.
+
+        Unknown names, wrong types and non-finite numbers raise :class:`ConfigError` naming
+        ``where.<name>``.
+        """
+        if not overrides:
+            return self
+        if not isinstance(overrides, Mapping):
+            raise ConfigError("must be a mapping of parameter names to values", field=where)
+        known = {f.name: f for f in fields(self)}
+        changes: dict[str, Any] = {}
+        for name, value in overrides.items():
+            path = f"{where}.{name}"
+            if name not in known:
+                raise ConfigError(
+                    f"unknown parameter (known: {', '.join(sorted(known))})", field=path)
+            changes[name] = _coerce(value, getattr(self, name), path)
+        try:
+            return dataclasses.replace(self, **changes)
+        except ConfigError as err:
+            raise ConfigError(err.reason, field=f"{where}.{err.field}") from None
+
+    @classmethod
+    def names(cls) -> list[str]:
+        return [f.name for f in fields(cls)]
+
+
+def _coerce(value: Any, default: Any, path: str) -> Any:
+    """Coerce a YAML value to the type of the default, refusing lossy or odd values."""
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise ConfigError(f"must be true or false, got {value!r}", field=path)
+        return value
+    if isinstance(default, int):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"must be an integer, got {value!r}", field=path)
+        if not math.isfinite(value) or value != int(value):
+            raise ConfigError(f"must be an integer, got {value!r}", field=path)
+        return int(value)
+    if isinstance(default, float):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"must be a number, got {value!r}", field=path)
+        if not math.isfinite(value):
+            raise ConfigError(f"must be finite, got {value!r}", field=path)
+        return float(value)
+    if isinstance(default, tuple):
+        if (not isinstance(value, (list, tuple)) or len(value) != len(default)):
+            raise ConfigError(f"must be a list of {len(default)} numbers, got {value!r}",
+                              field=path)
+        return tuple(_coerce(v, d, f"{path}[{i}]") for i, (v, d) in
+                     enumerate(zip(value, default, strict=True)))
+    raise ConfigError(f"cannot set this parameter to {value!r}", field=path)  # pragma: no cover

@@ -1,0 +1,217 @@
+"""The result of one planner run and its JSON plan file (FORMATS §4)."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from prtv_bench.errors import PlanFileError
+
+#: Status values of a plan (and of a run row, which adds ``error``).
+SOLVED = "solved"
+TIMEOUT = "timeout"
+FAILED = "failed"
+ERROR = "error"
+
+
+@dataclass(frozen=True)
+class SupportPolygon:
+    """Polygon = {Foot_1, Foot_2, Foot_3, L̂} (eq. 4). ``feet`` is a (3, 2) array."""
+
+    feet: np.ndarray
+    nominal_length_m: float
+
+    @property
+    def center(self) -> np.ndarray:
+        return self.feet.mean(axis=0)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"feet": self.feet.tolist(), "nominal_length": float(self.nominal_length_m)}
+
+
+@dataclass(frozen=True)
+class Stopover:
+    point: np.ndarray
+    desired_nominal_length_m: float
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"point": [float(v) for v in self.point],
+                "desired_nominal_length": float(self.desired_nominal_length_m)}
+
+
+@dataclass
+class Plan:
+    """One planner run: what it found and how hard it worked.
+
+    ``status`` is ``solved``, ``timeout`` or ``failed``; ``reason`` says why a plan failed
+    (``no roadmap path``, ``iteration budget``, ...).
+    """
+
+    planner: str
+    workspace: str
+    seed: int | None
+    success: bool
+    status: str
+    plan_time_s: float
+    workspace_spec: dict[str, Any]
+    parameters: dict[str, Any]
+    condition: int | None = None
+    reason: str = ""
+    voronoi_path: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    stopovers: list[Stopover] = field(default_factory=list)
+    polygons: list[SupportPolygon] = field(default_factory=list)
+    iterations: int = 0
+    tree_size: int = 0
+    resets: int = 0
+    backtracks: int = 0
+    stage_times_s: dict[str, float] = field(default_factory=dict)
+    #: in-memory workspace analysis (Voronoi diagram, d_min profile) for plotting; not saved
+    roadmap: Any = field(default=None, repr=False, compare=False)
+
+    # ------------------------------------------------------------ metrics
+    @property
+    def steps(self) -> int:
+        """Total steps: polygons on the trajectory from start to goal (PLANNER_NOTES)."""
+        return len(self.polygons)
+
+    @property
+    def path_length_m(self) -> float:
+        """Length of the polyline through consecutive polygon centres."""
+        if len(self.polygons) < 2:
+            return 0.0
+        c = np.array([p.center for p in self.polygons])
+        return float(np.linalg.norm(np.diff(c, axis=0), axis=1).sum())
+
+    @property
+    def nominal_lengths(self) -> np.ndarray:
+        return np.array([p.nominal_length_m for p in self.polygons], dtype=float)
+
+    # ------------------------------------------------------------ JSON
+    def to_dict(self) -> dict[str, Any]:
+        lengths = self.nominal_lengths
+        return {
+            "planner": self.planner,
+            "workspace": self.workspace,
+            "condition": self.condition,
+            "seed": self.seed,
+            "success": bool(self.success),
+            "status": self.status,
+            "reason": self.reason,
+            "plan_time_s": float(self.plan_time_s),
+            "steps": self.steps,
+            "iterations": int(self.iterations),
+            "tree_size": int(self.tree_size),
+            "resets": int(self.resets),
+            "backtracks": int(self.backtracks),
+            "path_length_m": self.path_length_m,
+            "min_nominal_length": float(lengths.min()) if len(lengths) else None,
+            "max_nominal_length": float(lengths.max()) if len(lengths) else None,
+            "stage_times_s": {k: float(v) for k, v in self.stage_times_s.items()},
+            "workspace_spec": self.workspace_spec,
+            "parameters": self.parameters,
+            "voronoi_path": np.asarray(self.voronoi_path).tolist(),
+            "stopovers": [s.to_dict() for s in self.stopovers],
+            "polygons": [p.to_dict() for p in self.polygons],
+        }
+
+    @classmethod
+    def from_dict(cls, data: Any, *, source: str = "plan") -> Plan:
+        """Parse a plan mapping (as written by :meth:`to_dict`), raising PlanFileError."""
+        if not isinstance(data, dict):
+            raise PlanFileError("a plan file must hold a JSON object", file=source)
+        for key in ("planner", "workspace_spec", "polygons"):
+            if key not in data:
+                raise PlanFileError("missing required key", file=source, field=key)
+        polygons = []
+        raw_polys = data["polygons"]
+        if not isinstance(raw_polys, list):
+            raise PlanFileError("must be a list", file=source, field="polygons")
+        for i, raw in enumerate(raw_polys):
+            where = f"polygons[{i}]"
+            try:
+                feet = np.array(raw["feet"], dtype=float)
+                length = float(raw["nominal_length"])
+            except (KeyError, TypeError, ValueError):
+                raise PlanFileError("needs 'feet' (3 points) and 'nominal_length'",
+                                    file=source, field=where) from None
+            if feet.shape != (3, 2) or not np.isfinite(feet).all():
+                raise PlanFileError("feet must be 3 finite [x, y] points",
+                                    file=source, field=f"{where}.feet")
+            if not (math.isfinite(length) and length > 0):
+                raise PlanFileError("must be a positive number",
+                                    file=source, field=f"{where}.nominal_length")
+            polygons.append(SupportPolygon(feet, length))
+        stopovers = []
+        for i, raw in enumerate(data.get("stopovers") or []):
+            try:
+                stopovers.append(Stopover(np.array(raw["point"], dtype=float),
+                                          float(raw["desired_nominal_length"])))
+            except (KeyError, TypeError, ValueError):
+                raise PlanFileError("needs 'point' and 'desired_nominal_length'",
+                                    file=source, field=f"stopovers[{i}]") from None
+        try:
+            vpath = np.array(data.get("voronoi_path") or [], dtype=float).reshape(-1, 2)
+        except (TypeError, ValueError):
+            raise PlanFileError("must be a list of [x, y]", file=source,
+                                field="voronoi_path") from None
+        return cls(
+            planner=str(data["planner"]),
+            workspace=str(data.get("workspace", "")),
+            seed=data.get("seed"),
+            success=bool(data.get("success", bool(polygons))),
+            status=str(data.get("status", SOLVED if polygons else FAILED)),
+            plan_time_s=float(data.get("plan_time_s", 0.0)),
+            workspace_spec=data["workspace_spec"],
+            parameters=dict(data.get("parameters") or {}),
+            condition=data.get("condition"),
+            reason=str(data.get("reason", "")),
+            voronoi_path=vpath,
+            stopovers=stopovers,
+            polygons=polygons,
+            iterations=int(data.get("iterations", 0)),
+            tree_size=int(data.get("tree_size", 0)),
+            resets=int(data.get("resets", 0)),
+            backtracks=int(data.get("backtracks", 0)),
+        )
+
+
+def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
+    """Write ``text`` to ``path`` atomically (temporary file in the same folder + rename)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_plan(plan: Plan, path: str | os.PathLike[str]) -> None:
+    atomic_write_text(path, json.dumps(plan.to_dict(), indent=1) + "\n")
+
+
+def read_plan(path: str | os.PathLike[str]) -> Plan:
+    """Read a plan file; any problem is a one-line :class:`PlanFileError`."""
+    source = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except OSError as err:
+        raise PlanFileError(f"cannot read: {err.strerror}", file=source) from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as err:
+        raise PlanFileError(f"invalid JSON (line {err.lineno}): {err.msg}",
+                            file=source) from None
+    return Plan.from_dict(data, source=source)

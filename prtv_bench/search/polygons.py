@@ -1,0 +1,120 @@
+"""Support-polygon geometry: MakeFoots, MakePolygon, the initial polygon and CollisionFree.
+
+Feet are stored as (..., 3, 2) arrays. Edge ``e`` of a polygon joins feet ``e`` and
+``(e + 1) % 3``; its opposite vertex is ``(e + 2) % 3``. A child made on edge ``e`` keeps
+those two feet bit-identical (the same floats, copied) and puts its new foot last, so the
+child's edge 0 is the edge it was entered by.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import shapely
+
+from prtv_bench.workspace import Workspace
+
+EDGE_A = np.array([0, 1, 2])
+EDGE_B = np.array([1, 2, 0])
+EDGE_OPP = np.array([2, 0, 1])
+
+
+def make_foots(feet: np.ndarray, nominal_length: np.ndarray | float) -> tuple[np.ndarray,
+                                                                             np.ndarray]:
+    """MakeFoots (Algorithm 3 line 14): the three foot alternatives of each polygon.
+
+    For edge (p₁, p₂) the alternative is the apex of the isosceles triangle on the edge,
+    outside the polygon, whose two new sides are L̂ long:
+    ``midpoint + √(L̂² − (|p₁p₂|/2)²) · n̂`` with n̂ the unit normal pointing away from the
+    third vertex (PLANNER_NOTES).
+
+    ``feet`` (n, 3, 2), ``nominal_length`` scalar or (n,). Returns ``(alts (n, 3, 2),
+    valid (n, 3))``; an edge longer than 2·L̂ has no such apex and is marked invalid.
+    """
+    feet = np.asarray(feet, dtype=float).reshape(-1, 3, 2)
+    length = np.broadcast_to(np.asarray(nominal_length, dtype=float), feet.shape[:1])
+    p1, p2, p3 = feet[:, EDGE_A], feet[:, EDGE_B], feet[:, EDGE_OPP]
+    mid = 0.5 * (p1 + p2)
+    edge = p2 - p1
+    half = 0.5 * np.linalg.norm(edge, axis=-1)
+    normal = np.stack([-edge[..., 1], edge[..., 0]], axis=-1)
+    normal /= np.maximum(np.linalg.norm(normal, axis=-1, keepdims=True), 1e-300)
+    away = np.sign(np.einsum("nij,nij->ni", mid - p3, normal))
+    away[away == 0] = 1.0
+    normal *= away[..., None]
+    h2 = length[:, None] ** 2 - half ** 2
+    valid = h2 > (0.05 * length[:, None]) ** 2    # keep the apex clear of the edge
+    height = np.sqrt(np.maximum(h2, 0.0))
+    return mid + height[..., None] * normal, valid
+
+
+def distort_foot(alternative: np.ndarray, objective: np.ndarray, margin_m: float) -> np.ndarray:
+    """The point of the disc of radius ``margin_m`` around ``alternative`` closest to the
+    objective point (the distortion margin of Sec. III-C)."""
+    d = objective - alternative
+    dist = math.hypot(d[0], d[1])
+    if dist <= margin_m:
+        return objective.copy()
+    return alternative + d * (margin_m / dist)
+
+
+def make_polygon(parent_feet: np.ndarray, edge: int, foot: np.ndarray) -> np.ndarray:
+    """MakePolygon (Algorithm 3 line 17): the parent's feet of ``edge`` plus the new foot."""
+    return np.stack([parent_feet[EDGE_A[edge]].copy(), parent_feet[EDGE_B[edge]].copy(),
+                     np.asarray(foot, dtype=float)])
+
+
+def initial_polygon(center: np.ndarray, edge_m: float, toward: np.ndarray) -> np.ndarray:
+    """Equilateral polygon of edge ``edge_m`` centred on ``center`` with one vertex pointing
+    toward ``toward`` (PLANNER_NOTES). The pointing vertex is stored last, so edge 0 (the
+    back edge) faces away from the first stopover."""
+    center = np.asarray(center, dtype=float)
+    d = np.asarray(toward, dtype=float) - center
+    theta = math.atan2(d[1], d[0]) if np.hypot(*d) > 0 else 0.0
+    radius = edge_m / math.sqrt(3.0)
+    angles = theta + np.array([2 * math.pi / 3, -2 * math.pi / 3, 0.0])
+    return center + radius * np.column_stack([np.cos(angles), np.sin(angles)])
+
+
+def contains_point(feet: np.ndarray, point: np.ndarray) -> bool:
+    """True when ``point`` lies inside or on the triangle ``feet`` (Algorithm 3 line 20)."""
+    a, b, c = feet
+    p = np.asarray(point, dtype=float)
+
+    def cross(o, u, v):
+        return (u[0] - o[0]) * (v[1] - o[1]) - (u[1] - o[1]) * (v[0] - o[0])
+
+    d1, d2, d3 = cross(a, b, p), cross(b, c, p), cross(c, a, p)
+    has_neg = d1 < 0 or d2 < 0 or d3 < 0
+    has_pos = d1 > 0 or d2 > 0 or d3 > 0
+    return not (has_neg and has_pos)
+
+
+class CollisionChecker:
+    """CollisionFree (Algorithm 3 line 18).
+
+    A polygon is free when its three feet lie inside the workspace bounds and its
+    footprint, the triangle grown by ``clearance_ratio · L̂``, touches no obstacle. The test
+    asks the workspace's STRtree for obstacles within that distance of the triangle
+    (``dwithin``), which equals intersecting the grown triangle without building it.
+    """
+
+    def __init__(self, workspace: Workspace, clearance_ratio: float):
+        self.workspace = workspace
+        self.clearance_ratio = clearance_ratio
+        self._low = workspace.bounds.low
+        self._high = workspace.bounds.high
+        self._has_obstacles = len(workspace.geometries) > 0
+        self.checks = 0
+
+    def free(self, feet: np.ndarray, nominal_length: float) -> bool:
+        self.checks += 1
+        if (feet < self._low).any() or (feet > self._high).any():
+            return False
+        if not self._has_obstacles:
+            return True
+        tri = shapely.Polygon(feet)
+        hits = self.workspace.tree.query(tri, predicate="dwithin",
+                                         distance=self.clearance_ratio * nominal_length)
+        return hits.size == 0
