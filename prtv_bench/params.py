@@ -27,6 +27,10 @@ class PlannerParams:
     - ``border_margin_m``: padding of the obstacles' bounding box for the virtual border.
     - ``resample_spacing_m``: spacing at which the Voronoi path is resampled before
       Algorithm 2 looks for sign changes of Δd_min.
+    - ``profile_smoothing_m``: width of the moving average applied to the d_min profile
+      before Algorithm 2 looks for sign changes (0 disables). The Voronoi path of sampled
+      boundaries zigzags, and its d_min jitters by centimetres every few samples; each jitter
+      would move V_Temp and hide the real extremum behind it.
     - ``stopover_threshold_factor`` / ``stopover_threshold_min_m``: Algorithm 2 line 6
       threshold = max(factor · d_min(V_i), min).
     - ``alpha``, ``max_nominal_length_m`` (L̂_max), ``min_nominal_length_m`` (L̂_min): eq. (5),
@@ -55,6 +59,7 @@ class PlannerParams:
     boundary_spacing_m: float = 0.5
     border_margin_m: float = 2.0
     resample_spacing_m: float = 0.25
+    profile_smoothing_m: float = 1.0
     stopover_threshold_factor: float = 2.0
     stopover_threshold_min_m: float = 1.0
     alpha: float = 0.5
@@ -86,7 +91,7 @@ class PlannerParams:
             "max_total_iterations", "max_tree_size",
         ]
         non_negative = [
-            "border_margin_m", "stopover_threshold_min_m", "distortion_margin_ratio",
+            "border_margin_m", "stopover_threshold_min_m", "profile_smoothing_m", "distortion_margin_ratio",
             "clearance_margin_ratio", "max_resets", "max_backtracks",
         ]
         for name in positive:

@@ -7,6 +7,9 @@ Choices where the paper is silent (with reasons):
 - When the sign of Δd_min changes between samples i-1 → i, the extremum of d_min is the
   sample V_{i-1}; that sample is taken as the sign-change point (the paper writes V_i, which
   is one resampling step, 0.25 m, further).
+- The sign of Δd_min is taken on the d_min profile smoothed by a centred moving average of
+  width ``profile_smoothing_m`` (see PlannerParams); d_min values themselves (threshold,
+  eq. 5) are the raw ones.
 - Threshold (line 6): max(``stopover_threshold_factor`` · d_min(V_i), ``stopover_threshold_min_m``),
   growing with d_min as the paper asks ("small when d_min is small").
 - RemoveClosePoint compares consecutive stopovers S_j, S_j+1: when L̂_des,j+1 < L̂_des,j and
@@ -44,7 +47,7 @@ def find_stopover_points(points: np.ndarray, delta: np.ndarray, d_min: np.ndarra
     chosen = [0]
     if n < 3:
         return chosen
-    diff = np.diff(np.asarray(d_min, dtype=float))
+    diff = np.diff(smooth_profile(d_min, delta, params.profile_smoothing_m))
     temp = 0                                   # V_Temp = V_1 (line 2)
     prev_sign = 0.0
     for i in range(1, n):                      # lines 3-11
@@ -62,6 +65,23 @@ def find_stopover_points(points: np.ndarray, delta: np.ndarray, d_min: np.ndarra
             temp = extremum                                   # line 9
         prev_sign = s
     return chosen
+
+
+def smooth_profile(d_min: np.ndarray, delta: np.ndarray, width_m: float) -> np.ndarray:
+    """Centred moving average of ``d_min`` over ``width_m`` of travel (edges: shrinking
+    window). Returns ``d_min`` unchanged when the window covers one sample or less."""
+    d = np.asarray(d_min, dtype=float)
+    if len(d) < 3 or width_m <= 0:
+        return d
+    spacing = (delta[-1] - delta[0]) / (len(d) - 1)
+    half = int(round(0.5 * width_m / spacing)) if spacing > 0 else 0
+    if half < 1:
+        return d
+    csum = np.concatenate([[0.0], np.cumsum(d)])
+    idx = np.arange(len(d))
+    lo = np.maximum(idx - half, 0)
+    hi = np.minimum(idx + half + 1, len(d))
+    return (csum[hi] - csum[lo]) / (hi - lo)
 
 
 def remove_close_points(points: np.ndarray, l_des: np.ndarray,

@@ -13,10 +13,10 @@ Following Sec. III-B and PLANNER_NOTES:
 4. Start and goal connect to up to ``_CONNECT_K`` nearest vertices they see without crossing
    an obstacle; Dijkstra (networkx) gives the path. No path raises :class:`NoRoadmapPath`.
 
-Clearance d_min(V, Q) counts the workspace boundary as a wall besides the obstacles: the
-robot must stay inside the bounds, so a point 0.3 m from the boundary is as tight as one
-0.3 m from an obstacle (on the paper's workspaces this changes nothing in the middle of
-the world, and it keeps eq. (5) honest at start and goal near the edge).
+Clearance d_min(V, Q) is the distance to the nearest obstacle, as in the paper; the
+workspace boundary is not an obstacle for eq. (5) (the virtual border already keeps the
+Voronoi path away from it, and the search keeps every foot inside the bounds). A world
+without obstacles has infinite clearance, so eq. (5) gives L̂_max.
 """
 
 from __future__ import annotations
@@ -57,12 +57,8 @@ class Roadmap:
 
 
 def clearance(workspace: Workspace, points: np.ndarray) -> np.ndarray:
-    """d_min(p, Q): distance to the nearest obstacle or workspace boundary (see module doc)."""
-    pts = np.atleast_2d(np.asarray(points, dtype=float))
-    b = workspace.bounds
-    to_bounds = np.minimum.reduce([pts[:, 0] - b.x_min, b.x_max - pts[:, 0],
-                                   pts[:, 1] - b.y_min, b.y_max - pts[:, 1]])
-    return np.minimum(workspace.distance_to_obstacles(pts), np.maximum(to_bounds, 0.0))
+    """d_min(p, Q): distance of each point to the nearest obstacle (see module doc)."""
+    return workspace.distance_to_obstacles(np.atleast_2d(np.asarray(points, dtype=float)))
 
 
 def virtual_border(workspace: Workspace, margin_m: float) -> BaseGeometry:

@@ -1,0 +1,79 @@
+"""``prtv-bench plan``: one planner run on one workspace, written as a plan file."""
+
+from __future__ import annotations
+
+import click
+import numpy as np
+
+from prtv_bench.errors import ConfigError
+from prtv_bench.params import PlannerParams
+
+
+def _parse_set(values: tuple[str, ...]) -> dict:
+    """``--set name=value`` pairs, values parsed as YAML scalars (0.4, true, [0.8, 1.2])."""
+    import yaml
+
+    out = {}
+    for item in values:
+        name, sep, raw = item.partition("=")
+        if not sep or not name:
+            raise ConfigError(f"expected NAME=VALUE, got {item!r}", field="--set")
+        try:
+            out[name.strip()] = yaml.safe_load(raw)
+        except yaml.YAMLError:
+            raise ConfigError(f"cannot parse value {raw!r}", field=f"--set {name}") from None
+    return out
+
+
+@click.command("plan")
+@click.argument("workspace_file", metavar="WORKSPACE", type=click.Path(dir_okay=False))
+@click.option("--planner", default="prt-v", show_default=True,
+              help="prt, prt-stopover or prt-v.")
+@click.option("--seed", type=int, default=0, show_default=True,
+              help="Seed of the planner's random generator.")
+@click.option("--condition", type=int, default=None,
+              help="Generator seed of a generated workspace (default 0).")
+@click.option("--time-limit", type=click.FloatRange(min=0, min_open=True), default=1200.0,
+              show_default=True, help="Seconds before the run stops as 'timeout'.")
+@click.option("--set", "overrides", multiple=True, metavar="NAME=VALUE",
+              help="Override a planner parameter, e.g. --set alpha=0.4 (repeatable).")
+@click.option("--out", type=click.Path(dir_okay=False), required=True,
+              help="Plan file (JSON) to write.")
+@click.option("--plot", type=click.Path(dir_okay=False), default=None,
+              help="Also draw the plan and its d_min profile (PNG).")
+def plan_command(workspace_file: str, planner: str, seed: int, condition: int | None,
+                 time_limit: float, overrides: tuple[str, ...], out: str,
+                 plot: str | None) -> None:
+    """Plan one support-polygon trajectory from start to goal of WORKSPACE.
+
+    Exit code 0 also when no path was found: the plan file then has success false and a
+    status saying why (timeout, no roadmap path, iteration budget).
+    """
+    from prtv_bench.plan import write_plan
+    from prtv_bench.planners import run_planner
+    from prtv_bench.workspace.loader import load_workspace
+
+    workspace = load_workspace(workspace_file, condition=condition)
+    params = PlannerParams().with_overrides(_parse_set(overrides), where="--set")
+    rng = np.random.default_rng(seed)
+    result = run_planner(workspace, planner, params, rng, seed=seed, time_limit_s=time_limit)
+    write_plan(result, out)
+    lengths = result.nominal_lengths
+    summary = f"{result.planner} on {result.workspace}: {result.status}"
+    if result.reason:
+        summary += f" ({result.reason})"
+    summary += f" in {result.plan_time_s:.2f} s"
+    if result.success:
+        summary += (f", {result.steps} steps, L̂ {lengths.min():.2f}-{lengths.max():.2f} m,"
+                    f" {len(result.stopovers)} stopovers")
+    click.echo(summary)
+    click.echo(f"plan written to {out}")
+    if plot:
+        from prtv_bench.plots.roadmap import plan_figure
+
+        fig = plan_figure(result, workspace)
+        fig.savefig(plot, dpi=130)
+        click.echo(f"figure written to {plot}")
+
+
+COMMANDS = [plan_command]
