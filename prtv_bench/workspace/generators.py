@@ -1,0 +1,109 @@
+"""Obstacle generators: the ``generate:`` entries of a workspace file.
+
+A generated workspace is a *family* of worlds indexed by a **condition** (a non-negative
+integer; the paper's Table I uses 20 conditions of workspace 1). One file plus one condition
+gives one exact obstacle set, on every machine and in every process:
+
+Reproducibility contract
+    The entry with ``seed: s`` draws, for condition ``c``, from exactly ::
+
+        rng = numpy.random.default_rng(numpy.random.SeedSequence([s, c]))
+
+    (PCG64) and from nothing else: no global seeding, no dependence on the other entries,
+    their order, the explicit obstacles or the planner seed. Seeds must therefore differ
+    between the entries of one file (the loader checks it), otherwise two entries would
+    share one random stream.
+
+``random_circles`` (the paper's workspace 1)::
+
+    generate:
+      - {type: random_circles, count: 40, center_x: [0, 40], center_y: [15, 25],
+         radius: [0.8, 2.0], seed: 0, keep_out: 1.0}
+
+    Candidate circles are drawn one after another; candidate ``k`` uses row ``k`` of
+    ``rng.random((n, 3))`` (equivalently the ``k``-th call of ``rng.random(3)``),
+    ``u = (u0, u1, u2)`` uniform in [0, 1)::
+
+        x = x0 + u0 (x1 - x0),   y = y0 + u1 (y1 - y0),   r = r0 + u2 (r1 - r0)
+
+    A candidate that would cover or come close to the start or the goal,
+    ``|centre - p| <= r + keep_out`` for ``p`` in {start, goal}, is discarded and the next
+    candidate is used, so that *every* condition is a valid world (default ``keep_out``
+    1.0 m: room for the 1.25 m initial polygon of PRT-V, circumradius 0.72 m, plus its
+    clearance margin). Circles may overlap each other, the explicit obstacles and the
+    bounds, as in the paper. Whether the start can still reach the goal is *not* forced:
+    "by randomly selecting obstacles, difficult conditions may appear" (paper, Sec. IV).
+    When ``max(1000, 100 · count)`` candidates do not yield ``count`` circles, the ranges
+    leave no room outside the keep-out and the file is rejected.
+
+New generator types register in :data:`GENERATORS` and get a model in :mod:`.schema`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from prtv_bench.errors import WorkspaceError
+from prtv_bench.workspace.model import Circle, Obstacle, Point
+from prtv_bench.workspace.schema import GeneratorSpec, RandomCirclesSpec
+
+#: smallest and largest block of candidates drawn at once (any block size gives the same
+#: circles: candidates are consumed in order and the rest of a block is dropped)
+_BLOCK = 256
+_BLOCK_MAX = 1 << 16
+
+
+def rng_for(seed: int, condition: int) -> np.random.Generator:
+    """The random stream of the generator entry with ``seed`` for ``condition``."""
+    return np.random.default_rng(np.random.SeedSequence([int(seed), int(condition)]))
+
+
+def max_candidates(count: int) -> int:
+    """Candidates ``random_circles`` tries before giving up on a file."""
+    return max(1000, 100 * count)
+
+
+def random_circles(spec: RandomCirclesSpec, *, condition: int, avoid: Sequence[Point],
+                   field: str = "generate") -> list[Circle]:
+    """The ``spec.count`` circles of condition ``condition`` (see the module docstring).
+
+    ``avoid`` are the points (start, goal) every circle keeps ``spec.keep_out`` away from.
+    Raises :class:`WorkspaceError` naming ``field`` when the ranges leave no room.
+    """
+    rng = rng_for(spec.seed, condition)
+    low = np.array([spec.center_x[0], spec.center_y[0], spec.radius[0]], dtype=float)
+    span = np.array([spec.center_x[1], spec.center_y[1], spec.radius[1]], dtype=float) - low
+    points = np.asarray(avoid, dtype=float).reshape(-1, 2)
+    budget = max_candidates(spec.count)
+    circles: list[Circle] = []
+    drawn = 0
+    while len(circles) < spec.count and drawn < budget:
+        n = min(budget - drawn, max(_BLOCK, min(_BLOCK_MAX, 2 * (spec.count - len(circles)))))
+        cand = low + rng.random((n, 3)) * span
+        drawn += n
+        if len(points):
+            dist = np.linalg.norm(cand[:, None, :2] - points[None, :, :], axis=2)
+            ok = (dist > cand[:, 2:3] + spec.keep_out).all(axis=1)
+        else:
+            ok = np.ones(n, dtype=bool)
+        for x, y, r in cand[ok]:
+            circles.append(Circle(center=(float(x), float(y)), radius_m=float(r)))
+            if len(circles) == spec.count:
+                break
+    if len(circles) < spec.count:
+        raise WorkspaceError(
+            f"placed only {len(circles)} of {spec.count} circles in {budget} draws: the "
+            f"centre and radius ranges leave almost no room outside keep_out "
+            f"{spec.keep_out:g} m around the start and goal", field=field)
+    return circles
+
+
+GENERATORS: dict[str, Callable[..., list[Circle]]] = {"random_circles": random_circles}
+
+
+def generate(spec: GeneratorSpec, *, condition: int, avoid: Sequence[Point],
+             field: str = "generate") -> list[Obstacle]:
+    """Obstacles of one ``generate:`` entry for ``condition``."""
+    return list(GENERATORS[spec.type](spec, condition=condition, avoid=avoid, field=field))
