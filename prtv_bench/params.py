@@ -91,7 +91,8 @@ class PlannerParams:
             "max_total_iterations", "max_tree_size",
         ]
         non_negative = [
-            "border_margin_m", "stopover_threshold_min_m", "profile_smoothing_m", "distortion_margin_ratio",
+            "border_margin_m", "stopover_threshold_min_m", "profile_smoothing_m",
+            "distortion_margin_ratio",
             "clearance_margin_ratio", "max_resets", "max_backtracks",
         ]
         for name in positive:

@@ -149,7 +149,10 @@ class Plan:
                                     file=source, field=f"{where}.nominal_length")
             polygons.append(SupportPolygon(feet, length))
         stopovers = []
-        for i, raw in enumerate(data.get("stopovers") or []):
+        raw_stops = data.get("stopovers") or []
+        if not isinstance(raw_stops, list):
+            raise PlanFileError("must be a list", file=source, field="stopovers")
+        for i, raw in enumerate(raw_stops):
             try:
                 stopovers.append(Stopover(np.array(raw["point"], dtype=float),
                                           float(raw["desired_nominal_length"])))
@@ -161,24 +164,52 @@ class Plan:
         except (TypeError, ValueError):
             raise PlanFileError("must be a list of [x, y]", file=source,
                                 field="voronoi_path") from None
+
+        def get(key: str, cast, default):
+            value = data.get(key, default)
+            if value is None:
+                return None if default is None else default
+            if cast is bool and not isinstance(value, bool):
+                raise PlanFileError(f"must be true or false, got {value!r}", file=source,
+                                    field=key)
+            if cast in (int, float) and isinstance(value, bool):
+                raise PlanFileError(f"must be a number, got {value!r}", file=source, field=key)
+            try:
+                return cast(value)
+            except (TypeError, ValueError):
+                raise PlanFileError(f"has the wrong type ({type(value).__name__})",
+                                    file=source, field=key) from None
+
+        parameters = data.get("parameters") or {}
+        stage_times = data.get("stage_times_s") or {}
+        for key, value in (("parameters", parameters), ("stage_times_s", stage_times),
+                           ("workspace_spec", data["workspace_spec"])):
+            if not isinstance(value, dict):
+                raise PlanFileError("must be an object", file=source, field=key)
+        try:
+            stage_times = {str(k): float(v) for k, v in stage_times.items()}
+        except (TypeError, ValueError):
+            raise PlanFileError("values must be numbers", file=source,
+                                field="stage_times_s") from None
         return cls(
             planner=str(data["planner"]),
             workspace=str(data.get("workspace", "")),
-            seed=data.get("seed"),
-            success=bool(data.get("success", bool(polygons))),
+            seed=get("seed", int, None),
+            success=get("success", bool, bool(polygons)),
             status=str(data.get("status", SOLVED if polygons else FAILED)),
-            plan_time_s=float(data.get("plan_time_s", 0.0)),
+            plan_time_s=get("plan_time_s", float, 0.0),
             workspace_spec=data["workspace_spec"],
-            parameters=dict(data.get("parameters") or {}),
-            condition=data.get("condition"),
+            parameters=dict(parameters),
+            condition=get("condition", int, None),
             reason=str(data.get("reason", "")),
             voronoi_path=vpath,
             stopovers=stopovers,
             polygons=polygons,
-            iterations=int(data.get("iterations", 0)),
-            tree_size=int(data.get("tree_size", 0)),
-            resets=int(data.get("resets", 0)),
-            backtracks=int(data.get("backtracks", 0)),
+            iterations=get("iterations", int, 0),
+            tree_size=get("tree_size", int, 0),
+            resets=get("resets", int, 0),
+            backtracks=get("backtracks", int, 0),
+            stage_times_s=stage_times,
         )
 
 
@@ -188,6 +219,9 @@ def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)   # mkstemp makes 0600; give ordinary permissions
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
             fh.write(text)
             fh.flush()

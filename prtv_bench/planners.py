@@ -26,6 +26,7 @@ import numpy as np
 from prtv_bench.errors import ConfigError, PlanningTimeout
 from prtv_bench.params import PlannerParams
 from prtv_bench.plan import FAILED, SOLVED, TIMEOUT, Plan
+from prtv_bench.search.prtv import prtv_plan
 from prtv_bench.workspace import Workspace
 
 log = logging.getLogger(__name__)
@@ -78,8 +79,6 @@ def run_planner(workspace: Workspace, planner: str, params: PlannerParams,
     except KeyError:
         raise ConfigError(f"unknown planner {planner!r} (known: {', '.join(planner_names())})",
                           field="planner") from None
-    from prtv_bench.search.prtv import prtv_plan  # local: keeps import of this module light
-
     t0 = time.perf_counter()
     deadline = None if time_limit_s is None else t0 + float(time_limit_s)
     plan = Plan(planner=planner, workspace=workspace.name, seed=seed, success=False,

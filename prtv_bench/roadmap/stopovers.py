@@ -67,10 +67,16 @@ def find_stopover_points(points: np.ndarray, delta: np.ndarray, d_min: np.ndarra
     return chosen
 
 
+def _finite(d_min: np.ndarray) -> np.ndarray:
+    """d_min with the infinite clearance of an obstacle-free world made a large finite
+    number, so differences of the profile stay defined."""
+    return np.nan_to_num(np.asarray(d_min, dtype=float), posinf=1e12)
+
+
 def smooth_profile(d_min: np.ndarray, delta: np.ndarray, width_m: float) -> np.ndarray:
     """Centred moving average of ``d_min`` over ``width_m`` of travel (edges: shrinking
     window). Returns ``d_min`` unchanged when the window covers one sample or less."""
-    d = np.asarray(d_min, dtype=float)
+    d = _finite(d_min)
     if len(d) < 3 or width_m <= 0:
         return d
     spacing = (delta[-1] - delta[0]) / (len(d) - 1)

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import networkx as nx
 import numpy as np
 import shapely
-from scipy.spatial import Voronoi
+from scipy.spatial import QhullError, Voronoi
 from shapely.geometry.base import BaseGeometry
 
 from prtv_bench.errors import PlanningError, PlanningTimeout
@@ -104,7 +104,13 @@ def voronoi_path(workspace: Workspace, params: PlannerParams, *,
     border = virtual_border(workspace, params.border_margin_m)
     points = reference_points(workspace, border, params.boundary_spacing_m)
     _check_deadline(deadline, "roadmap reference points")
-    vor = Voronoi(points)
+    if len(points) < 4:
+        raise NoRoadmapPath("too few reference points for a Voronoi diagram")
+    try:
+        vor = Voronoi(points)
+    except (QhullError, ValueError) as err:
+        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        raise NoRoadmapPath(f"Voronoi diagram failed: {first}") from None
     _check_deadline(deadline, "Voronoi diagram")
     verts = vor.vertices
     ridges = np.array([r for r in vor.ridge_vertices if -1 not in r], dtype=int).reshape(-1, 2)

@@ -12,7 +12,6 @@ polygon); an alternative that collided stays open, as in the paper.
 from __future__ import annotations
 
 import logging
-import math
 import time
 from dataclasses import dataclass
 
@@ -95,7 +94,7 @@ def prtv_plan(workspace: Workspace, spec, params: PlannerParams, rng: np.random.
             plan.stage_times_s["roadmap"] = time.perf_counter() - t0
             return
         plan.voronoi_path = analysis.path
-        plan.stopovers = [Stopover(p, float(l)) for p, l in
+        plan.stopovers = [Stopover(p, float(length)) for p, length in
                           zip(analysis.stopover_points, analysis.l_des, strict=True)]
         plan.roadmap = analysis
         targets = analysis.stopover_points
