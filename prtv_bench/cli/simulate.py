@@ -1,2 +1,104 @@
-"""Placeholder until the command lands."""
-COMMANDS: list = []
+"""``prtv-bench simulate``: the kinematic locomotion of the octahedron along a plan file."""
+
+from __future__ import annotations
+
+import json
+from contextlib import contextmanager
+
+import click
+
+from prtv_bench.errors import ConfigError
+
+
+def _parse_set(values: tuple[str, ...]) -> dict:
+    """``--set name=value`` pairs, values parsed as YAML scalars (0.4, nodes, [1, 2])."""
+    import yaml
+
+    out = {}
+    for item in values:
+        name, sep, raw = item.partition("=")
+        if not sep or not name.strip():
+            raise ConfigError(f"expected NAME=VALUE, got {item!r}", field="--set")
+        try:
+            out[name.strip()] = yaml.safe_load(raw)
+        except yaml.YAMLError:
+            raise ConfigError(f"cannot parse value {raw!r}", field=f"--set {name}") from None
+    return out
+
+
+@click.command("simulate")
+@click.argument("plan_file", metavar="PLAN", type=click.Path(dir_okay=False))
+@click.option("--report", "report_path", type=click.Path(dir_okay=False), default=None,
+              help="Write the JSON report (feasible, violations, locomotion_time_s, ...).")
+@click.option("--animate", "gif_path", type=click.Path(dir_okay=False), default=None,
+              help="Write an animated GIF: top view and perspective of the rolling truss.")
+@click.option("--frames", type=click.IntRange(min=1), default=120, show_default=True,
+              help="Frames of the animation, evenly spaced in time.")
+@click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None,
+              help="Write a PNG of member lengths, stability margin, angles and "
+                   "manipulability over time.")
+@click.option("--set", "overrides", multiple=True, metavar="NAME=VALUE",
+              help="Override a locomotion parameter, e.g. --set max_member_length_m=3.0 "
+                   "(repeatable).")
+@click.option("--record-every", type=click.IntRange(min=1), default=1, show_default=True,
+              help="Keep every N-th instant in the time series (plots, animation); the "
+                   "constraints are checked at every instant regardless.")
+def simulate(plan_file: str, report_path: str | None, gif_path: str | None, frames: int,
+             plot_path: str | None, overrides: tuple[str, ...], record_every: int) -> None:
+    """Roll the octahedron along the support polygons of PLAN and check every constraint.
+
+    Exit code 0 whether or not the plan is locomotion-feasible (the report says so); 2 for
+    a plan file that cannot be read or simulated.
+    """
+    from prtv_bench.errors import InputError
+    from prtv_bench.locomotion import LocomotionParams, simulate_plan, workspace_of
+    from prtv_bench.plan import atomic_write_text, read_plan
+
+    params = LocomotionParams().with_overrides(_parse_set(overrides), where="--set")
+    plan = read_plan(plan_file)
+    try:
+        workspace = workspace_of(plan, source=plan_file)
+        result = simulate_plan(plan, params, workspace, record_every=record_every)
+    except InputError as err:
+        raise err.with_file(plan_file) from None
+    report = result.report()
+    counts = ", ".join(f"{k} {v}" for k, v in report["violations"].items() if v)
+    click.echo(f"{plan.planner} on {plan.workspace}: {len(plan.polygons)} polygons, "
+               f"{report['landings']} landings, locomotion {report['locomotion_time_s']:.0f} s, "
+               f"members {report['shortest_member_m']:.2f}-{report['longest_member_m']:.2f} m")
+    click.echo("locomotion-feasible" if report["feasible"] else f"infeasible: {counts}")
+    if report_path:
+        with _writing(report_path):
+            atomic_write_text(report_path, json.dumps(report, indent=1) + "\n")
+        click.echo(f"report written to {report_path}")
+    if plot_path or gif_path:
+        import matplotlib.pyplot as plt
+
+        from prtv_bench.plots.locomotion import animate, plot_time_series
+
+        if plot_path:
+            fig = plt.figure(figsize=(9, 11), layout="constrained")
+            plot_time_series(fig, result)
+            with _writing(plot_path):
+                fig.savefig(plot_path, dpi=110)
+            plt.close(fig)
+            click.echo(f"figure written to {plot_path}")
+        if gif_path:
+            with _writing(gif_path):
+                fig = animate(result, gif_path, frames=frames)
+            plt.close(fig)
+            click.echo(f"animation written to {gif_path}")
+
+
+@contextmanager
+def _writing(path: str):
+    """Turn an OSError while writing ``path`` into a one-line input error (exit 2)."""
+    from prtv_bench.errors import InputError
+
+    try:
+        yield
+    except OSError as err:
+        raise InputError(f"cannot write: {err.strerror or err}", file=path) from None
+
+
+COMMANDS = [simulate]

@@ -1,0 +1,39 @@
+"""Shared plans and (session-cached) simulations of the locomotion tests.
+
+Plans are built by hand with :mod:`prtv_bench.locomotion.synthetic` (the planner's foot rule);
+worlds are built directly from the workspace dataclasses.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from prtv_bench.locomotion import simulate_plan
+from prtv_bench.locomotion.synthetic import make_plan, passage_lengths, strip
+
+
+@pytest.fixture(scope="session")
+def straight_plan():
+    """A straight strip of 10 equilateral 1.25 m polygons."""
+    return make_plan(strip([1.25] * 10))
+
+
+@pytest.fixture(scope="session")
+def straight_result(straight_plan):
+    return simulate_plan(straight_plan)
+
+
+@pytest.fixture(scope="session")
+def passage_nominal_lengths():
+    """1.25 m, shrinking by 0.8 per step to 0.45 m, holding, growing back to 1.25 m."""
+    return passage_lengths(high=1.25, low=0.45, ratio=0.8)
+
+
+@pytest.fixture(scope="session")
+def passage_plan(passage_nominal_lengths):
+    return make_plan(strip(passage_nominal_lengths), planner="prt-v")
+
+
+@pytest.fixture(scope="session")
+def passage_result(passage_plan):
+    return simulate_plan(passage_plan)

@@ -1,0 +1,88 @@
+"""``prtv-bench simulate`` through click's CliRunner on the real command group."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from click.testing import CliRunner
+from PIL import Image
+
+from prtv_bench.cli import cli
+from prtv_bench.locomotion.synthetic import make_plan, strip
+from prtv_bench.plan import write_plan
+
+
+@pytest.fixture
+def plan_file(tmp_path):
+    path = tmp_path / "plan.json"
+    spec = {"name": "strip", "bounds": {"x": [-2, 10], "y": [-3, 3]}, "start": [0, 0],
+            "goal": [3, 0], "obstacles": [{"type": "circle", "center": [2.0, 2.5],
+                                           "radius": 0.4}]}
+    write_plan(make_plan(strip([1.25] * 4), workspace_spec=spec), path)
+    return path
+
+
+def test_simulate_writes_report_plot_and_animation(plan_file, tmp_path):
+    report, fig, gif = tmp_path / "r.json", tmp_path / "fig.png", tmp_path / "out.gif"
+    result = CliRunner().invoke(cli, ["simulate", str(plan_file), "--report", str(report),
+                                      "--plot", str(fig), "--animate", str(gif),
+                                      "--frames", "3"])
+    assert result.exit_code == 0, result.output
+    assert "locomotion-feasible" in result.output
+    data = json.loads(report.read_text())
+    assert data["feasible"] is True and data["landings"] == 3
+    assert set(data["violations"]) >= {"member_length", "obstacle", "stability"}
+    assert data["locomotion_time_s"] > 0
+    assert data["parameters"]["max_member_length_m"] == 3.5
+    with Image.open(gif) as im:
+        assert im.n_frames == 3
+    with Image.open(fig) as im:
+        assert im.size[0] > 500
+
+
+def test_simulate_reports_infeasible_plans_with_exit_0(plan_file, tmp_path):
+    report = tmp_path / "r.json"
+    result = CliRunner().invoke(cli, ["simulate", str(plan_file), "--report", str(report),
+                                      "--set", "max_member_length_m=1.5"])
+    assert result.exit_code == 0, result.output
+    assert "infeasible: member_length" in result.output
+    data = json.loads(report.read_text())
+    assert data["feasible"] is False and data["violations"]["member_length"] > 0
+
+
+@pytest.mark.parametrize("content, message", [
+    ("{not json", "invalid JSON"),
+    (json.dumps({"planner": "prt", "workspace_spec": {}, "polygons": []}),
+     "no support polygons"),
+    (json.dumps({"planner": "prt", "workspace_spec": {}, "polygons": [
+        {"feet": [[0, 0], [1, 0], [0.5, 0.8]], "nominal_length": 1.0},
+        {"feet": [[5, 0], [6, 0], [5.5, 0.8]], "nominal_length": 1.0}]}),
+     "polygons[1]: does not share exactly two feet"),
+])
+def test_bad_plan_files_exit_2_with_one_line(tmp_path, content, message):
+    path = tmp_path / "bad.json"
+    path.write_text(content)
+    result = CliRunner().invoke(cli, ["simulate", str(path)])
+    assert result.exit_code == 2
+    assert message in result.output
+    assert str(path) in result.output
+    assert "Traceback" not in result.output
+    assert len(result.output.strip().splitlines()) == 1
+
+
+def test_bad_options_exit_2(plan_file, tmp_path):
+    runner = CliRunner()
+    result = runner.invoke(cli, ["simulate", str(plan_file), "--set", "bogus=1"])
+    assert result.exit_code == 2 and "--set.bogus" in result.output
+    result = runner.invoke(cli, ["simulate", str(tmp_path / "missing.json")])
+    assert result.exit_code == 2 and "cannot read" in result.output
+    result = runner.invoke(cli, ["simulate", str(plan_file), "--frames", "0"])
+    assert result.exit_code == 2
+
+
+def test_help():
+    result = CliRunner().invoke(cli, ["simulate", "--help"])
+    assert result.exit_code == 0
+    for option in ("--report", "--animate", "--frames", "--plot"):
+        assert option in result.output
