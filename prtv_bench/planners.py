@@ -61,17 +61,27 @@ def register_planner(name: str, func: PlannerFunc) -> None:
 
 
 def planner_names() -> list[str]:
-    return [*PAPER_PLANNERS, *_EXTRA]
+    """Every planner name a config may use: the paper's, the OMPL peers (optional extra,
+    dispatched lazily so worker processes need no registration) and registered extras."""
+    from prtv_bench.peers.ompl import OMPL_PLANNERS
+
+    return [*PAPER_PLANNERS, *OMPL_PLANNERS, *_EXTRA]
 
 
 def run_planner(workspace: Workspace, planner: str, params: PlannerParams,
                 rng: np.random.Generator, *, seed: int | None = None,
-                time_limit_s: float | None = None) -> Plan:
+                time_limit_s: float | None = None, ompl_params=None) -> Plan:
     """Plan from ``workspace.start`` to ``workspace.goal`` with the named planner.
 
     ``time_limit_s`` is a cooperative deadline checked in every stage (roadmap, search);
-    past it the plan comes back with status ``timeout``.
+    past it the plan comes back with status ``timeout``. ``ompl_params``
+    (:class:`prtv_bench.peers.ompl.OmplParams`) configures the ``ompl-*`` peers.
     """
+    if planner.startswith("ompl-"):
+        from prtv_bench.peers.ompl import plan_ompl
+
+        return plan_ompl(workspace, planner, params, rng, seed=seed,
+                         time_limit_s=time_limit_s, ompl_params=ompl_params)
     if planner in _EXTRA:
         return _EXTRA[planner](workspace, params, rng, seed=seed, time_limit_s=time_limit_s)
     try:

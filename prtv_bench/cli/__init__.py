@@ -42,9 +42,9 @@ def cli(verbose: int) -> None:
 
 
 def _register() -> None:
-    from prtv_bench.cli import batch, plan, simulate
+    from prtv_bench.cli import batch, peers, plan, simulate
 
-    for module in (plan, simulate, batch):
+    for module in (plan, simulate, batch, peers):
         for command in module.COMMANDS:
             cli.add_command(command)
 

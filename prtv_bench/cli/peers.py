@@ -1,0 +1,56 @@
+"""``prtv-bench export`` (OMPL benchmark logs for Planner Arena) and ``prtv-bench report``
+(one self-contained HTML page). Thin glue over :mod:`prtv_bench.export.ompl_log` and
+:mod:`prtv_bench.report.html`; a bad RESULTS folder is a ConfigError (exit 2)."""
+
+from __future__ import annotations
+
+import shlex
+from pathlib import Path
+
+import click
+
+
+@click.command("export")
+@click.argument("results", type=click.Path(path_type=Path))
+@click.option("--ompl-log", "ompl_log", required=True,
+              type=click.Path(dir_okay=False, path_type=Path),
+              help="Write the runs as OMPL benchmark log(s) here; one file per experiment "
+                   "(FILE itself when there is one, else FILE's stem + '-EXPERIMENT').")
+@click.option("--experiments", type=click.Choice(["condition", "workspace", "all"]),
+              default="condition", show_default=True,
+              help="One OMPL experiment per (workspace, condition), per workspace, or one "
+                   "for the whole folder.")
+def export_command(results: Path, ompl_log: Path, experiments: str) -> None:
+    """Export the runs of the results folder RESULTS as OMPL benchmark logs.
+
+    OMPL's `ompl_benchmark_statistics -d db.sqlite LOG...` (installed with the ompl package)
+    turns them into a Planner Arena database with one row per run.
+    """
+    from prtv_bench.export.ompl_log import export_ompl_log
+
+    logs = export_ompl_log(results, ompl_log, experiments=experiments)
+    runs = sum(e.runs for e in logs)
+    click.echo(f"wrote {runs} runs in {len(logs)} experiment(s):")
+    for e in logs:
+        click.echo(f"  {e.path}  ({e.experiment}: {e.planners} planner blocks, {e.runs} runs)")
+    click.echo("load into a Planner Arena database with:")
+    click.echo("  ompl_benchmark_statistics -d db.sqlite "
+               + " ".join(shlex.quote(str(e.path)) for e in logs))
+
+
+@click.command("report")
+@click.argument("results", type=click.Path(path_type=Path))
+@click.option("--out", "out", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="The HTML file to write [default: RESULTS/report.html].")
+def report_command(results: Path, out: Path | None) -> None:
+    """Write one self-contained HTML report of the results folder RESULTS: config,
+    Table I, PRT-V vs OMPL, figures, sweep heat maps, failed runs."""
+    from prtv_bench.export import load_results
+    from prtv_bench.report.html import write_report
+
+    res = load_results(results)  # ConfigError naming RESULTS when it is not a results folder
+    path = write_report(res, out if out is not None else results / "report.html")
+    click.echo(f"wrote {path}")
+
+
+COMMANDS = [export_command, report_command]

@@ -1,0 +1,392 @@
+"""``prtv-bench report RESULTS --out report.html``: one self-contained HTML page.
+
+Sections (each an ``<section id=...>``, linked from the page's navigation bar):
+
+- ``config``: the resolved config of ``meta.json``, package version, seeds, machine;
+- ``table1``: Table I (``table1.csv`` as the runner wrote it, else computed from the runs)
+  and a per-planner summary computed from the runs (success, median / mean time, steps,
+  path length);
+- ``peers``: PRT-V beside OMPL RRT-Connect on the same (workspace, condition, seed) runs:
+  median plan time of each and their ratio (only when both planners are in the folder);
+- ``figures``: every PNG of ``figures/`` except the sweep's, embedded as data URIs;
+- ``sweep``: the sweep heat maps (figures whose name has ``heat`` or ``sweep``, or that lie
+  in ``figures/sweep/``) and the sweep grid, only when present;
+- ``failures``: every run that did not succeed, with its status and reason.
+
+Everything is inline (CSS, images): the file can be mailed or archived on its own. All text
+from the results folder is HTML-escaped.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import math
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from prtv_bench import __version__
+from prtv_bench.export import (
+    Results,
+    as_bool,
+    as_float,
+    condition_of,
+    failure_reason,
+    is_missing,
+    load_results,
+    parameter_columns,
+    write_output,
+)
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+#: at most this many failed runs are listed one by one (all are counted)
+MAX_FAILURE_ROWS = 500
+
+SECTIONS = (("config", "Config"), ("table1", "Table I"), ("peers", "PRT-V vs OMPL"),
+            ("figures", "Figures"), ("sweep", "Sweep"), ("failures", "Failed runs"))
+
+CSS = """
+body{font-family:system-ui,-apple-system,Segoe UI,Helvetica,Arial,sans-serif;margin:0;
+color:#1d2330;background:#f6f7f9;line-height:1.4}
+header{background:#1f3b5a;color:#fff;padding:18px 28px}
+header h1{margin:0 0 4px;font-size:1.5em}
+header p{margin:2px 0;opacity:.9}
+nav{position:sticky;top:0;background:#274b72;padding:6px 28px;z-index:2}
+nav a{color:#fff;text-decoration:none;margin-right:18px;font-weight:600}
+main{padding:8px 28px 40px}
+section{background:#fff;border:1px solid #dde1e7;border-radius:6px;margin:18px 0;
+padding:12px 20px 18px}
+h2{border-bottom:2px solid #274b72;padding-bottom:4px;margin-top:6px}
+.scroll{overflow-x:auto;max-width:100%}
+table{border-collapse:collapse;margin:8px 0;font-size:.92em}
+th,td{border:1px solid #cfd5dd;padding:4px 9px;text-align:right}
+th{background:#eef1f5}
+td.t,th.t{text-align:left}
+pre{background:#f0f2f5;padding:10px;overflow:auto;max-height:420px;font-size:.85em}
+figure{display:inline-block;margin:10px 14px 10px 0;vertical-align:top;max-width:100%}
+figure img{max-width:100%;border:1px solid #dde1e7}
+figcaption{font-size:.9em;color:#4a5568;text-align:center}
+.ratio{font-size:1.5em;font-weight:700;color:#1f3b5a}
+.note{color:#4a5568;font-size:.92em}
+.bad{color:#a02020;font-weight:600}
+"""
+
+
+@dataclass(frozen=True)
+class PlannerComparison:
+    """Median plan time of planner ``a`` over that of ``b`` on the instances both ran."""
+
+    a: str
+    b: str
+    matched_runs: int      # (workspace, condition, seed) keys both planners ran
+    runs_a: int            # runs of a on those keys (more than matched_runs in a sweep)
+    runs_b: int
+    median_a_s: float
+    median_b_s: float
+    solved_a: int
+    solved_b: int
+
+    @property
+    def ratio(self) -> float:
+        return self.median_a_s / self.median_b_s if self.median_b_s > 0 else math.inf
+
+
+def _keyed(runs: pd.DataFrame, planner: str) -> pd.DataFrame:
+    part = runs[runs["planner"] == planner]
+    return pd.DataFrame({
+        "key": [(str(w), condition_of(c), as_float(s))
+                for w, c, s in zip(part["workspace"], part["condition"], part["seed"],
+                                   strict=True)],
+        "t": [as_float(v) for v in part["plan_time_s"]],
+        "ok": [bool(as_bool(v)) for v in part["success"]],
+    }).dropna(subset=["t"])
+
+
+def compare_planners(runs: pd.DataFrame, a: str = "prt-v", b: str = "ompl-rrtconnect", *,
+                     workspace: str | None = None) -> PlannerComparison | None:
+    """Compare ``a`` and ``b`` on the (workspace, condition, seed) keys both ran: the median
+    of each over all its runs on those keys, whatever their status (a timeout counts with
+    its time; in a sweep every grid point counts). None when they share no key."""
+    df = runs if workspace is None else runs[runs["workspace"] == workspace]
+    ka, kb = _keyed(df, a), _keyed(df, b)
+    common = set(ka["key"]) & set(kb["key"])
+    if not common:
+        return None
+    ka, kb = ka[ka["key"].isin(common)], kb[kb["key"].isin(common)]
+    return PlannerComparison(a, b, len(common), len(ka), len(kb), float(ka["t"].median()),
+                             float(kb["t"].median()), int(ka["ok"].sum()), int(kb["ok"].sum()))
+
+
+def planner_summary(runs: pd.DataFrame) -> pd.DataFrame:
+    """Per planner: runs, solved, success ratio, plan time median / mean (std), steps and
+    path length over solved runs."""
+    out = []
+    for planner in dict.fromkeys(runs["planner"]):
+        g = runs[runs["planner"] == planner]
+        ok = g["success"].map(lambda v: bool(as_bool(v)))
+        t = pd.to_numeric(g["plan_time_s"], errors="coerce")
+        steps = pd.to_numeric(g.loc[ok, "steps"], errors="coerce")
+        length = pd.to_numeric(g.loc[ok, "path_length_m"], errors="coerce")
+        out.append({
+            "planner": planner, "runs": len(g), "solved": int(ok.sum()),
+            "success": f"{ok.mean():.0%}" if len(g) else "",
+            "median time (s)": _fmt(t.median()),
+            "time mean (std) (s)": f"{_fmt(t.mean())} ({_fmt(t.std())})",
+            "steps mean (std)": f"{_fmt(steps.mean(), 1)} ({_fmt(steps.std(), 1)})",
+            "median path length (m)": _fmt(length.median(), 2),
+        })
+    return pd.DataFrame(out)
+
+
+# ---------------------------------------------------------------------------- the page
+def write_report(results: str | Path | Results, out: str | Path) -> Path:
+    """Write the report of ``results`` to ``out``; ConfigError for a bad folder or an
+    unwritable ``out``."""
+    res = results if isinstance(results, Results) else load_results(results)
+    return write_output(out, render_report(res))
+
+
+def render_report(res: Results) -> str:
+    runs = res.runs
+    figures = res.figures
+    sweep_figs = [f for f in figures if _is_sweep_figure(f, res.folder)]
+    other_figs = [f for f in figures if f not in sweep_figs]
+    has_sweep = bool(sweep_figs) or bool(res.config.get("sweep"))
+    sections = [_config_section(res), _table1_section(res), _peers_section(runs),
+                _figures_section(other_figs, res.folder)]
+    if has_sweep:
+        sections.append(_sweep_section(res, sweep_figs))
+    sections.append(_failures_section(runs))
+    nav = "".join(f'<a href="#{sid}">{title}</a>' for sid, title in SECTIONS
+                  if sid != "sweep" or has_sweep)
+    planners = ", ".join(dict.fromkeys(runs["planner"])) or "none"
+    workspaces = ", ".join(sorted(set(runs["workspace"]))) or "none"
+    name = res.config.get("name") or res.folder.resolve().name
+    now = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    return f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8">
+<meta name="viewport" content="width=device-width, initial-scale=1">
+<title>prtv-bench report: {_e(name)}</title>
+<style>{CSS}</style></head>
+<body>
+<header><h1>prtv-bench report: {_e(name)}</h1>
+<p>Results folder <code>{_e(str(res.folder))}</code> ({_e(res.source)}), {len(runs)} runs;
+planners {_e(planners)}; workspaces {_e(workspaces)}.</p>
+<p>Generated {now} by prtv-bench {_e(__version__)}.</p></header>
+<nav>{nav}</nav>
+<main>
+{"".join(sections)}
+</main></body></html>
+"""
+
+
+def _config_section(res: Results) -> str:
+    meta = res.meta
+    if not meta:
+        body = '<p class="note">No meta.json in this folder.</p>'
+    else:
+        facts = []
+        for key, label in (("version", "package version"), ("package_version",
+                                                           "package version"),
+                           ("seeds", "seeds"), ("fingerprint", "config fingerprint"),
+                           ("created", "created"), ("started", "started"),
+                           ("finished", "finished")):
+            if key in meta:
+                facts.append((label, meta[key]))
+        cfg = res.config
+        for key in ("time_limit_s", "jobs", "seeds", "output"):
+            if key in cfg:
+                facts.append((f"config {key}", cfg[key]))
+        rows = "".join(f'<tr><th class="t">{_e(k)}</th><td class="t">{_e(_short(v))}</td></tr>'
+                       for k, v in facts)
+        body = (f"<table>{rows}</table>" if rows else "")
+        body += ("<h3>Resolved config</h3><pre>"
+                 + _e(json.dumps(cfg if cfg else meta, indent=2, sort_keys=True, default=str))
+                 + "</pre>")
+        machine = meta.get("machine")
+        if machine:
+            body += ("<h3>Machine</h3><pre>"
+                     + _e(json.dumps(machine, indent=2, sort_keys=True, default=str))
+                     + "</pre>")
+    return _section("config", "Config", body)
+
+
+def _table1_section(res: Results) -> str:
+    table_csv = res.folder / "table1.csv"
+    table_md = res.folder / "table1.md"
+    body = ""
+    if table_csv.is_file():
+        try:
+            table = pd.read_csv(table_csv)
+            body += "<h3>Table I (table1.csv)</h3>" + _table_html(table)
+        except (OSError, ValueError, pd.errors.ParserError) as err:
+            body += f'<p class="bad">table1.csv unreadable: {_e(str(err))}</p>'
+    elif table_md.is_file():
+        body += "<h3>Table I (table1.md)</h3><pre>" + _e(table_md.read_text("utf-8")) + "</pre>"
+    else:
+        body += '<p class="note">No table1.csv in this folder; the summary below is computed ' \
+                "from the runs.</p>"
+    body += "<h3>Summary by planner (computed from the runs)</h3>"
+    body += _table_html(planner_summary(res.runs)) if len(res.runs) else \
+        '<p class="note">No runs recorded.</p>'
+    body += ('<p class="note">Steps are support polygons for prt / prt-stopover / prt-v and '
+             "waypoints of the disk robot's path for ompl-* planners; steps and path length "
+             "over solved runs, times over all runs.</p>")
+    return _section("table1", "Table I", body)
+
+
+def _peers_section(runs: pd.DataFrame) -> str:
+    overall = compare_planners(runs)
+    if overall is None:
+        have = set(runs["planner"])
+        missing = [p for p in ("prt-v", "ompl-rrtconnect") if p not in have]
+        text = ("this folder has no run of " + " or ".join(missing) if missing
+                else "prt-v and ompl-rrtconnect share no (workspace, condition, seed)")
+        return _section("peers", "PRT-V vs OMPL RRT-Connect",
+                        f'<p class="note">No comparison: {_e(text)}.</p>')
+    rows = []
+    for ws in sorted(set(runs["workspace"])):
+        c = compare_planners(runs, workspace=ws)
+        if c is not None:
+            rows.append({"workspace": ws, "instances x seeds": c.matched_runs,
+                         "PRT-V runs": c.runs_a, "RRT-Connect runs": c.runs_b,
+                         "PRT-V median (s)": _fmt(c.median_a_s),
+                         "RRT-Connect median (s)": _fmt(c.median_b_s),
+                         "ratio": _fmt(c.ratio, 3), "PRT-V solved": c.solved_a,
+                         "RRT-Connect solved": c.solved_b})
+    body = (f'<p>Median plan time of PRT-V / median plan time of OMPL RRT-Connect, over the '
+            f"{overall.matched_runs} (workspace, condition, seed) keys both planners ran "
+            f"({overall.runs_a} and {overall.runs_b} runs):</p>"
+            f'<p class="ratio">{_fmt(overall.median_a_s)} s / {_fmt(overall.median_b_s)} s = '
+            f"{_fmt(overall.ratio, 3)}</p>" + _table_html(pd.DataFrame(rows))
+            + '<p class="note">Every run on those keys counts, whatever its status (a timeout '
+              "with its time; in a sweep, every grid point). RRT-Connect plans the centre of "
+              f"a disk robot ({_e(_disk_radius_text(runs))}); PRT-V plans support "
+              "polygons.</p>")
+    return _section("peers", "PRT-V vs OMPL RRT-Connect", body)
+
+
+def _disk_radius_text(runs: pd.DataFrame) -> str:
+    cols = [c for c, name in parameter_columns(runs.columns).items() if name == "disk_radius_m"]
+    rows = runs[runs["planner"] == "ompl-rrtconnect"]
+    values = [v for c in cols for v in (as_float(x) for x in rows[c]) if v is not None]
+    if not values:
+        return "radius not recorded in the runs; default 0.1355 m: L_min/sqrt(3) + 0.1 L_min"
+    lo, hi = min(values), max(values)
+    return f"radius {lo:.4f} m" if hi - lo < 1e-12 else f"radius {lo:.4f}-{hi:.4f} m"
+
+
+def _figures_section(figures: list[Path], folder: Path) -> str:
+    if not figures:
+        return _section("figures", "Figures",
+                        '<p class="note">No figures in this folder (figures/*.png).</p>')
+    return _section("figures", "Figures", "".join(_figure(f, folder) for f in figures))
+
+
+def _sweep_section(res: Results, figures: list[Path]) -> str:
+    body = ""
+    grid = res.config.get("sweep")
+    if grid:
+        body += "<h3>Grid</h3><pre>" + _e(json.dumps(grid, indent=2, default=str)) + "</pre>"
+    body += "".join(_figure(f, res.folder) for f in figures) if figures else \
+        '<p class="note">No sweep heat maps in figures/.</p>'
+    return _section("sweep", "Sweep heat maps", body)
+
+
+def _failures_section(runs: pd.DataFrame) -> str:
+    ok = runs["success"].map(lambda v: bool(as_bool(v))) & (runs["status"] == "solved")
+    bad = runs[~ok]
+    if bad.empty:
+        body = f"<p>All {len(runs)} runs solved.</p>" if len(runs) else \
+            '<p class="note">No runs recorded.</p>'
+        return _section("failures", "Failed runs", body)
+    counts = (bad.groupby(["planner", "status"], sort=False).size()
+              .rename("runs").reset_index())
+    table = pd.DataFrame({
+        "planner": bad["planner"], "workspace": bad["workspace"],
+        "condition": [condition_of(v) if condition_of(v) is not None else ""
+                      for v in bad["condition"]],
+        "seed": ["" if is_missing(v) else v for v in bad["seed"]],
+        "status": bad["status"],
+        "plan time (s)": [_fmt(as_float(v)) for v in bad["plan_time_s"]],
+        "reason": [failure_reason(r) for _, r in bad.iterrows()],
+    })
+    body = (f"<p>{len(bad)} of {len(runs)} runs did not succeed.</p>"
+            + _table_html(counts))
+    shown = table.head(MAX_FAILURE_ROWS)
+    body += _table_html(shown)
+    if len(table) > len(shown):
+        body += f'<p class="note">First {len(shown)} of {len(table)} listed.</p>'
+    return _section("failures", "Failed runs", body)
+
+
+# ---------------------------------------------------------------------------- helpers
+def _section(sid: str, title: str, body: str) -> str:
+    return f'<section id="{sid}"><h2>{_e(title)}</h2>\n{body}\n</section>\n'
+
+
+def _figure(path: Path, folder: Path) -> str:
+    rel = path.relative_to(folder) if path.is_relative_to(folder) else path
+    try:
+        data = path.read_bytes()
+    except OSError as err:
+        return f'<p class="bad">{_e(str(rel))}: unreadable ({_e(str(err))})</p>'
+    if not data.startswith(PNG_MAGIC):
+        return f'<p class="bad">{_e(str(rel))}: not a PNG file</p>'
+    b64 = base64.b64encode(data).decode("ascii")
+    caption = path.stem.replace("_", " ")
+    return (f'<figure><img alt="{_e(caption)}" src="data:image/png;base64,{b64}">'
+            f"<figcaption>{_e(caption)} <span class=\"note\">({_e(str(rel))})</span>"
+            f"</figcaption></figure>")
+
+
+def _is_sweep_figure(path: Path, folder: Path) -> bool:
+    name = path.stem.lower()
+    parts = [p.lower() for p in path.relative_to(folder).parts[:-1]] \
+        if path.is_relative_to(folder) else []
+    return "heat" in name or "sweep" in name or "sweep" in parts
+
+
+def _table_html(df: pd.DataFrame) -> str:
+    if df.empty:
+        return '<p class="note">(empty)</p>'
+    cols = list(df.columns)
+    head = "".join(f'<th class="t">{_e(str(c))}</th>' for c in cols)
+    body = []
+    for _, row in df.iterrows():
+        cells = []
+        for c in cols:
+            v = row[c]
+            text = "" if is_missing(v) else (_fmt(v) if isinstance(v, float) else str(v))
+            cls = "" if isinstance(v, (int, float)) and not isinstance(v, bool) else ' class="t"'
+            cells.append(f"<td{cls}>{_e(text)}</td>")
+        body.append("<tr>" + "".join(cells) + "</tr>")
+    return (f'<div class="scroll"><table><thead><tr>{head}</tr></thead>'
+            f"<tbody>{''.join(body)}</tbody></table></div>")
+
+
+def _fmt(value: Any, digits: int = 3) -> str:
+    f = as_float(value)
+    if f is None:
+        return "–"
+    if digits == 3 and abs(f) >= 100:
+        return f"{f:.1f}"
+    return f"{f:.{digits}f}"
+
+
+def _short(value: Any, limit: int = 200) -> str:
+    text = json.dumps(value, default=str) if not isinstance(value, str) else value
+    return text if len(text) <= limit else text[:limit] + "…"
+
+
+def _e(text: str) -> str:
+    return html.escape(str(text), quote=True)
+
+
+__all__ = ["PlannerComparison", "SECTIONS", "compare_planners", "planner_summary",
+           "render_report", "write_report"]
