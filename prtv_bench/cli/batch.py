@@ -1,2 +1,241 @@
-"""Placeholder until the command lands."""
-COMMANDS: list = []
+"""``prtv-bench run | sweep | table | check | schema``: thin click glue over
+:mod:`prtv_bench.runner` and :mod:`prtv_bench.results`."""
+
+from __future__ import annotations
+
+import json
+import shlex
+import sys
+from pathlib import Path
+
+import click
+
+from prtv_bench.errors import ConfigError
+
+EXIT_CHECK_FAILED = 1
+EXIT_INTERRUPTED = 130
+
+
+def _batch_options(func):
+    options = [
+        click.option("--jobs", "-j", type=click.IntRange(min=1), default=None,
+                     help="Worker processes (default: the config's jobs; auto = all cores)."),
+        click.option("--out", "-o", type=click.Path(file_okay=False), default=None,
+                     help="Results folder (default: the config's out, else results/NAME)."),
+        click.option("--time-limit", type=click.FloatRange(min=0, min_open=True),
+                     default=None, help="Per-run time limit in seconds (overrides the "
+                     "config)."),
+        click.option("--force", is_flag=True,
+                     help="Discard results of another config in the folder and start over."),
+        click.option("--no-figures", is_flag=True, help="Skip the figures/ folder."),
+        click.option("-q", "--quiet", is_flag=True, help="No progress bar, no table."),
+    ]
+    for option in reversed(options):
+        func = option(func)
+    return func
+
+
+def _parse_grid(values: tuple[str, ...]) -> dict[str, list]:
+    """``--grid alpha=0.3,0.5`` or ``--grid 'ratio_band=[[0.7,1.3],[0.8,1.2]]'``."""
+    import yaml
+
+    grid: dict[str, list] = {}
+    for item in values:
+        name, sep, raw = item.partition("=")
+        if not sep or not name.strip() or not raw.strip():
+            raise ConfigError(f"expected NAME=V1,V2,..., got {item!r}", field="--grid")
+        raw = raw.strip()
+        text = raw if raw.startswith("[") else f"[{raw}]"
+        try:
+            parsed = yaml.safe_load(text)
+        except yaml.YAMLError:
+            raise ConfigError(f"cannot parse values {raw!r}", field=f"--grid {name}") from None
+        if not isinstance(parsed, list) or not parsed:
+            raise ConfigError(f"needs a list of values, got {raw!r}", field=f"--grid {name}")
+        grid[name.strip()] = parsed
+    return grid
+
+
+def _resume_hint(out_dir: Path) -> str:
+    args = list(sys.argv[1:])
+    if "--out" not in args and "-o" not in args:
+        args += ["--out", str(out_dir)]
+    args = [a for a in args if a != "--force"]
+    return "prtv-bench " + shlex.join(args)
+
+
+def _run(config_file: str | None, *, jobs, out, time_limit, force, no_figures, quiet,
+         grid: dict | None = None, require_grid: bool = False) -> None:
+    from prtv_bench.results.tables import format_summary, summarize
+    from prtv_bench.runner.config import load_run_config
+    from prtv_bench.runner.progress import Progress
+    from prtv_bench.runner.runner import run_batch
+
+    config = load_run_config(config_file)
+    config = config.with_overrides(time_limit_s=time_limit, jobs=jobs, out=out, grid=grid)
+    if require_grid and not config.sweep:
+        raise ConfigError("no sweep grid: add `sweep: {grid: {alpha: [...], ...}}` to the "
+                          "config or give --grid NAME=V1,V2,...", file=config.source)
+    progress = Progress(quiet=quiet)
+    out_dir = config.out_dir()
+    if not quiet:
+        click.echo(f"{config.name}: {config.n_runs()} runs, {config.resolved_jobs()} jobs, "
+                   f"time limit {config.time_limit_s:g} s -> {out_dir}", err=True)
+    result = run_batch(config, out=out_dir, force=force, progress=progress,
+                       figures=not no_figures)
+    if result.interrupted:
+        click.echo(f"interrupted: {len(result.rows)} of {result.total} runs are recorded in "
+                   f"{out_dir}; run the same command again to resume:\n  "
+                   f"{_resume_hint(out_dir)}", err=True)
+        click.get_current_context().exit(EXIT_INTERRUPTED)
+    counts = result.counts()
+    if not quiet:
+        summary = ", ".join(f"{v} {k}" for k, v in sorted(counts.items()))
+        done = f"{result.ran} run now" + (f", {result.skipped} already recorded"
+                                          if result.skipped else "")
+        click.echo(f"done in {result.wall_time_s:.1f} s ({done}): {summary}", err=True)
+        if counts.get("error"):
+            click.echo(f"warning: {counts['error']} run(s) ended in an error; see the error "
+                       f"column of {out_dir / 'runs.csv'}", err=True)
+        summary_df = summarize(_frame(result.rows))
+        click.echo(format_summary(summary_df, "markdown", time_limit_s=config.time_limit_s),
+                   nl=False)
+
+
+def _frame(rows):
+    from prtv_bench.results.folder import rows_to_frame
+
+    return rows_to_frame(rows)
+
+
+@click.command("run")
+@click.argument("config_file", metavar="[CONFIG]", required=False,
+                type=click.Path(dir_okay=False))
+@_batch_options
+def run_command(config_file, jobs, out, time_limit, force, no_figures, quiet):
+    """Run every (planner, workspace, condition, seed) of CONFIG in parallel.
+
+    Without CONFIG the packaged quick config runs (all three planners, a few conditions
+    of workspace 1, workspaces 2 and 3). Writes the results folder (runs.parquet,
+    runs.csv, meta.json, table1.csv, table1.md, figures/) and prints Table I.
+
+    Every finished run is recorded at once: re-running the same command on the same
+    folder resumes (runs already recorded are skipped), also after a crash or Ctrl-C.
+    """
+    _run(config_file, jobs=jobs, out=out, time_limit=time_limit, force=force,
+         no_figures=no_figures, quiet=quiet)
+
+
+@click.command("sweep")
+@click.argument("config_file", metavar="[CONFIG]", required=False,
+                type=click.Path(dir_okay=False))
+@click.option("--grid", "grid", multiple=True, metavar="NAME=V1,V2,...",
+              help="Sweep a planner parameter over these values (repeatable; replaces the "
+              "config's grid), e.g. --grid alpha=0.3,0.5 --grid mixing_factor=0.1,0.3.")
+@_batch_options
+def sweep_command(config_file, grid, jobs, out, time_limit, force, no_figures, quiet):
+    """Run CONFIG over a grid of planner parameter values (its sweep: section or --grid).
+
+    One table row per grid point and planner; heat maps of success ratio, mean time and
+    mean steps over the grid in figures/. Resumes like run.
+    """
+    _run(config_file, jobs=jobs, out=out, time_limit=time_limit, force=force,
+         no_figures=no_figures, quiet=quiet, grid=_parse_grid(grid) or None,
+         require_grid=True)
+
+
+@click.command("table")
+@click.argument("results", type=click.Path(file_okay=False))
+@click.option("--format", "formats", default="markdown", show_default=True,
+              metavar="markdown|csv|latex",
+              help="Output format; several separated by commas.")
+@click.option("--output", "output", type=click.Path(dir_okay=False), default=None,
+              help="Write to this file instead of stdout.")
+def table_command(results, formats, output):
+    """Print Table I of a results folder (markdown, csv or LaTeX)."""
+    from prtv_bench.results.folder import load_results
+    from prtv_bench.results.tables import FORMATS, format_summary, summarize
+
+    fmts = [f.strip().lower() for f in formats.split(",") if f.strip()]
+    aliases = {"md": "markdown", "tex": "latex"}
+    fmts = [aliases.get(f, f) for f in fmts]
+    for f in fmts:
+        if f not in FORMATS:
+            raise ConfigError(f"unknown format {f!r} (known: {', '.join(FORMATS)})",
+                              field="--format")
+    df, meta = load_results(results)
+    summary = summarize(df)
+    text = "\n".join(format_summary(summary, f, time_limit_s=meta.get("time_limit_s"))
+                     for f in fmts)
+    if output:
+        from prtv_bench.runner.store import atomic_write_text
+
+        atomic_write_text(output, text)
+    else:
+        click.echo(text, nl=False)
+
+
+@click.command("check")
+@click.argument("results", type=click.Path(file_okay=False))
+@click.option("--min-success", multiple=True, metavar="PLANNER=RATIO",
+              help="Fail when PLANNER's success ratio is below RATIO (0.9 or 90%).")
+@click.option("--max-mean-time", multiple=True, metavar="PLANNER=S",
+              help="Fail when PLANNER's mean running time (solved runs) exceeds S seconds.")
+@click.option("--max-mean-steps", multiple=True, metavar="PLANNER=N",
+              help="Fail when PLANNER's mean total steps (solved runs) exceed N.")
+@click.option("-q", "--quiet", is_flag=True, help="Print only the bars that are missed.")
+def check_command(results, min_success, max_mean_time, max_mean_steps, quiet):
+    """Check a results folder against bars, for CI: exit 1 naming each bar missed.
+
+    PLANNER is a planner name or label (PLANNER@WORKSPACE limits it to one workspace).
+    """
+    from prtv_bench.results.folder import load_results
+    from prtv_bench.results.tables import check_results, parse_requirement
+
+    reqs = ([parse_requirement(t, "success") for t in min_success]
+            + [parse_requirement(t, "mean_time") for t in max_mean_time]
+            + [parse_requirement(t, "mean_steps") for t in max_mean_steps])
+    if not reqs:
+        raise ConfigError("give at least one bar (--min-success, --max-mean-time or "
+                          "--max-mean-steps)", field="check")
+    df, _meta = load_results(results)
+    outcomes = check_results(df, reqs)
+    failed = [o for o in outcomes if not o.ok]
+    for o in outcomes:
+        if o.ok and not quiet:
+            click.echo(f"ok:     {o.message}")
+        elif not o.ok:
+            click.echo(f"FAILED: {o.message}")
+    if failed:
+        click.echo(f"{len(failed)} of {len(outcomes)} bars missed", err=True)
+        click.get_current_context().exit(EXIT_CHECK_FAILED)
+
+
+@click.command("schema")
+@click.argument("kind", type=click.Choice(["workspace", "config"]))
+@click.option("--output", type=click.Path(dir_okay=False), default=None,
+              help="Write to this file instead of stdout.")
+def schema_command(kind, output):
+    """Print the JSON Schema of a workspace file or a run config (for editors).
+
+    With the YAML language server, start a file with
+    `# yaml-language-server: $schema=prtv-bench-config.schema.json`.
+    """
+    if kind == "workspace":
+        from prtv_bench.workspace.loader import workspace_json_schema
+
+        schema = workspace_json_schema()
+    else:
+        from prtv_bench.runner.config import config_json_schema
+
+        schema = config_json_schema()
+    text = json.dumps(schema, indent=2) + "\n"
+    if output:
+        from prtv_bench.runner.store import atomic_write_text
+
+        atomic_write_text(output, text)
+    else:
+        click.echo(text, nl=False)
+
+
+COMMANDS = [run_command, sweep_command, table_command, check_command, schema_command]

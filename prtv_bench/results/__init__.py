@@ -1,0 +1,2 @@
+"""Results folders: Table I and the checks (:mod:`.tables`), writing and reading the folder
+(:mod:`.folder`)."""

@@ -1,0 +1,84 @@
+"""A batch killed with SIGKILL, or stopped with Ctrl-C, and resumed: every run exactly once."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import pandas as pd
+
+from .batch_testkit import ROOT, cli_command, record_lines, write_config
+
+N_RUNS = 3 * 6  # open + dots c0, c1; seeds 0..5
+
+
+def _start(cfg: Path, out: Path, **popen) -> subprocess.Popen:
+    return subprocess.Popen([*cli_command(), "run", str(cfg), "--out", str(out), "--jobs", "2",
+                             "--no-figures", "-q"], cwd=ROOT, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, **popen)
+
+
+def _wait_for_records(out: Path, n: int, proc: subprocess.Popen, timeout: float = 60) -> int:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if (out / "runs.jsonl").exists():
+            count = len(record_lines(out))
+            if count >= n:
+                return count
+        assert proc.poll() is None, proc.communicate()
+        time.sleep(0.05)
+    raise AssertionError("the batch recorded nothing in time")
+
+
+def _assert_each_run_once(out: Path) -> None:
+    ids = [r["run_id"] for r in record_lines(out)]
+    assert len(ids) == N_RUNS and len(set(ids)) == N_RUNS
+    df = pd.read_parquet(out / "runs.parquet")
+    assert len(df) == N_RUNS and df["run_id"].is_unique
+    assert set(df["status"]) <= {"solved", "failed"}
+
+
+def test_sigkill_then_resume_records_every_run_once(tmp_path):
+    cfg = write_config(tmp_path, planners=["fake-slow"], seeds=list(range(6)))
+    out = tmp_path / "out"
+    proc = _start(cfg, out)
+    _wait_for_records(out, 4, proc)
+    proc.send_signal(signal.SIGKILL)           # the batch process only, mid-run
+    # its workers notice and exit at once: nothing holds the pipes open for long
+    proc.communicate(timeout=15)
+    assert proc.returncode == -signal.SIGKILL
+    done_before = len(record_lines(out))
+    assert 4 <= done_before < N_RUNS
+    with open(out / "runs.jsonl", "ab") as fh:  # and as if it died in the middle of a write
+        fh.write(b'{"kind":"run","run_id":"fake-slow|open|c-|s5","status":"sol')
+    again = _start(cfg, out)
+    stdout, stderr = again.communicate(timeout=120)
+    assert again.returncode == 0, stderr
+    _assert_each_run_once(out)
+    meta = json.loads((out / "meta.json").read_text())
+    assert meta["complete"] is True and meta["runs_this_invocation"] == N_RUNS - done_before
+    assert any("truncated record" in note for note in meta["repairs"])
+
+
+def test_ctrl_c_keeps_finished_runs_and_says_how_to_resume(tmp_path):
+    cfg = write_config(tmp_path, planners=["fake-slow"], seeds=list(range(6)))
+    out = tmp_path / "out"
+    proc = _start(cfg, out, start_new_session=True)
+    _wait_for_records(out, 3, proc)
+    os.killpg(proc.pid, signal.SIGINT)         # what a terminal's Ctrl-C does
+    _stdout, stderr = proc.communicate(timeout=30)
+    assert proc.returncode == 130, stderr
+    assert "interrupted" in stderr and "resume" in stderr and "prtv-bench run" in stderr
+    assert "Traceback" not in stderr
+    kept = record_lines(out)
+    assert 3 <= len(kept) < N_RUNS
+    assert all(r["status"] != "error" for r in kept)  # no run blamed for the Ctrl-C
+    assert json.loads((out / "meta.json").read_text())["status"] == "interrupted"
+    again = _start(cfg, out)
+    _, stderr = again.communicate(timeout=120)
+    assert again.returncode == 0, stderr
+    _assert_each_run_once(out)

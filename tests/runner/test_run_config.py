@@ -1,0 +1,291 @@
+"""Run config validation (FORMATS §2): what loads, and one clear line for what does not."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+import yaml
+from click.testing import CliRunner
+
+from prtv_bench.cli import cli
+from prtv_bench.errors import ConfigError, WorkspaceError
+from prtv_bench.runner.config import config_json_schema, load_run_config
+from prtv_bench.runner.runner import expand_runs
+
+from .batch_testkit import ROOT, config_dict, write_config, write_workspaces
+
+
+def _write(tmp_path: Path, text: str) -> Path:
+    write_workspaces(tmp_path)
+    p = tmp_path / "c.yaml"
+    p.write_text(text)
+    return p
+
+
+def test_minimal_config_and_defaults(tmp_path):
+    p = _write(tmp_path, "workspaces: [open.yaml]\nplanners: [prt-v]\n")
+    cfg = load_run_config(p)
+    assert cfg.name == "c"
+    assert cfg.seeds == (0,)
+    assert cfg.time_limit_s == 1200.0
+    assert cfg.jobs is None and cfg.resolved_jobs() >= 1
+    assert cfg.simulate is True
+    assert cfg.workspaces[0].name == "open" and cfg.workspaces[0].conditions == (None,)
+    assert cfg.planners[0].params.alpha == 0.5          # the paper's default
+    assert cfg.out_dir() == Path("results") / "c"
+
+
+def test_full_config_resolves(tmp_path):
+    p = write_config(tmp_path, planners=[
+        "fake", {"name": "v", "base": "fake", "label": "fake (alpha 0.4)",
+                 "parameters": {"alpha": 0.4}}],
+        parameters={"mixing_factor": 0.2}, seeds={"count": 3, "start": 5},
+        sweep={"grid": {"alpha": [0.3, 0.6], "prune_narrow": [True, False]}})
+    cfg = load_run_config(p)
+    v = cfg.planner("v")
+    assert (v.base, v.label, v.params.alpha, v.params.mixing_factor) == \
+        ("fake", "fake (alpha 0.4)", 0.4, 0.2)
+    assert cfg.seeds == (5, 6, 7)
+    assert cfg.workspaces[1].conditions == (0, 1)
+    points = cfg.grid_points()
+    assert [pt.id for pt in points] == [
+        "alpha=0.3,prune_narrow=true", "alpha=0.3,prune_narrow=false",
+        "alpha=0.6,prune_narrow=true", "alpha=0.6,prune_narrow=false"]
+    specs = expand_runs(cfg)
+    assert len(specs) == cfg.n_runs() == 4 * 2 * 3 * 3
+    # the grid point wins over the planner's own parameters
+    assert {s.params.alpha for s in specs if s.planner == "v"} == {0.3, 0.6}
+
+
+@pytest.mark.parametrize("text, field, words", [
+    ("workspaces: [open.yaml]\nplanners: [prt]\ntime_limt_s: 5\n", "time_limt_s",
+     ["unknown key", "time_limit_s", "line 3"]),
+    ("workspaces: [open.yaml]\nplanners: [prt-q]\n", "planners[0]",
+     ["unknown planner 'prt-q'", "prt-v"]),
+    ("workspaces: [open.yaml]\nplanners:\n  - name: x\n    base: nope\n", "planners[0].base",
+     ["unknown planner 'nope'", "line 4"]),
+    ("workspaces: [open.yaml]\nplanners:\n  - name: prt-v\n    parameters: {alpha: -1}\n",
+     "planners[0].parameters.alpha", ["must be > 0"]),
+    ("workspaces: [open.yaml]\nplanners:\n  - name: prt-v\n    parameters: {alfa: 1}\n",
+     "planners[0].parameters.alfa", ["unknown parameter"]),
+    ("workspaces: [open.yaml]\nplanners: [prt]\ntime_limit_s: fast\n", "time_limit_s",
+     ["must be a number"]),
+    ("workspaces: [open.yaml]\nplanners: [prt]\ntime_limit_s: 0\n", "time_limit_s",
+     ["must be > 0"]),
+    ("workspaces: [open.yaml]\nplanners: [prt]\ntime_limit_s: .inf\n", "time_limit_s",
+     ["finite"]),
+    ("workspaces: [open.yaml]\nplanners: [prt]\njobs: 0\n", "jobs",
+     ["positive integer or 'auto'"]),
+    ("workspaces: [open.yaml]\nplanners: [prt]\njobs: many\n", "jobs",
+     ["positive integer or 'auto'"]),
+    ("workspaces: [open.yaml]\nplanners: [prt]\nseeds: [1, 1]\n", "seeds", ["duplicate"]),
+    ("workspaces: [open.yaml]\nplanners: [prt]\nseeds: {count: 0}\n", "seeds.count",
+     ["must be >= 1"]),
+    ("workspaces: [open.yaml]\nplanners: [prt]\nseeds: {n: 3}\n", "seeds.n",
+     ["unknown key", "count, start"]),
+    ("workspaces: [{path: open.yaml, conditions: [1]}]\nplanners: [prt]\n",
+     "workspaces[0].conditions", ["only for generated"]),
+    ("workspaces: [missing.yaml]\nplanners: [prt]\n", "workspaces[0]", ["not found"]),
+    ("workspaces: []\nplanners: [prt]\n", "workspaces", ["must not be empty"]),
+    ("planners: [prt]\n", "workspaces", ["missing required key"]),
+    ("workspaces: [open.yaml]\nplanners: [prt, prt]\n", "planners[1].name", ["duplicate"]),
+    ("workspaces: [open.yaml]\nplanners: [{name: \"a\\nb\", base: prt}]\n",
+     "planners[0].name", ["must be printable"]),
+    ("workspaces: [{path: open.yaml, name: \"w\\tx\"}]\nplanners: [prt]\n",
+     "workspaces[0].name", ["must be printable"]),
+    ("workspaces: [open.yaml, open.yaml]\nplanners: [prt]\n", "workspaces[1]",
+     ["duplicate workspace name"]),
+    ("workspaces: [open.yaml]\nplanners: [prt]\nsweep: {grid: {alpha: [0.3, 0]}}\n",
+     "sweep.grid.alpha[1]", ["must be > 0"]),
+    ("workspaces: [open.yaml]\nplanners: [prt]\nsweep: {grid: {beta: [1]}}\n",
+     "sweep.grid.beta", ["unknown parameter"]),
+    ("workspaces: [open.yaml]\nplanners: [prt]\nsweep: {grid: {alpha: []}}\n",
+     "sweep.grid.alpha", ["must not be empty"]),
+    ("workspaces: [open.yaml]\nplanners: [prt]\nsimulate: [prt-v]\n", "simulate[0]",
+     ["not a planner of this config"]),
+    ("workspaces: [open.yaml]\nplanners: [prt]\nsimulate: sometimes\n", "simulate",
+     ["true, false or a list"]),
+    ("workspaces: [open.yaml]\nplanners: [prt]\nlocomotion: {max_member_speed_m_s: -1}\n",
+     "locomotion.max_member_speed_m_s", ["must be > 0"]),
+    ("workspaces: [open.yaml]\nplanners: [prt]\nplugins: [no_such_module_xyz]\n",
+     "plugins[0]", ["cannot import plugin"]),
+])
+def test_bad_configs(tmp_path, text, field, words):
+    p = _write(tmp_path, text)
+    with pytest.raises(ConfigError) as info:
+        load_run_config(p)
+    err = info.value
+    assert err.file == str(p)
+    assert err.field == field, str(err)
+    for w in words:
+        assert w in str(err), str(err)
+    assert "\n" not in str(err)
+
+
+@pytest.mark.parametrize("text, words", [
+    ("workspaces: [open.yaml]\nplanners: [prt]\n\"bad\\nkey\": 1\n", ["unknown key",
+                                                                      "'bad\\nkey'"]),
+    ("", ["empty file"]),
+    ("- just\n- a list\n", ["top level must be a mapping"]),
+    ("workspaces: [open.yaml\nplanners: [prt]\n", ["YAML syntax error", "line"]),
+    ("workspaces: [open.yaml]\nplanners: [prt]\nplanners: [prt-v]\n", ["duplicate key"]),
+    ("workspaces: [open.yaml]\nplanners: [prt]\nout: !!python/object/apply:os.system [ls]\n",
+     ["unsupported YAML tag"]),
+])
+def test_unreadable_configs(tmp_path, text, words):
+    p = _write(tmp_path, text)
+    with pytest.raises(ConfigError) as info:
+        load_run_config(p)
+    for w in words:
+        assert w in str(info.value)
+    assert "\n" not in str(info.value)
+
+
+def test_bad_workspace_is_named(tmp_path):
+    write_workspaces(tmp_path)
+    (tmp_path / "bad.yaml").write_text("bounds: {x: [0, 10], y: [10, 0]}\nstart: [1, 1]\n"
+                                       "goal: [2, 2]\n")
+    p = tmp_path / "c.yaml"
+    p.write_text("workspaces: [bad.yaml]\nplanners: [prt]\n")
+    with pytest.raises(WorkspaceError) as info:
+        load_run_config(p)
+    assert "bad.yaml" in str(info.value) and "bounds.y" in str(info.value)
+
+
+def test_cli_bad_config_exits_2_with_one_line(tmp_path):
+    p = _write(tmp_path, "workspaces: [open.yaml]\nplanners: [prt]\nseeds: [-1]\n")
+    res = CliRunner().invoke(cli, ["run", str(p), "--out", str(tmp_path / "o")])
+    assert res.exit_code == 2
+    lines = res.output.strip().splitlines()
+    assert len(lines) == 1 and "seeds[0]" in lines[0] and "must be >= 0" in lines[0]
+    assert "Traceback" not in res.output
+    assert not (tmp_path / "o").exists()
+
+
+def test_cli_overrides_are_validated(tmp_path):
+    cfg = load_run_config(write_config(tmp_path))
+    assert cfg.with_overrides(time_limit_s=2.5, jobs=3).time_limit_s == 2.5
+    with pytest.raises(ConfigError, match="--grid"):
+        cfg.with_overrides(grid={"mixing_factor": [2.0]})
+
+
+def test_plugins_from_environment(tmp_path, monkeypatch):
+    from .batch_testkit import PLUGIN
+
+    monkeypatch.setenv("PRTV_BENCH_PLUGINS", str(PLUGIN))
+    data = config_dict(planners=["fake-slow"])
+    del data["plugins"]
+    write_workspaces(tmp_path)
+    p = tmp_path / "c.yaml"
+    p.write_text(yaml.safe_dump(data))
+    cfg = load_run_config(p)
+    assert str(PLUGIN) in cfg.plugins
+
+
+def test_spawn_keys_depend_on_identity_not_position(tmp_path):
+    small = load_run_config(write_config(tmp_path, name="a.yaml", planners=["fake"]))
+    big = load_run_config(write_config(tmp_path, name="b.yaml", planners=[
+        {"name": "other", "base": "fake"}, "fake"], seeds=[7, 0, 1, 2]))
+    keys_small = {s.run_id: (s.entropy, s.spawn_key) for s in expand_runs(small)}
+    keys_big = {s.run_id: (s.entropy, s.spawn_key) for s in expand_runs(big)}
+    assert keys_small.items() <= keys_big.items()
+    assert len({k for _, k in keys_big.values()}) == len(keys_big)   # all distinct
+
+
+def test_fingerprint_ignores_jobs_and_out_but_not_results(tmp_path):
+    cfg = load_run_config(write_config(tmp_path))
+    assert cfg.with_overrides(jobs=7, out="elsewhere").fingerprint() == cfg.fingerprint()
+    assert cfg.with_overrides(time_limit_s=9).fingerprint() != cfg.fingerprint()
+
+
+# ------------------------------------------------------------------ shipped configs
+def test_shipped_configs_load():
+    quick = load_run_config(ROOT / "configs" / "quick.yaml")
+    assert [p.base for p in quick.planners] == ["prt", "prt-stopover", "prt-v"]
+    assert [w.name for w in quick.workspaces] == ["ws1_random_circles", "ws2_zigzag",
+                                                  "ws3_two_passages"]
+    t1 = load_run_config(ROOT / "configs" / "table1.yaml")
+    assert [w.name for w in t1.workspaces] == ["ws1_random_circles"]
+    assert t1.workspaces[0].conditions == tuple(range(20)) and len(t1.seeds) == 5
+    assert t1.time_limit_s == 1200
+    per_planner = {}
+    for s in expand_runs(t1):
+        per_planner[s.planner] = per_planner.get(s.planner, 0) + 1
+    assert per_planner == {"prt": 100, "prt-stopover": 100, "prt-v": 100,
+                           "prt-v-noprune": 100}
+    assert t1.planner("prt-v-noprune").params.prune_narrow is False
+    assert t1.planner("prt-v").params.prune_narrow is True
+    assert t1.planner("prt").params.fixed_nominal_length_m == 0.2
+    sweep = load_run_config(ROOT / "configs" / "sweep_alpha_mixing.yaml")
+    assert sweep.sweep.names == ["alpha", "mixing_factor"]
+    assert len(sweep.grid_points()) == 25
+
+
+def test_packaged_copies_are_byte_identical():
+    data = ROOT / "prtv_bench" / "data"
+    assert (data / "quick.yaml").read_bytes() == (ROOT / "configs" / "quick.yaml").read_bytes()
+    for name in ("ws1_random_circles.yaml", "ws2_zigzag.yaml", "ws3_two_passages.yaml"):
+        assert (data / "workspaces" / name).read_bytes() == \
+            (ROOT / "workspaces" / name).read_bytes(), name
+
+
+def test_packaged_default_config_uses_packaged_workspaces():
+    cfg = load_run_config(None)
+    assert cfg.name == "quick"
+    for w in cfg.workspaces:
+        assert Path(w.source).parent == ROOT / "prtv_bench" / "data" / "workspaces"
+    assert cfg.fingerprint() == load_run_config(ROOT / "configs" / "quick.yaml").fingerprint()
+
+
+# ------------------------------------------------------------------ schemas
+def test_config_schema_lists_every_parameter():
+    from prtv_bench.params import PlannerParams
+
+    schema = config_json_schema()
+    json.dumps(schema)
+    assert schema["additionalProperties"] is False
+    params = schema["$defs"]["PlannerParameters"]["properties"]
+    assert set(params) == set(PlannerParams.names())
+    assert params["alpha"]["default"] == 0.5 and "eq. (5)" in params["alpha"]["description"]
+    assert {"workspaces", "planners", "seeds", "time_limit_s", "jobs", "sweep"} <= \
+        set(schema["properties"])
+
+
+def test_schema_command(tmp_path):
+    runner = CliRunner()
+    for kind in ("config", "workspace"):
+        res = runner.invoke(cli, ["schema", kind])
+        assert res.exit_code == 0, res.output
+        assert json.loads(res.output)["type"] == "object"
+    res = runner.invoke(cli, ["schema", "config", "--output", str(tmp_path / "s.json")])
+    assert res.exit_code == 0 and json.loads((tmp_path / "s.json").read_text())
+    assert CliRunner().invoke(cli, ["schema", "plan"]).exit_code == 2
+
+
+def test_shipped_config_schema_is_up_to_date():
+    shipped = json.loads((ROOT / "configs" / "config.schema.json").read_text())
+    assert shipped == config_json_schema(), (
+        "regenerate: prtv-bench schema config --output configs/config.schema.json")
+    for name in ("quick.yaml", "table1.yaml", "sweep_alpha_mixing.yaml"):
+        first = (ROOT / "configs" / name).read_text().splitlines()[0]
+        assert first == "# yaml-language-server: $schema=config.schema.json"
+
+
+def test_inline_workspaces(tmp_path):
+    from .batch_testkit import DOTS_WS, OPEN_WS
+
+    p = write_config(tmp_path, workspaces=[
+        {"spec": OPEN_WS}, {"name": "dots2", "spec": DOTS_WS, "conditions": {"count": 3}}])
+    cfg = load_run_config(p)
+    assert [(w.name, w.conditions) for w in cfg.workspaces] == [("open", (None,)),
+                                                                ("dots2", (0, 1, 2))]
+    bad = write_config(tmp_path, name="bad.yaml", workspaces=[
+        {"spec": {**OPEN_WS, "goal": [50, 50]}}])
+    with pytest.raises(WorkspaceError, match=r"workspaces\[0\]\.spec\.goal"):
+        load_run_config(bad)
+    both = write_config(tmp_path, name="both.yaml",
+                        workspaces=[{"path": "open.yaml", "spec": OPEN_WS}])
+    with pytest.raises(ConfigError, match="exactly one of path"):
+        load_run_config(both)
