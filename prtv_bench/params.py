@@ -8,17 +8,14 @@ Every field has the paper's value (or, where the paper is silent, the default of
 
 from __future__ import annotations
 
-import dataclasses
-import math
-from collections.abc import Mapping
-from dataclasses import dataclass, field, fields
-from typing import Any
+from dataclasses import dataclass, field
 
 from prtv_bench.errors import ConfigError
+from prtv_bench.overrides import Overridable
 
 
 @dataclass(frozen=True)
-class PlannerParams:
+class PlannerParams(Overridable):
     """Parameters of Algorithms 1-4 and eqs. (5)-(7).
 
     Roadmap (Algorithm 1 lines 1-3, Algorithm 2, eq. 5):
@@ -54,6 +51,8 @@ class PlannerParams:
     - ``max_total_iterations``: iteration budget of the whole run (caps a runaway search).
     - ``max_tree_size``: polygon budget of one segment tree.
     """
+
+    override_where = "parameters"
 
     # roadmap
     boundary_spacing_m: float = 0.5
@@ -114,65 +113,3 @@ class PlannerParams:
         if self.distortion_margin_ratio >= 0.5:
             raise ConfigError("must be < 0.5 (a larger disc lets a foot cross its edge)",
                               field="distortion_margin_ratio")
-
-    # ------------------------------------------------------------------ conversions
-    def to_dict(self) -> dict[str, Any]:
-        """Plain, JSON-ready mapping of every parameter (``ratio_band`` as a list)."""
-        out = dataclasses.asdict(self)
-        out["ratio_band"] = list(self.ratio_band)
-        return out
-
-    def with_overrides(self, overrides: Mapping[str, Any] | None, *,
-                       where: str = "parameters") -> PlannerParams:
-        """Return a copy with ``overrides`` applied, each value checked and coerced.
-
-        Unknown names, wrong types and non-finite numbers raise :class:`ConfigError` naming
-        ``where.<name>``.
-        """
-        if not overrides:
-            return self
-        if not isinstance(overrides, Mapping):
-            raise ConfigError("must be a mapping of parameter names to values", field=where)
-        known = {f.name: f for f in fields(self)}
-        changes: dict[str, Any] = {}
-        for name, value in overrides.items():
-            path = f"{where}.{name}"
-            if name not in known:
-                raise ConfigError(
-                    f"unknown parameter (known: {', '.join(sorted(known))})", field=path)
-            changes[name] = _coerce(value, getattr(self, name), path)
-        try:
-            return dataclasses.replace(self, **changes)
-        except ConfigError as err:
-            raise ConfigError(err.reason, field=f"{where}.{err.field}") from None
-
-    @classmethod
-    def names(cls) -> list[str]:
-        return [f.name for f in fields(cls)]
-
-
-def _coerce(value: Any, default: Any, path: str) -> Any:
-    """Coerce a YAML value to the type of the default, refusing lossy or odd values."""
-    if isinstance(default, bool):
-        if not isinstance(value, bool):
-            raise ConfigError(f"must be true or false, got {value!r}", field=path)
-        return value
-    if isinstance(default, int):
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(f"must be an integer, got {value!r}", field=path)
-        if not math.isfinite(value) or value != int(value):
-            raise ConfigError(f"must be an integer, got {value!r}", field=path)
-        return int(value)
-    if isinstance(default, float):
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(f"must be a number, got {value!r}", field=path)
-        if not math.isfinite(value):
-            raise ConfigError(f"must be finite, got {value!r}", field=path)
-        return float(value)
-    if isinstance(default, tuple):
-        if (not isinstance(value, (list, tuple)) or len(value) != len(default)):
-            raise ConfigError(f"must be a list of {len(default)} numbers, got {value!r}",
-                              field=path)
-        return tuple(_coerce(v, d, f"{path}[{i}]") for i, (v, d) in
-                     enumerate(zip(value, default, strict=True)))
-    raise ConfigError(f"cannot set this parameter to {value!r}", field=path)  # pragma: no cover

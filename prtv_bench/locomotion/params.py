@@ -10,19 +10,17 @@ parameters.
 
 from __future__ import annotations
 
-import dataclasses
 import math
-from collections.abc import Mapping
-from dataclasses import dataclass, fields
-from typing import Any
+from dataclasses import dataclass
 
 from prtv_bench.errors import ConfigError
+from prtv_bench.overrides import Overridable
 
 MASS_MODELS = ("nodes", "members")
 
 
 @dataclass(frozen=True)
-class LocomotionParams:
+class LocomotionParams(Overridable):
     """Limits checked at every simulated instant, the mass model and the gait settings.
 
     Constraints (LOCOMOTION.md, "Constraints"):
@@ -68,6 +66,8 @@ class LocomotionParams:
       recorded as a ``stall`` and forced to its end.
     - ``max_violation_events``: how many violation events the report lists (all are counted).
     """
+
+    override_where = "locomotion"
 
     # constraints
     min_member_length_m: float = 0.1
@@ -141,71 +141,3 @@ class LocomotionParams:
         if self.transfer_margin_ratio < self.stability_margin_ratio:
             raise ConfigError("must be >= stability_margin_ratio",
                               field="transfer_margin_ratio")
-
-    # ------------------------------------------------------------------ conversions
-    def to_dict(self) -> dict[str, Any]:
-        """Plain, JSON-ready mapping of every parameter (tuples as lists)."""
-        out = dataclasses.asdict(self)
-        for key, value in out.items():
-            if isinstance(value, tuple):
-                out[key] = list(value)
-        return out
-
-    def with_overrides(self, overrides: Mapping[str, Any] | None, *,
-                       where: str = "locomotion") -> LocomotionParams:
-        """Return a copy with ``overrides`` applied, each value checked and coerced.
-
-        Unknown names, wrong types and non-finite numbers raise :class:`ConfigError` naming
-        ``where.<name>``.
-        """
-        if not overrides:
-            return self
-        if not isinstance(overrides, Mapping):
-            raise ConfigError("must be a mapping of parameter names to values", field=where)
-        known = {f.name for f in fields(self)}
-        changes: dict[str, Any] = {}
-        for name, value in overrides.items():
-            path = f"{where}.{name}"
-            if name not in known:
-                raise ConfigError(
-                    f"unknown parameter (known: {', '.join(sorted(known))})", field=path)
-            changes[name] = _coerce(value, getattr(self, name), path)
-        try:
-            return dataclasses.replace(self, **changes)
-        except ConfigError as err:
-            raise ConfigError(err.reason, field=f"{where}.{err.field}") from None
-
-    @classmethod
-    def names(cls) -> list[str]:
-        return [f.name for f in fields(cls)]
-
-
-def _coerce(value: Any, default: Any, path: str) -> Any:
-    """Coerce a YAML value to the type of the default, refusing lossy or odd values."""
-    if isinstance(default, str):
-        if not isinstance(value, str):
-            raise ConfigError(f"must be a string, got {value!r}", field=path)
-        return value
-    if isinstance(default, bool):  # pragma: no cover - no boolean field yet
-        if not isinstance(value, bool):
-            raise ConfigError(f"must be true or false, got {value!r}", field=path)
-        return value
-    if isinstance(default, int):
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(f"must be an integer, got {value!r}", field=path)
-        if not math.isfinite(value) or value != int(value):
-            raise ConfigError(f"must be an integer, got {value!r}", field=path)
-        return int(value)
-    if isinstance(default, float):
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(f"must be a number, got {value!r}", field=path)
-        if not math.isfinite(value):
-            raise ConfigError(f"must be finite, got {value!r}", field=path)
-        return float(value)
-    if isinstance(default, tuple):
-        if not isinstance(value, (list, tuple)) or len(value) != len(default):
-            raise ConfigError(f"must be a list of {len(default)} numbers, got {value!r}",
-                              field=path)
-        return tuple(_coerce(v, d, f"{path}[{i}]") for i, (v, d) in
-                     enumerate(zip(value, default, strict=True)))
-    raise ConfigError(f"cannot set this parameter to {value!r}", field=path)  # pragma: no cover
