@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=config.schema.json
 # Table I with OMPL peers beside PRT / PRT-V (issue 6).
 #
 # The paper's study (configs/table1.yaml: workspace 1, 20 random conditions x 5 planner
@@ -15,11 +16,17 @@
 # The disk robot (prtv_bench/peers/ompl.py): its radius is the circumradius of the smallest
 # support polygon, edge L_min = min_nominal_length_m (0.2 m), plus its clearance margin
 # clearance_margin_ratio x L_min: 0.2/sqrt(3) + 0.02 = 0.1355 m. steps = waypoints of the
-# shortcut path, path_length_m its length; no locomotion simulation (simulate: lists the
-# truss planners). OMPL's own parameters (disk_radius_m, range_m, check_resolution_m,
-# simplify, max_time_s: prtv_bench.peers.ompl.OmplParams) keep their documented defaults
-# here; a planner's `parameters:` will take them beside the PlannerParams names once the
-# runner splits them with OmplParams.split_overrides.
+# shortcut path, path_length_m its length; no locomotion simulation (a disk-robot plan has
+# no support polygons; simulate: lists the truss planners). OMPL's own parameters
+# (disk_radius_m, range_m, check_resolution_m, simplify, max_time_s:
+# prtv_bench.peers.ompl.OmplParams) keep their documented defaults here; an ompl-* planner's
+# `parameters:` takes them beside the PlannerParams names, e.g.
+#   - {name: rrtc-r03, base: ompl-rrtconnect, parameters: {disk_radius_m: 0.3}}
+# and a sweep may grid over them (prtv-bench sweep configs/peers.yaml --grid
+# disk_radius_m=0.15,0.3); they appear in runs.csv as param_disk_radius_m and param_ompl_*.
+#
+# On a Dask cluster (pip install 'prtv-bench[dask]' here and on the workers):
+#   prtv-bench run configs/peers.yaml --scheduler tcp://HOST:8786
 #
 # Seeded OMPL runs are reproducible: the run's stream seeds OMPL's global generator before
 # each run and every OMPL object is made afresh (ompl-prm excepted: its roadmap grows in a

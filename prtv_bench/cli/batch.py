@@ -25,6 +25,15 @@ def _batch_options(func):
         click.option("--time-limit", type=click.FloatRange(min=0, min_open=True),
                      default=None, help="Per-run time limit in seconds (overrides the "
                      "config)."),
+        click.option("--backend", type=click.Choice(["local", "dask"]), default=None,
+                     help="Where the runs execute: local (this machine's process pool) or "
+                     "dask (an existing Dask cluster; needs the 'dask' extra). Default: "
+                     "the config's backend, else local."),
+        click.option("--scheduler", metavar="ADDRESS", default=None,
+                     help="Address of the Dask scheduler, e.g. tcp://10.0.0.5:8786 "
+                     "(implies --backend dask; default: the config's, else "
+                     "DASK_SCHEDULER_ADDRESS). With dask, --jobs caps the runs in flight "
+                     "(default: all the cluster's worker threads)."),
         click.option("--force", is_flag=True,
                      help="Discard results of another config in the folder and start over."),
         click.option("--no-figures", is_flag=True, help="Skip the figures/ folder."),
@@ -65,24 +74,38 @@ def _resume_hint(out_dir: Path) -> str:
 
 
 def _run(config_file: str | None, *, jobs, out, time_limit, force, no_figures, quiet,
-         grid: dict | None = None, require_grid: bool = False) -> None:
+         backend=None, scheduler=None, grid: dict | None = None,
+         require_grid: bool = False) -> None:
     from prtv_bench.results.tables import format_summary, summarize
     from prtv_bench.runner.config import load_run_config
     from prtv_bench.runner.progress import Progress
     from prtv_bench.runner.runner import run_batch
 
     config = load_run_config(config_file)
-    config = config.with_overrides(time_limit_s=time_limit, jobs=jobs, out=out, grid=grid)
+    config = config.with_overrides(time_limit_s=time_limit, jobs=jobs, out=out, grid=grid,
+                                   backend=backend, scheduler=scheduler)
     if require_grid and not config.sweep:
         raise ConfigError("no sweep grid: add `sweep: {grid: {alpha: [...], ...}}` to the "
                           "config or give --grid NAME=V1,V2,...", file=config.source)
+    if config.backend.name == "dask" and not config.backend.scheduler:
+        import dataclasses
+
+        from prtv_bench.runner.dask_backend import scheduler_address
+
+        config = dataclasses.replace(config, backend=dataclasses.replace(
+            config.backend, scheduler=scheduler_address(config.backend)))
     progress = Progress(quiet=quiet)
     out_dir = config.out_dir()
     if not quiet:
-        click.echo(f"{config.name}: {config.n_runs()} runs, {config.resolved_jobs()} jobs, "
+        where = f"{config.resolved_jobs()} jobs" if config.backend.name == "local" else (
+            config.backend.describe() + (f", {config.jobs} in flight at most"
+                                         if config.jobs else ""))
+        click.echo(f"{config.name}: {config.n_runs()} runs, {where}, "
                    f"time limit {config.time_limit_s:g} s -> {out_dir}", err=True)
     result = run_batch(config, out=out_dir, force=force, progress=progress,
                        figures=not no_figures)
+    if result.stopped:
+        click.echo(f"error: {result.stopped}", err=True)
     if result.interrupted:
         click.echo(f"interrupted: {len(result.rows)} of {result.total} runs are recorded in "
                    f"{out_dir}; run the same command again to resume:\n  "
@@ -112,7 +135,8 @@ def _frame(rows):
 @click.argument("config_file", metavar="[CONFIG]", required=False,
                 type=click.Path(dir_okay=False))
 @_batch_options
-def run_command(config_file, jobs, out, time_limit, force, no_figures, quiet):
+def run_command(config_file, jobs, out, time_limit, backend, scheduler, force, no_figures,
+                quiet):
     """Run every (planner, workspace, condition, seed) of CONFIG in parallel.
 
     Without CONFIG the packaged quick config runs (all three planners, a few conditions
@@ -120,10 +144,12 @@ def run_command(config_file, jobs, out, time_limit, force, no_figures, quiet):
     runs.csv, meta.json, table1.csv, table1.md, figures/) and prints Table I.
 
     Every finished run is recorded at once: re-running the same command on the same
-    folder resumes (runs already recorded are skipped), also after a crash or Ctrl-C.
+    folder resumes (runs already recorded are skipped), also after a crash or Ctrl-C,
+    and also on the other backend (--backend dask --scheduler ADDRESS runs the batch on
+    an existing Dask cluster; this process still writes every result).
     """
     _run(config_file, jobs=jobs, out=out, time_limit=time_limit, force=force,
-         no_figures=no_figures, quiet=quiet)
+         no_figures=no_figures, quiet=quiet, backend=backend, scheduler=scheduler)
 
 
 @click.command("sweep")
@@ -133,15 +159,16 @@ def run_command(config_file, jobs, out, time_limit, force, no_figures, quiet):
               help="Sweep a planner parameter over these values (repeatable; replaces the "
               "config's grid), e.g. --grid alpha=0.3,0.5 --grid mixing_factor=0.1,0.3.")
 @_batch_options
-def sweep_command(config_file, grid, jobs, out, time_limit, force, no_figures, quiet):
+def sweep_command(config_file, grid, jobs, out, time_limit, backend, scheduler, force,
+                  no_figures, quiet):
     """Run CONFIG over a grid of planner parameter values (its sweep: section or --grid).
 
     One table row per grid point and planner; heat maps of success ratio, mean time and
     mean steps over the grid in figures/. Resumes like run.
     """
     _run(config_file, jobs=jobs, out=out, time_limit=time_limit, force=force,
-         no_figures=no_figures, quiet=quiet, grid=_parse_grid(grid) or None,
-         require_grid=True)
+         no_figures=no_figures, quiet=quiet, backend=backend, scheduler=scheduler,
+         grid=_parse_grid(grid) or None, require_grid=True)
 
 
 @click.command("table")
@@ -168,7 +195,7 @@ def table_command(results, formats, output):
     text = "\n".join(format_summary(summary, f, time_limit_s=meta.get("time_limit_s"))
                      for f in fmts)
     if output:
-        from prtv_bench.runner.store import atomic_write_text
+        from prtv_bench.fileio import atomic_write_text
 
         atomic_write_text(output, text)
     else:
@@ -231,7 +258,7 @@ def schema_command(kind, output):
         schema = config_json_schema()
     text = json.dumps(schema, indent=2) + "\n"
     if output:
-        from prtv_bench.runner.store import atomic_write_text
+        from prtv_bench.fileio import atomic_write_text
 
         atomic_write_text(output, text)
     else:

@@ -5,24 +5,8 @@ from __future__ import annotations
 import click
 import numpy as np
 
-from prtv_bench.errors import ConfigError
+from prtv_bench.cli._options import parse_set_options
 from prtv_bench.params import PlannerParams
-
-
-def _parse_set(values: tuple[str, ...]) -> dict:
-    """``--set name=value`` pairs, values parsed as YAML scalars (0.4, true, [0.8, 1.2])."""
-    import yaml
-
-    out = {}
-    for item in values:
-        name, sep, raw = item.partition("=")
-        if not sep or not name:
-            raise ConfigError(f"expected NAME=VALUE, got {item!r}", field="--set")
-        try:
-            out[name.strip()] = yaml.safe_load(raw)
-        except yaml.YAMLError:
-            raise ConfigError(f"cannot parse value {raw!r}", field=f"--set {name}") from None
-    return out
 
 
 @click.command("plan")
@@ -54,7 +38,7 @@ def plan_command(workspace_file: str, planner: str, seed: int, condition: int | 
     from prtv_bench.workspace.loader import load_workspace
 
     workspace = load_workspace(workspace_file, condition=condition)
-    params = PlannerParams().with_overrides(_parse_set(overrides), where="--set")
+    params = PlannerParams().with_overrides(parse_set_options(overrides), where="--set")
     rng = np.random.default_rng(seed)
     result = run_planner(workspace, planner, params, rng, seed=seed, time_limit_s=time_limit)
     write_plan(result, out)
@@ -64,8 +48,10 @@ def plan_command(workspace_file: str, planner: str, seed: int, condition: int | 
         summary += f" ({result.reason})"
     summary += f" in {result.plan_time_s:.2f} s"
     if result.success:
-        summary += (f", {result.steps} steps, L̂ {lengths.min():.2f}-{lengths.max():.2f} m,"
-                    f" {len(result.stopovers)} stopovers")
+        summary += f", {result.steps} steps"
+        if len(lengths):    # a disk-robot (OMPL) plan has waypoints, not polygons
+            summary += (f", L̂ {lengths.min():.2f}-{lengths.max():.2f} m,"
+                        f" {len(result.stopovers)} stopovers")
     click.echo(summary)
     click.echo(f"plan written to {out}")
     if plot:

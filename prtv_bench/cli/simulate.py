@@ -7,23 +7,7 @@ from contextlib import contextmanager
 
 import click
 
-from prtv_bench.errors import ConfigError
-
-
-def _parse_set(values: tuple[str, ...]) -> dict:
-    """``--set name=value`` pairs, values parsed as YAML scalars (0.4, nodes, [1, 2])."""
-    import yaml
-
-    out = {}
-    for item in values:
-        name, sep, raw = item.partition("=")
-        if not sep or not name.strip():
-            raise ConfigError(f"expected NAME=VALUE, got {item!r}", field="--set")
-        try:
-            out[name.strip()] = yaml.safe_load(raw)
-        except yaml.YAMLError:
-            raise ConfigError(f"cannot parse value {raw!r}", field=f"--set {name}") from None
-    return out
+from prtv_bench.cli._options import parse_set_options
 
 
 @click.command("simulate")
@@ -51,11 +35,13 @@ def simulate(plan_file: str, report_path: str | None, gif_path: str | None, fram
     a plan file that cannot be read or simulated.
     """
     from prtv_bench.errors import InputError
+    from prtv_bench.fileio import atomic_write_text
     from prtv_bench.locomotion import LocomotionParams, simulate_plan, workspace_of
-    from prtv_bench.plan import atomic_write_text, read_plan
+    from prtv_bench.plan import read_plan
 
-    params = LocomotionParams().with_overrides(_parse_set(overrides), where="--set")
+    params = LocomotionParams().with_overrides(parse_set_options(overrides), where="--set")
     plan = read_plan(plan_file)
+    _refuse_disk_robot_plan(plan, plan_file)
     try:
         workspace = workspace_of(plan, source=plan_file)
         result = simulate_plan(plan, params, workspace, record_every=record_every)
@@ -88,6 +74,25 @@ def simulate(plan_file: str, report_path: str | None, gif_path: str | None, fram
                 fig = animate(result, gif_path, frames=frames)
             plt.close(fig)
             click.echo(f"animation written to {gif_path}")
+
+
+def _refuse_disk_robot_plan(plan, plan_file: str) -> None:
+    """An OMPL peer's plan (a disk robot: waypoints, no support polygons) has no truss
+    locomotion to simulate: one line, exit 2."""
+    from prtv_bench.errors import PlanFileError
+
+    robot = None
+    try:
+        with open(plan_file, encoding="utf-8") as fh:
+            data = json.load(fh)
+        robot = data.get("robot") if isinstance(data, dict) else None
+    except (OSError, ValueError):
+        pass
+    disk = isinstance(robot, dict) and robot.get("model") == "disk"
+    if disk or str(plan.planner).startswith("ompl-"):
+        raise PlanFileError(f"a disk-robot plan of the OMPL peer {plan.planner!r} (waypoints, "
+                            "no support polygons): only PRT / PRT-V plans can be simulated",
+                            file=plan_file)
 
 
 @contextmanager

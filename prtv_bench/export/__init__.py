@@ -131,7 +131,7 @@ def normalise_runs(runs: pd.DataFrame) -> pd.DataFrame:
 def write_output(path: str | os.PathLike[str], text: str) -> Path:
     """Write an output file atomically, readable by others (0644: a report is meant to be
     shared), creating its folder; ConfigError naming the file when it cannot be written."""
-    from prtv_bench.plan import atomic_write_text
+    from prtv_bench.fileio import atomic_write_text
 
     out = Path(path)
     if out.is_dir():

@@ -24,8 +24,9 @@ import pandas as pd  # noqa: E402
 from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
+from prtv_bench.fileio import atomic_output  # noqa: E402
 from prtv_bench.results.tables import grid_values, summarize  # noqa: E402
-from prtv_bench.runner.store import FIGURES_DIR, atomic_output, path_inside  # noqa: E402
+from prtv_bench.runner.store import FIGURES_DIR, path_inside  # noqa: E402
 
 
 def _axes(axes: Any, n: int, *, ncols: int | None = None, size=(4.2, 3.4)) -> list[Axes]:
@@ -74,7 +75,7 @@ def plot_table1(summary: pd.DataFrame, axes: Sequence[Axes] | None = None) -> Fi
                    label=ws)
     for ax, title, ylabel in ((ax_s, "Success ratio", "solved / runs (95 % Wilson)"),
                               (ax_t, "Running time", "seconds, mean ± std (solved)"),
-                              (ax_n, "Total steps", "polygons, mean ± std (solved)")):
+                              (ax_n, "Total steps", "polygons or waypoints, mean ± std")):
         ax.set_xticks(x, labels, rotation=20, ha="right")
         ax.set_title(title)
         ax.set_ylabel(ylabel)

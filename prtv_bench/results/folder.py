@@ -106,11 +106,19 @@ def write_results_folder(out_dir: str | os.PathLike[str], rows: list[dict[str, A
         from prtv_bench.plots.results import write_figures
 
         meta = dict(meta)
-        meta["figures"] = [str(p.relative_to(out)) for p in
-                           write_figures(out, df, summary, meta)]
+        meta["figures"] = [_relative(p, out) for p in write_figures(out, df, summary, meta)]
     atomic_write_text(out / "meta.json", json.dumps(meta, indent=1, default=json_default)
                       + "\n")
     return df
+
+
+def _relative(path: str | os.PathLike[str], folder: Path) -> str:
+    """``path`` relative to ``folder``, whichever of them is relative or absolute (the plan
+    pictures come back resolved, the others under ``folder`` as given)."""
+    try:
+        return str(Path(path).resolve().relative_to(folder.resolve()))
+    except ValueError:  # pragma: no cover - a figure outside the folder
+        return str(path)
 
 
 def load_results(path: str | os.PathLike[str]) -> tuple[pd.DataFrame, dict[str, Any]]:

@@ -197,6 +197,10 @@ def _paper_rows(block: pd.DataFrame) -> list[tuple[str, list[str]]]:
         ("Median running time (sec)", [_num(x["time_median_s"]) for x in r]),
         ("Total steps", [_mean_std(x["steps_mean"], x["steps_std"]) for x in r]),
         ("Median total steps", [_num(x["steps_median"]) for x in r]),
+        ("Locomotion-feasible ratio (solved runs)",
+         [_pct(x.get("locomotion_feasible_ratio", math.nan)) for x in r]),
+        ("Locomotion time (sec), mean",
+         [_num(x.get("locomotion_time_mean_s", math.nan)) for x in r]),
         ("Runs (solved / timeout / failed / error)",
          [f"{x['runs']} ({x['solved']} / {x['timeouts']} / {x['failed']} / {x['errors']})"
           for x in r]),

@@ -23,6 +23,7 @@ A run config is a YAML file::
     simulate: true                     # locomotion of solved plans (or [prt-v, ...])
     save_plans: true                   # plans/<run>.json for every solved run
     plugins: []                        # modules / .py files registering extra planners
+    backend: local                     # or {name: dask, scheduler: tcp://HOST:8786}
     sweep:                             # optional: a grid over any planner parameter
       grid: {alpha: [0.3, 0.5], mixing_factor: [0.1, 0.3]}
 
@@ -33,6 +34,25 @@ frozen :class:`RunConfig`; nothing downstream sees raw YAML.
 
 Parameter precedence for one run: defaults (the paper's) < ``parameters`` < the planner's
 ``parameters`` < the sweep grid point.
+
+OMPL peers (planners whose base starts with ``ompl-``)
+    take the :class:`~prtv_bench.peers.ompl.OmplParams` names (``disk_radius_m``,
+    ``range_m``, ``check_resolution_m``, ``simplify``, ``max_time_s``) beside the
+    PlannerParams names, in their own ``parameters``, in the top-level ``parameters`` (which
+    then apply to the OMPL planners only) and in a sweep grid (``disk_radius_m: [0.15,
+    0.3]``; the truss planners of the config ignore an OMPL grid parameter, i.e. they run
+    once per grid point unchanged). :meth:`OmplParams.split_overrides` separates the two
+    kinds; each part is validated by its own ``with_overrides``. An OMPL name for a truss
+    planner, or an OMPL name in a config without any ``ompl-*`` planner, is a ConfigError.
+    OMPL plans (a disk robot: waypoints, no support polygons) are never simulated.
+
+Backend (where the runs execute; see :mod:`prtv_bench.runner.runner`)
+    ``backend: local`` (default: joblib's loky process pool on this machine) or
+    ``backend: {name: dask, scheduler: tcp://HOST:8786, connect_timeout_s: 30}`` (an existing
+    Dask distributed cluster). The command line's ``--backend`` / ``--scheduler`` override it;
+    without any address the dask backend takes Dask's own ``scheduler-address`` setting
+    (environment variable ``DASK_SCHEDULER_ADDRESS``). The backend is not part of the
+    config's fingerprint: a batch started on one backend resumes on the other.
 
 The embedded default (``prtv-bench run`` with no CONFIG) is ``prtv_bench/data/quick.yaml``, a
 byte-for-byte copy of ``configs/quick.yaml``. The packaged ``data/`` folder mirrors the
@@ -67,12 +87,15 @@ from pydantic import (
 
 from prtv_bench.errors import ConfigError, InputError
 from prtv_bench.params import PlannerParams
+from prtv_bench.peers.ompl import OMPL_PREFIX, OmplParams
 from prtv_bench.runner.plugins import load_plugins, resolve_plugins
 
 PACKAGED_CONFIG = "quick.yaml"
 DEFAULT_TIME_LIMIT_S = 1200.0
 MAX_RUNS = 1_000_000
 _TAGS = {"shorthand", "mapping", "list", "range"}
+BACKENDS = ("local", "dask")
+DEFAULT_CONNECT_TIMEOUT_S = 30.0
 
 
 # =================================================================== pydantic models
@@ -147,6 +170,27 @@ class SweepModel(_Strict):
         min_length=1, description="Parameter name -> list of values (Cartesian product).")
 
 
+class BackendModel(_Strict):
+    """Where the runs execute: this machine's process pool, or a Dask cluster."""
+
+    name: Literal["local", "dask"] = Field(
+        "local", description="local: joblib's loky process pool on this machine (jobs "
+        "workers); dask: an existing Dask distributed cluster (needs the 'dask' extra).")
+    scheduler: str | None = Field(
+        None, description="dask: address of the cluster's scheduler, e.g. "
+        "tcp://10.0.0.5:8786 (default: --scheduler, else DASK_SCHEDULER_ADDRESS).")
+    connect_timeout_s: float = Field(
+        DEFAULT_CONNECT_TIMEOUT_S, gt=0, allow_inf_nan=False,
+        description="dask: how long to try to reach the scheduler before giving up.")
+
+
+BackendEntry = Annotated[
+    Annotated[Literal["local", "dask"], Tag("shorthand")]
+    | Annotated[BackendModel, Tag("mapping")],
+    Discriminator(_str_or_mapping),
+]
+
+
 class RunConfigModel(_Strict):
     """A prtv-bench run config (FORMATS §2)."""
 
@@ -164,7 +208,8 @@ class RunConfigModel(_Strict):
     time_limit_s: float = Field(DEFAULT_TIME_LIMIT_S, gt=0, allow_inf_nan=False,
                                 description="Per-run limit in seconds (paper: 1200).")
     jobs: int | Literal["auto"] = Field("auto", description="Worker processes (auto: all "
-                                        "cores).")
+                                        "cores); on the dask backend the runs in flight at "
+                                        "most (auto: all the cluster's worker threads).")
     out: str | None = Field(None, description="Results folder, relative to the current "
                             "directory (default results/<name>).")
     simulate: bool | list[str] = Field(
@@ -175,6 +220,9 @@ class RunConfigModel(_Strict):
                                        description="Locomotion parameter overrides.")
     plugins: list[str] = Field(default_factory=list,
                                description="Modules or .py files registering extra planners.")
+    backend: BackendEntry = Field(
+        "local", description="Where the runs execute: local (default) or dask, or "
+        "{name: dask, scheduler: tcp://HOST:8786}. Not part of the config's fingerprint.")
     sweep: SweepModel | None = None
 
 
@@ -196,6 +244,11 @@ class WorkspaceRef:
                 "conditions": list(self.conditions), "sha256": self.digest}
 
 
+def is_ompl_planner(base: str) -> bool:
+    """Whether the planner ``base`` is an OMPL peer (a disk robot, :mod:`prtv_bench.peers`)."""
+    return base.startswith(OMPL_PREFIX)
+
+
 @dataclass(frozen=True)
 class PlannerConfig:
     name: str
@@ -203,10 +256,48 @@ class PlannerConfig:
     label: str
     overrides: dict[str, Any]
     params: PlannerParams
+    ompl_params: OmplParams | None = None   # set for (and only for) the ompl-* peers
+
+    @property
+    def is_ompl(self) -> bool:
+        return is_ompl_planner(self.base)
 
     def to_dict(self) -> dict[str, Any]:
-        return {"name": self.name, "base": self.base, "label": self.label,
-                "overrides": self.overrides, "parameters": self.params.to_dict()}
+        out = {"name": self.name, "base": self.base, "label": self.label,
+               "overrides": self.overrides, "parameters": self.params.to_dict()}
+        if self.ompl_params is not None:  # only OMPL planners: truss fingerprints unchanged
+            out["ompl_parameters"] = self.ompl_params.to_dict()
+        return out
+
+    def run_params(self, overrides: Mapping[str, Any], *,
+                   where: str) -> tuple[PlannerParams, OmplParams | None]:
+        """This planner's (PlannerParams, OmplParams) with a grid point's ``overrides``
+        applied; a truss planner ignores the OMPL names of a grid point."""
+        planner_part, ompl_part = OmplParams.split_overrides(overrides)
+        params = self.params.with_overrides(planner_part, where=where) if planner_part \
+            else self.params
+        ompl = self.ompl_params
+        if ompl is not None and ompl_part:
+            ompl = ompl.with_overrides(ompl_part, where=where)
+        return params, ompl
+
+
+@dataclass(frozen=True)
+class Backend:
+    """Where a batch's runs execute (``backend:`` of the config, ``--backend``)."""
+
+    name: str = "local"
+    scheduler: str | None = None           # dask: the scheduler's address
+    connect_timeout_s: float = DEFAULT_CONNECT_TIMEOUT_S
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"name": self.name, "scheduler": self.scheduler,
+                "connect_timeout_s": self.connect_timeout_s}
+
+    def describe(self) -> str:
+        if self.name == "dask":
+            return f"dask scheduler {self.scheduler or '(DASK_SCHEDULER_ADDRESS)'}"
+        return self.name
 
 
 @dataclass(frozen=True)
@@ -273,6 +364,7 @@ class RunConfig:
     sweep: Sweep | None = None
     parameters: dict[str, Any] = field(default_factory=dict)
     description: str = ""
+    backend: Backend = field(default_factory=Backend)
 
     # ---------------------------------------------------------------- derived
     def grid_points(self) -> list[GridPoint]:
@@ -286,12 +378,17 @@ class RunConfig:
         return per_ws * len(self.seeds) * len(self.planners) * len(self.grid_points())
 
     def simulates(self, planner: str) -> bool:
-        """Whether the plans of ``planner`` are simulated."""
+        """Whether the plans of ``planner`` are simulated (never an OMPL peer's: a disk
+        robot's plan has no support polygons)."""
+        p = next((p for p in self.planners if p.name == planner), None)
+        if p is not None and p.is_ompl:
+            return False
         return planner in self.simulate if isinstance(self.simulate, tuple) \
             else bool(self.simulate)
 
     def resolved_jobs(self) -> int:
-        """``jobs``, or for ``auto`` the CPUs this process may use (affinity, containers)."""
+        """``jobs``, or for ``auto`` the CPUs this process may use (affinity, containers).
+        (On the dask backend ``auto`` means the cluster's worker threads instead.)"""
         if self.jobs:
             return self.jobs
         try:
@@ -304,9 +401,16 @@ class RunConfig:
 
     def with_overrides(self, *, time_limit_s: float | None = None, jobs: int | None = None,
                        out: str | os.PathLike[str] | None = None,
-                       grid: Mapping[str, list[Any]] | None = None) -> RunConfig:
-        """The config with command-line values applied (validated like the file's)."""
+                       grid: Mapping[str, list[Any]] | None = None,
+                       backend: str | None = None,
+                       scheduler: str | None = None) -> RunConfig:
+        """The config with command-line values applied (validated like the file's).
+
+        ``scheduler`` alone selects the dask backend; ``backend='local'`` with a
+        ``scheduler`` is a contradiction (ConfigError)."""
         changes: dict[str, Any] = {}
+        if backend is not None or scheduler is not None:
+            changes["backend"] = _override_backend(self.backend, backend, scheduler)
         if time_limit_s is not None:
             if not (isinstance(time_limit_s, (int, float)) and math.isfinite(time_limit_s)
                     and time_limit_s > 0):
@@ -339,18 +443,55 @@ class RunConfig:
             else self.simulate, "save_plans": self.save_plans,
             "locomotion": self.locomotion, "plugins": list(self.plugins),
             "sweep": self.sweep.to_dict() if self.sweep else None,
+            "backend": self.backend.to_dict(),
         }
 
     def fingerprint(self) -> str:
         """sha256 of everything that decides the runs and their results (not jobs, out,
-        paths or labels' order of appearance): equal fingerprints = same batch."""
+        backend, paths or labels' order of appearance): equal fingerprints = same batch."""
         d = self.to_dict()
-        for key in ("source", "jobs", "out", "description", "plugins"):
+        for key in ("source", "jobs", "out", "description", "plugins", "backend"):
             d.pop(key)
         for w in d["workspaces"]:
             w.pop("source")
         blob = json.dumps(d, sort_keys=True, default=str, separators=(",", ":"))
         return hashlib.sha256(blob.encode()).hexdigest()
+
+
+def _check_scheduler(address: str, *, where: str) -> str:
+    address = address.strip()
+    if not address or not address.isprintable() or any(c.isspace() for c in address):
+        raise ConfigError(f"must be a scheduler address such as tcp://HOST:8786, got "
+                          f"{address!r}", field=where)
+    return address
+
+
+def _override_backend(current: Backend, name: str | None, scheduler: str | None) -> Backend:
+    if name is not None and name not in BACKENDS:
+        raise ConfigError(f"must be one of {', '.join(BACKENDS)}, got {name!r}",
+                          field="--backend")
+    if name is None:
+        name = "dask" if scheduler is not None else current.name
+    if name == "local":
+        if scheduler is not None:
+            raise ConfigError("--scheduler is only for --backend dask", field="--scheduler")
+        return Backend("local")
+    address = current.scheduler if current.name == "dask" else None
+    if scheduler is not None:
+        address = _check_scheduler(scheduler, where="--scheduler")
+    return Backend("dask", address, current.connect_timeout_s)
+
+
+def _resolve_backend(entry: str | BackendModel) -> Backend:
+    m = BackendModel(name=entry) if isinstance(entry, str) else entry
+    if m.name == "local":
+        if m.scheduler is not None:
+            raise ConfigError("only for the dask backend (name: dask)",
+                              field="backend.scheduler")
+        return Backend("local", None, float(m.connect_timeout_s))
+    address = None if m.scheduler is None else _check_scheduler(m.scheduler,
+                                                                where="backend.scheduler")
+    return Backend("dask", address, float(m.connect_timeout_s))
 
 
 def _safe_stem(name: str) -> str:
@@ -419,7 +560,9 @@ def _resolve(m: RunConfigModel, *, base_dir: Path, default_name: str,
     if not name:
         raise ConfigError("must not be empty", field="name")
 
-    global_params = PlannerParams().with_overrides(m.parameters, where="parameters")
+    global_planner_part, global_ompl_part = OmplParams.split_overrides(m.parameters)
+    global_params = PlannerParams().with_overrides(global_planner_part, where="parameters")
+    global_ompl = OmplParams.from_mapping(global_ompl_part, where="parameters")
 
     planners: list[PlannerConfig] = []
     seen: set[str] = set()
@@ -443,10 +586,26 @@ def _resolve(m: RunConfigModel, *, base_dir: Path, default_name: str,
         if pname in seen:
             raise ConfigError(f"duplicate planner name {pname!r}", field=f"{where}.name")
         seen.add(pname)
-        params = global_params.with_overrides(item.parameters, where=f"{where}.parameters")
+        own_planner_part, own_ompl_part = OmplParams.split_overrides(item.parameters)
+        ompl: OmplParams | None = None
+        if is_ompl_planner(base):
+            params = global_params.with_overrides(own_planner_part,
+                                                  where=f"{where}.parameters")
+            ompl = global_ompl.with_overrides(own_ompl_part, where=f"{where}.parameters")
+            overrides = {**m.parameters, **item.parameters}
+        else:
+            if own_ompl_part:
+                raise ConfigError(
+                    f"an OMPL parameter: only ompl-* planners take it (this one runs "
+                    f"{base})", field=f"{where}.parameters.{next(iter(own_ompl_part))}")
+            params = global_params.with_overrides(item.parameters, where=f"{where}.parameters")
+            overrides = {**global_planner_part, **item.parameters}
         planners.append(PlannerConfig(
             name=pname, base=base, label=(item.label or pname).strip() or pname,
-            overrides={**m.parameters, **item.parameters}, params=params))
+            overrides=overrides, params=params, ompl_params=ompl))
+    if global_ompl_part and not any(p.is_ompl for p in planners):
+        raise ConfigError("an OMPL parameter, but no planner of this config is an ompl-* "
+                          "planner", field=f"parameters.{next(iter(global_ompl_part))}")
     labels = [p.label for p in planners]
     for i, p in enumerate(planners):
         if labels.count(p.label) > 1:
@@ -474,10 +633,15 @@ def _resolve(m: RunConfigModel, *, base_dir: Path, default_name: str,
     simulate: bool | tuple[str, ...] = m.simulate if isinstance(m.simulate, bool) \
         else tuple(m.simulate)
     if isinstance(simulate, tuple):
+        by_name = {p.name: p for p in planners}
         for j, pname in enumerate(simulate):
             if pname not in seen:
                 raise ConfigError(f"not a planner of this config: {pname!r} (planners: "
                                   f"{', '.join(p.name for p in planners)})",
+                                  field=f"simulate[{j}]")
+            if by_name[pname].is_ompl:
+                raise ConfigError(f"{pname!r} plans a disk robot (waypoints, no support "
+                                  "polygons): there is no truss locomotion to simulate",
                                   field=f"simulate[{j}]")
 
     jobs = None if m.jobs == "auto" else m.jobs
@@ -489,7 +653,7 @@ def _resolve(m: RunConfigModel, *, base_dir: Path, default_name: str,
         seeds=tuple(seeds), root_seed=m.root_seed, time_limit_s=float(m.time_limit_s),
         jobs=jobs, out=m.out, simulate=simulate, save_plans=m.save_plans,
         locomotion=locomotion, plugins=plugins, sweep=sweep, parameters=dict(m.parameters),
-        description=m.description or "")
+        description=m.description or "", backend=_resolve_backend(m.backend))
     if cfg.n_runs() > MAX_RUNS:
         raise ConfigError(f"expands to {cfg.n_runs()} runs (more than {MAX_RUNS})",
                           field="workspaces")
@@ -569,17 +733,19 @@ def _resolve_sweep(grid: dict[str, Any], *, where: str) -> Sweep:
     resolved = []
     if not grid:
         raise ConfigError("needs at least one parameter", field=where)
-    known = PlannerParams.names()
+    ompl_names = OmplParams.names()
+    known = PlannerParams.names() + ompl_names
     for name, values in grid.items():
         if name not in known:
             raise ConfigError(f"unknown parameter (known: {', '.join(sorted(known))})",
                               field=f"{where}.{name}")
         if not isinstance(values, list) or not values:
             raise ConfigError("must be a non-empty list of values", field=f"{where}.{name}")
+        defaults = OmplParams() if name in ompl_names else PlannerParams()
         coerced = []
         for j, v in enumerate(values):
             try:
-                p = PlannerParams().with_overrides({name: v}, where=where)
+                p = defaults.with_overrides({name: v}, where=where)
             except ConfigError as err:
                 field_ = err.field or f"{where}.{name}"
                 if field_ == f"{where}.{name}":
@@ -594,10 +760,14 @@ def _resolve_sweep(grid: dict[str, Any], *, where: str) -> Sweep:
 
 def _check_grid(planners: list[PlannerConfig] | tuple[PlannerConfig, ...], sweep: Sweep, *,
                 where: str) -> None:
+    ompl_grid = [n for n in sweep.names if n in OmplParams.names()]
+    if ompl_grid and not any(p.is_ompl for p in planners):
+        raise ConfigError("an OMPL parameter, but no planner of this config is an ompl-* "
+                          "planner", field=f"{where}.{ompl_grid[0]}")
     for point in sweep.points():
         for p in planners:
             try:
-                p.params.with_overrides(point.overrides, where=where)
+                p.run_params(point.overrides, where=where)
             except ConfigError as err:
                 raise ConfigError(f"{err.reason} (grid point {point.id}, planner {p.name})",
                                   field=err.field) from None
@@ -632,6 +802,7 @@ def _model_fields_at(loc: tuple[Any, ...]) -> list[str] | None:
     """Allowed keys of the mapping at ``loc`` (tags stripped), for 'unknown key' messages."""
     models = {(): RunConfigModel, ("workspaces", 0): WorkspaceItem,
               ("planners", 0): PlannerItem, ("sweep",): SweepModel,
+              ("backend",): BackendModel,
               ("seeds",): CountRange, ("workspaces", 0, "conditions"): CountRange}
     key = tuple(0 if isinstance(p, int) else p for p in loc)
     model = models.get(key)
@@ -761,6 +932,8 @@ def _params_schema(cls: type) -> dict[str, Any]:
             s = {"type": "array", "items": {"type": "number"}, "minItems": len(value),
                  "maxItems": len(value)}
             value = list(value)
+        elif value is None:  # an optional number (OmplParams.disk_radius_m, range_m)
+            s = {"type": ["number", "null"]} if "float" in str(f.type) else {}
         else:  # pragma: no cover
             s = {}
         s["default"] = value
@@ -776,16 +949,30 @@ def config_json_schema() -> dict[str, Any]:
     params = _params_schema(PlannerParams)
     defs = schema.setdefault("$defs", {})
     defs["PlannerParameters"] = params
-    ref = {"$ref": "#/$defs/PlannerParameters"}
+    ompl = _params_schema(OmplParams)
+    from prtv_bench.peers.ompl import SIMPLIFY_MODES
+
+    ompl["properties"]["simplify"] = {
+        "anyOf": [{"enum": list(SIMPLIFY_MODES)}, {"type": "boolean"}],
+        **{k: v for k, v in ompl["properties"]["simplify"].items() if k != "type"}}
+    for v in ompl["properties"].values():
+        v["description"] = "OMPL peers (ompl-* planners) only: " + v.get("description", "")
+    defs["OmplParameters"] = ompl
+    both = {"type": "object", "additionalProperties": False,
+            "properties": {**params["properties"], **ompl["properties"]}}
+    defs["PlannerAndOmplParameters"] = both
+    ref = {"$ref": "#/$defs/PlannerAndOmplParameters"}
     schema["properties"]["parameters"] = {**ref, "description": "Planner parameter overrides "
-                                          "for every planner (defaults: the paper's)."}
+                                          "for every planner (defaults: the paper's); OMPL "
+                                          "parameters apply to the ompl-* planners only."}
     defs["PlannerItem"]["properties"]["parameters"] = {**ref, "description": "Planner "
-                                                       "parameter overrides."}
+                                                       "parameter overrides (OMPL "
+                                                       "parameters: ompl-* planners only)."}
     defs["SweepModel"]["properties"]["grid"] = {
         "type": "object", "minProperties": 1, "additionalProperties": False,
         "description": "Parameter name -> list of values (Cartesian product).",
         "properties": {k: {"type": "array", "minItems": 1, "items": v}
-                       for k, v in params["properties"].items()}}
+                       for k, v in both["properties"].items()}}
     try:
         from prtv_bench.locomotion.params import LocomotionParams
 

@@ -17,23 +17,40 @@ Random streams
     row; ``np.random.default_rng(np.random.SeedSequence(entropy, spawn_key=key))``
     reproduces a run's generator.
 
-Execution
-    Runs execute in joblib's loky process pool (``joblib.externals.loky``), driven through
-    futures so that no more runs are in flight than there are workers: the parent always
-    knows exactly which runs are running. Only the parent writes the durable record
+Execution (two backends, one recording path)
+    ``local`` (default): runs execute in joblib's loky process pool
+    (``joblib.externals.loky``), driven through futures so that no more runs are in flight
+    than there are workers: the parent always knows exactly which runs are running.
+
+    ``dask``: runs execute on an existing Dask distributed cluster
+    (:mod:`prtv_bench.runner.dask_backend`: ``distributed.Client.submit`` of the same
+    :func:`execute_run`, at most as many in flight as the cluster has worker threads, read
+    back as they complete). Workers write nothing: plan files and the designated pictures
+    come back inside the run's result and the parent writes them (so workers need no access
+    to the results folder).
+
+    Either way only the parent writes the durable record
     (:class:`~prtv_bench.runner.store.ResultStore`), one fsynced line per finished run, as
-    it finishes.
+    it finishes, through the same ``record`` function; so resume works the same, and a batch
+    begun on one backend may be resumed on the other (the backend is not part of the
+    config's fingerprint).
 
 Time limits (three layers)
     1. the planner's cooperative deadline (``run_planner(..., time_limit_s=)``) ends a run
        as ``timeout`` at the limit;
-    2. a ``SIGALRM`` watchdog in the worker raises :class:`HardTimeout` at limit +
-       :data:`HARD_GRACE_S` in a planner that ignores its deadline (Python code is
-       interrupted between bytecodes) -> ``timeout``;
-    3. a watchdog thread that finds the run still going at limit + :data:`KILL_GRACE_S`
-       (stuck in C code) writes the run's row as ``timeout`` to ``.prtv-bench/killed/`` and
-       SIGKILLs its own worker; the parent records that row. A run whose worker could not
-       even do that is killed by the parent (:data:`PARENT_GRACE_S` later).
+    2. a watchdog raises :class:`HardTimeout` at limit + :data:`HARD_GRACE_S` in a planner
+       that ignores its deadline (Python code is interrupted between bytecodes) ->
+       ``timeout``: ``SIGALRM`` when the run is in its process's main thread (local
+       backend), an asynchronous exception into the run's thread otherwise (Dask workers
+       run tasks in threads; ``PyThreadState_SetAsyncExc``);
+    3. local backend: a watchdog thread that finds the run still going at limit +
+       :data:`KILL_GRACE_S` (stuck in C code) writes the run's row as ``timeout`` to
+       ``.prtv-bench/killed/`` and SIGKILLs its own worker; the parent records that row. A
+       run whose worker could not even do that is killed by the parent
+       (:data:`PARENT_GRACE_S` later). Dask backend: no self-kill (a Dask worker process
+       holds other runs, and the scheduler would re-run the killed one elsewhere); the
+       parent records a run still out after :meth:`RunSpec.max_duration_s` as ``timeout``
+       and cancels it, but its thread stays busy on its worker until the code returns.
     A plan that comes back ``solved`` after its limit is recorded as ``timeout`` (the
     paper's definition of failure is running time over the limit).
 
@@ -42,18 +59,30 @@ Failures
     on. A worker process that dies (segfault, OOM kill, ``os._exit``) breaks the pool and
     every run in flight; those runs are re-run one at a time, each in a fresh process, and
     one that kills its process again is recorded as ``error`` ("worker process died ...").
-    Runs in flight with the dying one therefore cost nothing but a re-run.
+    Runs in flight with the dying one therefore cost nothing but a re-run. (On Dask the
+    scheduler re-runs the tasks of a dead worker itself; a run that kills
+    ``distributed.scheduler.allowed-failures`` + 1 workers comes back as ``KilledWorker``
+    and is recorded as that ``error``.)
+
+OMPL peers
+    Runs of an ``ompl-*`` planner carry their :class:`~prtv_bench.peers.ompl.OmplParams`
+    (``RunSpec.ompl_params``, passed to ``run_planner(..., ompl_params=)``); their rows add
+    ``param_disk_radius_m`` and ``param_ompl_*`` (from the plan's ``parameters``), use the
+    disk path's ``path_length_m``, and are never simulated (no support polygons).
 
 Interruption
-    Ctrl-C (SIGINT) or SIGTERM stop the batch: workers are killed, every finished run is
-    already recorded, and :class:`BatchResult.interrupted` is set so that the CLI can say
-    how to resume. Workers ignore SIGINT themselves, so a run is never recorded as an
-    error because the user pressed Ctrl-C.
+    Ctrl-C (SIGINT) or SIGTERM stop the batch: workers are killed (Dask: the runs in flight
+    are cancelled; the cluster's workers live on), every finished run is already recorded,
+    and :class:`BatchResult.interrupted` is set so that the CLI can say how to resume.
+    Workers ignore SIGINT themselves, so a run is never recorded as an error because the
+    user pressed Ctrl-C. A Dask cluster that fails mid-batch stops it the same way, with
+    :attr:`BatchResult.stopped` saying why.
 """
 
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import json
 import logging
 import math
@@ -108,6 +137,10 @@ PARENT_GRACE_S = 30.0
 SIMULATE_TIME_LIMIT_S = 300.0
 MAX_ERROR_CHARS = 1000
 
+#: Key of a row returned by a worker that must not write files itself (Dask): relative
+#: path in the results folder -> bytes, written by the parent before it records the row.
+FILES_KEY = "_files"
+
 #: Row columns that measure time or machine and legitimately differ between two executions.
 TIMING_COLUMNS = ("plan_time_s", "wall_time_s", "simulate_time_s", "worker_pid",
                   "finished_at")
@@ -147,6 +180,11 @@ class RunSpec:
     figure_path: str | None = None
     will_path: str | None = None
     kill_grace_s: float = KILL_GRACE_S
+    # (fields below were added later: class-level defaults, so that a spec pickled by an
+    # older parent still unpickles)
+    ompl_params: Any = None            # OmplParams of an ompl-* run, else None
+    self_kill: bool = True             # time-limit layer 3 in the worker (local backend)
+    return_files: bool = False         # plan file / picture returned in the row (Dask)
 
     def rng(self) -> np.random.Generator:
         return np.random.default_rng(np.random.SeedSequence(self.entropy,
@@ -180,7 +218,23 @@ class RunSpec:
         }
         for name, value in self.params.to_dict().items():
             row[f"param_{name}"] = value
+        if self.ompl_params is not None:
+            row.update(_ompl_columns(self))
         return row
+
+
+def _ompl_columns(spec: RunSpec) -> dict[str, Any]:
+    """The ``param_`` columns of an OMPL run before it ran (the same names as the plan's
+    ``parameters`` give it afterwards: ``disk_radius_m`` resolved, ``ompl_*``)."""
+    from prtv_bench.peers.ompl import OMPL_PLANNERS, ompl_version
+
+    op = spec.ompl_params
+    out = {f"param_ompl_{k}": v for k, v in op.to_dict().items()}
+    out["param_disk_radius_m"] = op.resolve_disk_radius(spec.params)
+    info = OMPL_PLANNERS.get(spec.planner_base)
+    out["param_ompl_planner"] = info.ompl_class if info else None
+    out["param_ompl_version"] = ompl_version()
+    return out
 
 
 def _key32(text: str) -> int:
@@ -202,9 +256,13 @@ def make_run_id(planner: str, workspace: str, condition: int | None, seed: int,
 
 
 def figure_planner(config: RunConfig) -> str:
-    """The planner whose run gets the Fig. 2/3/6 picture of each workspace (PRT-V first)."""
+    """The planner whose run gets the Fig. 2/3/6 picture of each workspace (PRT-V first,
+    then the first truss planner: an OMPL peer's plan has no polygons to draw)."""
     for p in config.planners:
         if p.base == "prt-v":
+            return p.name
+    for p in config.planners:
+        if not p.is_ompl:
             return p.name
     return config.planners[0].name
 
@@ -219,9 +277,11 @@ def _kill_grace() -> float:
 
 
 def expand_runs(config: RunConfig, out_dir: str | os.PathLike[str] | None = None, *,
-                figures: bool = True) -> list[RunSpec]:
+                figures: bool = True, remote: bool = False) -> list[RunSpec]:
     """Every run of ``config`` in canonical order. With ``out_dir`` the specs carry where
-    to save plan files, the designated pictures and watchdog records (all sanitised)."""
+    to save plan files, the designated pictures and watchdog records (all sanitised).
+    ``remote`` (Dask): workers return files instead of writing them, and do not kill
+    their own process (no watchdog records)."""
     out = Path(out_dir) if out_dir is not None else None
     kill_grace = _kill_grace()
     pic_planner = figure_planner(config)
@@ -230,8 +290,8 @@ def expand_runs(config: RunConfig, out_dir: str | os.PathLike[str] | None = None
     for point in config.grid_points():
         for ws in config.workspaces:
             for planner in config.planners:
-                params = planner.params.with_overrides(point.overrides, where="sweep.grid") \
-                    if point is not NO_GRID else planner.params
+                params, ompl_params = planner.run_params(point.overrides, where="sweep.grid") \
+                    if point is not NO_GRID else (planner.params, planner.ompl_params)
                 for condition in ws.conditions:
                     for seed in config.seeds:
                         rid = make_run_id(planner.name, ws.name, condition, seed, point.id)
@@ -245,8 +305,9 @@ def expand_runs(config: RunConfig, out_dir: str | os.PathLike[str] | None = None
                                 pictured.add(ws.name)
                                 figure_path = str(path_inside(
                                     out, FIGURES_DIR, name=f"plan_{ws.name}", suffix=".png"))
-                            will_path = str(out.resolve() / STATE_DIR / "killed"
-                                            / (safe_filename(rid) + ".json"))
+                            if not remote:
+                                will_path = str(out.resolve() / STATE_DIR / "killed"
+                                                / (safe_filename(rid) + ".json"))
                         specs.append(RunSpec(
                             index=len(specs), run_id=rid, planner=planner.name,
                             planner_label=planner.label, planner_base=planner.base,
@@ -260,7 +321,9 @@ def expand_runs(config: RunConfig, out_dir: str | os.PathLike[str] | None = None
                             simulate=config.simulates(planner.name),
                             locomotion=dict(config.locomotion), plugins=config.plugins,
                             plan_path=plan_path, figure_path=figure_path,
-                            will_path=will_path, kill_grace_s=kill_grace))
+                            will_path=will_path, kill_grace_s=kill_grace,
+                            ompl_params=ompl_params, self_kill=not remote,
+                            return_files=remote))
     return specs
 
 
@@ -327,10 +390,29 @@ def _worker_init() -> None:
                      name="prtv-bench parent watch").start()
 
 
-class _Watchdog:
-    """Layers 2 and 3 of the time limit (module docstring), for the current thread's run."""
+def _async_raise(thread_id: int, exc_type: type[BaseException] | None) -> bool:
+    """Schedule ``exc_type`` to be raised in the thread ``thread_id`` at its next bytecode
+    (``None`` clears a pending one). False where the interpreter cannot (not CPython)."""
+    try:
+        set_async_exc = ctypes.pythonapi.PyThreadState_SetAsyncExc
+    except AttributeError:  # pragma: no cover - not CPython
+        return False
+    arg = ctypes.py_object(exc_type) if exc_type is not None else None
+    n = set_async_exc(ctypes.c_ulong(thread_id), arg)
+    if n > 1:  # pragma: no cover - cannot happen for a valid id; undo as the docs say
+        set_async_exc(ctypes.c_ulong(thread_id), None)
+        return False
+    return n == 1
 
-    def __init__(self, alarm_after_s: float, kill_after_s: float,
+
+class _Watchdog:
+    """Layers 2 and 3 of the time limit (module docstring), for the current thread's run.
+
+    Layer 2 is ``SIGALRM`` in the main thread and an asynchronous :class:`HardTimeout` in
+    any other thread (a Dask worker's task thread). Layer 3 (``kill_after_s``) is skipped
+    when it is ``None`` (Dask)."""
+
+    def __init__(self, alarm_after_s: float, kill_after_s: float | None,
                  last_will: Callable[[], dict[str, Any]] | None, will_path: str | None):
         self.alarm_after_s = alarm_after_s
         self.kill_after_s = kill_after_s
@@ -339,18 +421,44 @@ class _Watchdog:
         self._old_handler: Any = None
         self._armed = False
         self._timer: threading.Timer | None = None
+        self._alarm: threading.Timer | None = None
+        self._lock = threading.Lock()
+        self._thread_id = 0
+        self._done = False
+        self._fired = False
 
     def __enter__(self) -> _Watchdog:
         if threading.current_thread() is threading.main_thread():
             self._old_handler = signal.signal(signal.SIGALRM, self._on_alarm)
             signal.setitimer(signal.ITIMER_REAL, self.alarm_after_s)
             self._armed = True
-        self._timer = threading.Timer(self.kill_after_s, self._kill)
-        self._timer.daemon = True
-        self._timer.start()
+        else:
+            self._thread_id = threading.get_ident()
+            self._alarm = threading.Timer(self.alarm_after_s, self._raise_in_thread)
+            self._alarm.daemon = True
+            self._alarm.start()
+        if self.kill_after_s is not None:
+            self._timer = threading.Timer(self.kill_after_s, self._kill)
+            self._timer.daemon = True
+            self._timer.start()
         return self
 
     def __exit__(self, *exc: object) -> None:
+        try:
+            self._disarm()
+        except HardTimeout:
+            # the asynchronous HardTimeout arrived while disarming: finish, then let it
+            # end the run as any other hard timeout
+            self._disarm()
+            raise
+
+    def _disarm(self) -> None:
+        with self._lock:
+            self._done = True
+            if self._fired:
+                _async_raise(self._thread_id, None)  # clear it if not delivered yet
+        if self._alarm is not None:
+            self._alarm.cancel()
         if self._timer is not None:
             self._timer.cancel()
         if self._armed:
@@ -361,6 +469,11 @@ class _Watchdog:
     @staticmethod
     def _on_alarm(signum: int, frame: Any) -> None:
         raise HardTimeout()
+
+    def _raise_in_thread(self) -> None:
+        with self._lock:
+            if not self._done:
+                self._fired = _async_raise(self._thread_id, HardTimeout)
 
     def _kill(self) -> None:  # pragma: no cover - runs in a process that then dies
         if self.will_path and self.last_will is not None:
@@ -389,7 +502,11 @@ def _fill_from_plan(row: dict[str, Any], plan: Plan) -> None:
         backtracks=int(plan.backtracks), n_stopovers=len(plan.stopovers),
         min_nominal_length=float(lengths.min()) if len(lengths) else math.nan,
         max_nominal_length=float(lengths.max()) if len(lengths) else math.nan,
-        path_length_m=float(plan.path_length_m) if len(lengths) else math.nan)
+        # steps > 0: polygons of a truss plan, waypoints of an OMPL disk-robot plan
+        path_length_m=float(plan.path_length_m) if plan.steps > 0 else math.nan)
+    for name, value in (plan.parameters or {}).items():
+        if name == "disk_radius_m" or name.startswith("ompl_"):  # OMPL peers' parameters
+            row[f"param_{name}"] = value
 
 
 def _simulate(row: dict[str, Any], plan: Plan, workspace: Any, spec: RunSpec) -> None:
@@ -407,7 +524,8 @@ def _simulate(row: dict[str, Any], plan: Plan, workspace: Any, spec: RunSpec) ->
 
     try:
         params = LocomotionParams().with_overrides(spec.locomotion, where="locomotion")
-        with _Watchdog(limit, limit + spec.kill_grace_s, will, spec.will_path):
+        with _Watchdog(limit, limit + spec.kill_grace_s if spec.self_kill else None, will,
+                       spec.will_path):
             result = simulate_plan(plan, params, workspace=workspace, record_every=1000)
         report = result.report()
         violations = report.get("violations") or {}
@@ -435,6 +553,7 @@ def execute_run(spec: RunSpec) -> dict[str, Any]:
     row = spec.base_row()
     plan: Plan | None = None
     workspace = None
+    files: dict[str, bytes] = {}
     t0 = time.perf_counter()
 
     def will() -> dict[str, Any]:
@@ -451,10 +570,12 @@ def execute_run(spec: RunSpec) -> dict[str, Any]:
         from prtv_bench.planners import run_planner
 
         t0 = time.perf_counter()
-        with _Watchdog(spec.time_limit_s + HARD_GRACE_S, spec.time_limit_s + spec.kill_grace_s,
+        with _Watchdog(spec.time_limit_s + HARD_GRACE_S,
+                       spec.time_limit_s + spec.kill_grace_s if spec.self_kill else None,
                        will, spec.will_path):
             plan = run_planner(workspace, spec.planner_base, spec.params, rng,
-                               seed=spec.seed, time_limit_s=spec.time_limit_s)
+                               seed=spec.seed, time_limit_s=spec.time_limit_s,
+                               ompl_params=spec.ompl_params)
     except HardTimeout:
         row.update(status=TIMEOUT, success=False, plan_time_s=time.perf_counter() - t0,
                    reason="hard time limit: the planner did not stop at its deadline")
@@ -467,23 +588,34 @@ def execute_run(spec: RunSpec) -> dict[str, Any]:
         if row["status"] == SOLVED and row["plan_time_s"] > spec.time_limit_s:
             row.update(status=TIMEOUT, success=False,
                        reason=f"solved after the time limit ({row['plan_time_s']:.2f} s)")
-        if row["success"] and spec.simulate:
+        # a disk-robot (OMPL) plan has waypoints, no support polygons: nothing to roll
+        if row["success"] and spec.simulate and plan.polygons:
             _simulate(row, plan, workspace, spec)
         if row["success"] and spec.plan_path:
+            rel = str(Path(PLANS_DIR) / Path(spec.plan_path).name)
             try:
-                from prtv_bench.plan import write_plan
+                if spec.return_files:
+                    files[rel] = (json.dumps(plan.to_dict(), indent=1) + "\n").encode()
+                else:
+                    from prtv_bench.plan import write_plan
 
-                write_plan(plan, spec.plan_path)
-                row["plan_file"] = str(Path(PLANS_DIR) / Path(spec.plan_path).name)
+                    write_plan(plan, spec.plan_path)
+                row["plan_file"] = rel
             except Exception as err:  # noqa: BLE001
                 row["error"] = "could not save the plan: " + _describe_error(err)[0]
     if spec.figure_path and plan is not None and workspace is not None:
         try:
-            _draw_plan(plan, workspace, spec.figure_path)
+            if spec.return_files:
+                files[str(Path(FIGURES_DIR) / Path(spec.figure_path).name)] = \
+                    _plan_png(plan, workspace)
+            else:
+                _draw_plan(plan, workspace, spec.figure_path)
         except Exception as err:  # noqa: BLE001 - a picture never fails a run
             log.warning("could not draw %s: %s", spec.figure_path, err)
     row["wall_time_s"] = time.perf_counter() - t_wall
     row["finished_at"] = _now()
+    if files:
+        row[FILES_KEY] = files
     return row
 
 
@@ -491,6 +623,52 @@ def _draw_plan(plan: Plan, workspace: Any, path: str) -> None:
     from prtv_bench.plots.results import plan_picture, save_figure
 
     save_figure(plan_picture(plan, workspace), path)
+
+
+def _plan_png(plan: Plan, workspace: Any) -> bytes:
+    """The picture of :func:`_draw_plan` as PNG bytes (for a worker that writes nothing)."""
+    import io
+
+    from prtv_bench.plots.results import plan_picture
+
+    fig = plan_picture(plan, workspace)
+    buf = io.BytesIO()
+    try:
+        fig.savefig(buf, dpi=120, format="png")
+    finally:
+        with contextlib.suppress(Exception):
+            import matplotlib.pyplot as plt
+
+            plt.close(fig)
+    return buf.getvalue()
+
+
+def write_returned_files(out_dir: str | os.PathLike[str], row: dict[str, Any]) -> None:
+    """Write the files a remote worker returned in ``row`` (``FILES_KEY``, removed from the
+    row) into the results folder, atomically, before the row is recorded. Only
+    ``plans/*.json`` and ``figures/*.png`` are accepted; a file that cannot be written
+    becomes the row's ``error`` (the plan itself stands), as in a local worker."""
+    files = row.pop(FILES_KEY, None) or {}
+    base = Path(out_dir).resolve()
+    for rel, data in files.items():
+        parts = Path(rel).parts
+        ok = (len(parts) == 2 and (parts[0], Path(parts[1]).suffix) in
+              ((PLANS_DIR, ".json"), (FIGURES_DIR, ".png")) and isinstance(data, bytes))
+        target = (base / rel).resolve()
+        if not ok or target.parent.parent != base \
+                or safe_filename(parts[1], max_len=255) != parts[1]:
+            log.warning("ignoring an unexpected file from a worker: %r", rel)
+            continue
+        try:
+            from prtv_bench.fileio import atomic_write_bytes
+
+            atomic_write_bytes(target, data)
+        except OSError as err:
+            if parts[0] == PLANS_DIR:
+                row["plan_file"] = ""
+                row["error"] = "could not save the plan: " + _describe_error(err)[0]
+            else:
+                log.warning("could not write %s: %s", target, err)
 
 
 def _isolated_main(spec: RunSpec, conn: Any) -> None:  # pragma: no cover - child process
@@ -509,6 +687,7 @@ class BatchResult:
     ran: int = 0                          # runs executed by this invocation
     skipped: int = 0                      # runs already recorded before it
     interrupted: bool = False
+    stopped: str = ""                     # why the backend stopped the batch (Dask lost)
     repairs: list[str] = field(default_factory=list)
     wall_time_s: float = 0.0
     meta: dict[str, Any] = field(default_factory=dict)
@@ -751,7 +930,8 @@ def machine_info() -> dict[str, Any]:
 
 
 def build_meta(config: RunConfig, specs: list[RunSpec], *, jobs: int, status: str,
-               started: str, result: BatchResult | None = None) -> dict[str, Any]:
+               started: str, result: BatchResult | None = None,
+               backend: dict[str, Any] | None = None) -> dict[str, Any]:
     meta: dict[str, Any] = {
         "prtv_bench_version": __version__,
         "config": config.to_dict(),
@@ -774,6 +954,7 @@ def build_meta(config: RunConfig, specs: list[RunSpec], *, jobs: int, status: st
                      for p in config.planners],
         "workspaces": [w.name for w in config.workspaces],
         "time_limit_s": config.time_limit_s,
+        "backend": backend or {"name": "local"},
         "machine": machine_info(),
     }
     if result is not None:
@@ -781,23 +962,54 @@ def build_meta(config: RunConfig, specs: list[RunSpec], *, jobs: int, status: st
                     status_counts=result.counts(), complete=result.complete,
                     interrupted=result.interrupted, wall_time_s=result.wall_time_s,
                     repairs=result.repairs)
+        if result.stopped:
+            meta["stopped"] = result.stopped
     return meta
 
 
 def run_batch(config: RunConfig, *, out: str | os.PathLike[str] | None = None,
               jobs: int | None = None, force: bool = False, progress: Progress | None = None,
               figures: bool = True, write_folder: bool = True) -> BatchResult:
-    """Run (or resume) every run of ``config`` into the results folder ``out``.
+    """Run (or resume) every run of ``config`` into the results folder ``out``, on the
+    config's backend (``config.backend``: local, or a Dask cluster).
 
     Raises :class:`~prtv_bench.errors.ConfigError` before any run for an output folder that
-    cannot be written, is locked by another batch or holds another config's results.
-    Returns with ``interrupted`` set after Ctrl-C/SIGTERM (every finished run recorded).
+    cannot be written, is locked by another batch or holds another config's results, and
+    for a Dask scheduler that cannot be reached or whose workers cannot run prtv-bench.
+    Returns with ``interrupted`` set after Ctrl-C/SIGTERM, or with ``stopped`` too when
+    the Dask cluster failed mid-batch (every finished run recorded either way).
     """
     t_start = time.perf_counter()
     out_dir = Path(out) if out is not None else config.out_dir()
-    n_jobs = int(jobs) if jobs else config.resolved_jobs()
     progress = progress or Progress(quiet=True)
-    specs = expand_runs(config, out_dir, figures=figures)
+    remote = config.backend.name == "dask"
+    session = None
+    if remote:
+        from prtv_bench.runner.dask_backend import DaskSession
+
+        session = DaskSession.connect(config.backend, plugins=config.plugins)
+    try:
+        return _run_batch(config, out_dir, jobs=jobs, force=force, progress=progress,
+                          figures=figures, write_folder=write_folder, session=session,
+                          t_start=t_start)
+    finally:
+        if session is not None:
+            session.close()
+
+
+def _run_batch(config: RunConfig, out_dir: Path, *, jobs: int | None, force: bool,
+               progress: Progress, figures: bool, write_folder: bool, session: Any,
+               t_start: float) -> BatchResult:
+    specs = expand_runs(config, out_dir, figures=figures, remote=session is not None)
+    if session is None:
+        n_jobs = int(jobs) if jobs else config.resolved_jobs()
+        backend_info: dict[str, Any] = {"name": "local"}
+    else:
+        cap = int(jobs) if jobs else config.jobs
+        backend_info = session.info()
+        n_jobs = min(cap, backend_info["threads"]) if cap else backend_info["threads"]
+        for note in session.notes:
+            progress.message(f"note: {note}")
     started = _now()
     store = ResultStore(out_dir, config.fingerprint(), config_name=config.name, force=force)
     with store:
@@ -805,7 +1017,8 @@ def run_batch(config: RunConfig, *, out: str | os.PathLike[str] | None = None,
             progress.message(f"note: {note}")
         result = BatchResult(out_dir=out_dir, specs=specs, rows=[], repairs=list(store.repairs))
         atomic_write_text(out_dir / "meta.json", json.dumps(
-            build_meta(config, specs, jobs=n_jobs, status="running", started=started),
+            build_meta(config, specs, jobs=n_jobs, status="running", started=started,
+                       backend=backend_info),
             indent=1, default=json_default) + "\n")
         pending = execution_order([s for s in specs if s.run_id not in store.records])
         result.skipped = len(specs) - len(pending)
@@ -821,9 +1034,22 @@ def run_batch(config: RunConfig, *, out: str | os.PathLike[str] | None = None,
 
         try:
             with _sigterm_as_interrupt():
-                _Executor(n_jobs, record, progress).run(pending)
+                if session is None:
+                    _Executor(n_jobs, record, progress).run(pending)
+                else:
+                    from prtv_bench.runner.dask_backend import DaskExecutor
+
+                    DaskExecutor(session, jobs or config.jobs, record, progress,
+                                 out_dir).run(pending)
         except KeyboardInterrupt:
             result.interrupted = True
+        except Exception as err:
+            from prtv_bench.runner.dask_backend import BackendLost
+
+            if not isinstance(err, BackendLost):
+                raise
+            result.interrupted = True
+            result.stopped = str(err)
         finally:
             progress.close()
         result.rows = [store.records[s.run_id] for s in specs if s.run_id in store.records]
@@ -831,7 +1057,7 @@ def run_batch(config: RunConfig, *, out: str | os.PathLike[str] | None = None,
         status = "interrupted" if result.interrupted else (
             "complete" if result.complete else "incomplete")
         result.meta = build_meta(config, specs, jobs=n_jobs, status=status, started=started,
-                                 result=result)
+                                 result=result, backend=backend_info)
         if write_folder:
             from prtv_bench.results.folder import write_results_folder
 
@@ -843,7 +1069,7 @@ def run_batch(config: RunConfig, *, out: str | os.PathLike[str] | None = None,
 
 
 __all__ = [
-    "BatchResult", "HardTimeout", "RunSpec", "TIMING_COLUMNS", "execute_run",
-    "execution_order", "expand_runs",
+    "BatchResult", "FILES_KEY", "HardTimeout", "RunSpec", "TIMING_COLUMNS", "execute_run",
+    "execution_order", "expand_runs", "write_returned_files",
     "make_run_id", "run_batch", "run_isolated", "safe_filename", "spawn_key_for",
 ]

@@ -38,6 +38,12 @@ from pathlib import Path
 from typing import Any
 
 from prtv_bench.errors import ConfigError
+from prtv_bench.fileio import (  # noqa: F401 - re-exported for callers of the store
+    _fsync_dir,
+    atomic_output,
+    atomic_write_bytes,
+    atomic_write_text,
+)
 
 RECORDS_FILE = "runs.jsonl"
 STATE_DIR = ".prtv-bench"
@@ -78,60 +84,6 @@ def path_inside(folder: str | os.PathLike[str], *dirs: str, name: str,
     if base not in target.parents:  # pragma: no cover - belt and braces
         raise ValueError(f"refusing to write outside {base}: {target}")
     return target
-
-
-# ---------------------------------------------------------------------------- atomic writes
-def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
-    """Write ``data`` to ``path`` atomically: temporary file in the same folder, fsync,
-    rename. Readers see the old file or the new one, never a half-written one."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    _fsync_dir(path.parent)
-
-
-def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
-    atomic_write_bytes(path, text.encode("utf-8"))
-
-
-@contextlib.contextmanager
-def atomic_output(path: str | os.PathLike[str]):
-    """Yield a temporary path next to ``path``; on success it is renamed over ``path``.
-
-    For writers that want a file name (``DataFrame.to_parquet``, ``Figure.savefig``).
-    """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=f".tmp{path.suffix}",
-                               dir=path.parent)
-    os.close(fd)
-    try:
-        yield Path(tmp)
-        with open(tmp, "rb+") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    _fsync_dir(path.parent)
-
-
-def _fsync_dir(folder: Path) -> None:
-    with contextlib.suppress(OSError):
-        fd = os.open(folder, os.O_RDONLY)
-        try:
-            os.fsync(fd)
-        finally:
-            os.close(fd)
 
 
 def json_default(value: Any) -> Any:

@@ -145,3 +145,31 @@ def test_run_without_config_runs_the_packaged_quick_config(tmp_path):
     timeouts = df[df["status"] == "timeout"]
     assert len(timeouts) and (timeouts["plan_time_s"] < 0.05 + 1.0).all()
     assert json.loads((out / "meta.json").read_text())["config"]["name"] == "quick"
+
+
+@pytest.mark.parametrize("command", ["run", "sweep"])
+def test_backend_options_in_help(command):
+    res = invoke(command, "--help")
+    assert res.exit_code == 0
+    assert "--backend [local|dask]" in res.output and "--scheduler ADDRESS" in res.output
+
+
+def test_backend_option_contradiction_exits_2(tmp_path):
+    cfg = write_config(tmp_path, planners=["fake"], seeds=[0])
+    res = invoke("run", cfg, "--out", tmp_path / "o", "--backend", "local", "--scheduler",
+                 "tcp://127.0.0.1:8786")
+    assert res.exit_code == 2 and "only for --backend dask" in res.output
+    assert not (tmp_path / "o").exists()
+
+
+def test_relative_out_folder_with_figures(tmp_path, monkeypatch):
+    """`--out results/x` (relative, as in the README) with figures: the plan pictures come
+    back as resolved paths, the others relative; meta.json lists them all relative."""
+    cfg = write_config(tmp_path, planners=["fake"], seeds=[0])
+    monkeypatch.chdir(tmp_path)
+    res = invoke("run", cfg, "--out", "results/rel", "-q")
+    assert res.exit_code == 0, res.output
+    meta = json.loads((tmp_path / "results" / "rel" / "meta.json").read_text())
+    assert meta["complete"] and "figures/table1_comparison.png" in meta["figures"]
+    assert any(f.startswith("figures/plan_") for f in meta["figures"])
+    assert all(not f.startswith("/") for f in meta["figures"])

@@ -111,6 +111,28 @@ def test_full_config_resolves(tmp_path):
      "locomotion.max_member_speed_m_s", ["must be > 0"]),
     ("workspaces: [open.yaml]\nplanners: [prt]\nplugins: [no_such_module_xyz]\n",
      "plugins[0]", ["cannot import plugin"]),
+    # OMPL parameters (no ompl package needed to validate them)
+    ("workspaces: [open.yaml]\nplanners: [prt]\nparameters: {disk_radius_m: 0.2}\n",
+     "parameters.disk_radius_m", ["no planner of this config is an ompl-* planner", "line 3"]),
+    ("workspaces: [open.yaml]\nplanners: [ompl-rrt]\nparameters: {range_m: 0}\n",
+     "parameters.range_m", ["positive number"]),
+    ("workspaces: [open.yaml]\nplanners: [prt, ompl-rrt]\nsimulate: [prt, ompl-rrt]\n",
+     "simulate[1]", ["disk robot", "no truss locomotion"]),
+    ("workspaces: [open.yaml]\nplanners: [prt]\nsweep: {grid: {simplify: [none]}}\n",
+     "sweep.grid.simplify", ["no planner of this config is an ompl-* planner"]),
+    ("workspaces: [open.yaml]\nplanners: [ompl-rrt]\nsweep: {grid: {disk_radius_m: [0.2, "
+     "-1]}}\n", "sweep.grid.disk_radius_m[1]", ["positive number"]),
+    # backend
+    ("workspaces: [open.yaml]\nplanners: [prt]\nbackend: slurm\n", "backend",
+     ["'local' or 'dask'", "line 3"]),
+    ("workspaces: [open.yaml]\nplanners: [prt]\nbackend: {name: dask, adress: x}\n",
+     "backend.adress", ["unknown key", "scheduler"]),
+    ("workspaces: [open.yaml]\nplanners: [prt]\nbackend: {name: local, scheduler: "
+     "\"tcp://h:1\"}\n", "backend.scheduler", ["only for the dask backend"]),
+    ("workspaces: [open.yaml]\nplanners: [prt]\nbackend: {name: dask, scheduler: \"a b\"}\n",
+     "backend.scheduler", ["scheduler address"]),
+    ("workspaces: [open.yaml]\nplanners: [prt]\nbackend: {name: dask, connect_timeout_s: 0}\n",
+     "backend.connect_timeout_s", ["must be > 0"]),
 ])
 def test_bad_configs(tmp_path, text, field, words):
     p = _write(tmp_path, text)
@@ -200,6 +222,59 @@ def test_fingerprint_ignores_jobs_and_out_but_not_results(tmp_path):
     assert cfg.with_overrides(time_limit_s=9).fingerprint() != cfg.fingerprint()
 
 
+def test_backend_section_and_overrides(tmp_path):
+    cfg = load_run_config(write_config(tmp_path))
+    assert cfg.backend.name == "local" and cfg.backend.scheduler is None
+    dask_cfg = load_run_config(write_config(
+        tmp_path, name="d.yaml", backend={"name": "dask", "scheduler": "tcp://10.0.0.5:8786",
+                                          "connect_timeout_s": 5}))
+    assert (dask_cfg.backend.name, dask_cfg.backend.scheduler,
+            dask_cfg.backend.connect_timeout_s) == ("dask", "tcp://10.0.0.5:8786", 5.0)
+    assert load_run_config(write_config(tmp_path, name="s.yaml", backend="dask")) \
+        .backend.scheduler is None
+    # the backend never changes the fingerprint: a batch resumes on either backend
+    assert dask_cfg.fingerprint() == cfg.fingerprint()
+    assert dask_cfg.to_dict()["backend"]["scheduler"] == "tcp://10.0.0.5:8786"
+    # command line: --scheduler alone selects dask; --backend local drops the address
+    over = cfg.with_overrides(scheduler="tcp://127.0.0.1:8786")
+    assert (over.backend.name, over.backend.scheduler) == ("dask", "tcp://127.0.0.1:8786")
+    assert dask_cfg.with_overrides(backend="local").backend.scheduler is None
+    assert dask_cfg.with_overrides(backend="dask").backend.scheduler == "tcp://10.0.0.5:8786"
+    with pytest.raises(ConfigError, match="only for --backend dask"):
+        cfg.with_overrides(backend="local", scheduler="tcp://h:1")
+    with pytest.raises(ConfigError, match="--scheduler"):
+        cfg.with_overrides(scheduler="  ")
+
+
+def test_ompl_parameters_split_per_planner(tmp_path):
+    cfg = load_run_config(write_config(tmp_path, planners=[
+        "prt-v", {"name": "r", "base": "ompl-rrt", "parameters": {"disk_radius_m": 0.3,
+                                                                  "alpha": 0.4}}],
+        parameters={"mixing_factor": 0.2, "simplify": "none"}, simulate=True))
+    prtv, r = cfg.planners
+    assert prtv.ompl_params is None and prtv.overrides == {"mixing_factor": 0.2}
+    assert (r.ompl_params.disk_radius_m, r.ompl_params.simplify) == (0.3, "none")
+    assert (r.params.alpha, r.params.mixing_factor) == (0.4, 0.2)
+    assert not cfg.simulates("r") and cfg.simulates("prt-v")
+
+
+#: Fingerprints of the shipped configs. A results folder is resumed only by a config with
+#: its fingerprint: changing these (by changing how configs are fingerprinted) makes every
+#: existing results/<config> folder refuse to resume. Change them only on purpose.
+SHIPPED_FINGERPRINTS = {
+    "table1.yaml": "9de480549d44a811cb8dc20aa576d079ed3fa77ee3c8e1332d3a3d836cef7bcd",
+    "quick.yaml": "2e74aa219cb7980c66804b6a56560363e4c171c42216e2bc40cc7e616b72991b",
+    "sweep_alpha_mixing.yaml":
+        "8b2e36167b0695bda079f44e478cb93dc07773e631e502699f44f468e1f28fa9",
+}
+
+
+@pytest.mark.parametrize("name", sorted(SHIPPED_FINGERPRINTS))
+def test_shipped_config_fingerprints_are_stable(name):
+    assert load_run_config(ROOT / "configs" / name).fingerprint() == \
+        SHIPPED_FINGERPRINTS[name]
+
+
 # ------------------------------------------------------------------ shipped configs
 def test_shipped_configs_load():
     quick = load_run_config(ROOT / "configs" / "quick.yaml")
@@ -249,8 +324,18 @@ def test_config_schema_lists_every_parameter():
     params = schema["$defs"]["PlannerParameters"]["properties"]
     assert set(params) == set(PlannerParams.names())
     assert params["alpha"]["default"] == 0.5 and "eq. (5)" in params["alpha"]["description"]
-    assert {"workspaces", "planners", "seeds", "time_limit_s", "jobs", "sweep"} <= \
+    assert {"workspaces", "planners", "seeds", "time_limit_s", "jobs", "sweep", "backend"} <= \
         set(schema["properties"])
+    from prtv_bench.peers.ompl import OmplParams
+
+    ompl = schema["$defs"]["OmplParameters"]["properties"]
+    assert set(ompl) == set(OmplParams.names())
+    assert ompl["disk_radius_m"]["type"] == ["number", "null"]
+    both = schema["$defs"]["PlannerAndOmplParameters"]["properties"]
+    assert set(both) == set(PlannerParams.names()) | set(OmplParams.names())
+    assert set(schema["$defs"]["SweepModel"]["properties"]["grid"]["properties"]) == set(both)
+    assert set(schema["$defs"]["BackendModel"]["properties"]) == {"name", "scheduler",
+                                                                  "connect_timeout_s"}
 
 
 def test_schema_command(tmp_path):
@@ -268,7 +353,7 @@ def test_shipped_config_schema_is_up_to_date():
     shipped = json.loads((ROOT / "configs" / "config.schema.json").read_text())
     assert shipped == config_json_schema(), (
         "regenerate: prtv-bench schema config --output configs/config.schema.json")
-    for name in ("quick.yaml", "table1.yaml", "sweep_alpha_mixing.yaml"):
+    for name in ("quick.yaml", "table1.yaml", "sweep_alpha_mixing.yaml", "peers.yaml"):
         first = (ROOT / "configs" / name).read_text().splitlines()[0]
         assert first == "# yaml-language-server: $schema=config.schema.json"
 
