@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import click
-import numpy as np
 
 from prtv_bench.cli._options import parse_set_options
 from prtv_bench.params import PlannerParams
+from prtv_bench.seeding import run_generator, spawn_key_for
 
 
 @click.command("plan")
@@ -14,7 +14,10 @@ from prtv_bench.params import PlannerParams
 @click.option("--planner", default="prt-v", show_default=True,
               help="prt, prt-stopover or prt-v.")
 @click.option("--seed", type=int, default=0, show_default=True,
-              help="Seed of the planner's random generator.")
+              help="Planner seed, as in a run config's seeds.")
+@click.option("--root-seed", type=int, default=0, show_default=True,
+              help="A run config's root_seed: with it, planner, workspace, --condition and "
+                   "--seed, the plan is the one the batch records for that run.")
 @click.option("--condition", type=int, default=None,
               help="Generator seed of a generated workspace (default 0).")
 @click.option("--time-limit", type=click.FloatRange(min=0, min_open=True), default=1200.0,
@@ -25,7 +28,8 @@ from prtv_bench.params import PlannerParams
               help="Plan file (JSON) to write.")
 @click.option("--plot", type=click.Path(dir_okay=False), default=None,
               help="Also draw the plan and its d_min profile (PNG).")
-def plan_command(workspace_file: str, planner: str, seed: int, condition: int | None,
+def plan_command(workspace_file: str, planner: str, seed: int, root_seed: int,
+                 condition: int | None,
                  time_limit: float, overrides: tuple[str, ...], out: str,
                  plot: str | None) -> None:
     """Plan one support-polygon trajectory from start to goal of WORKSPACE.
@@ -39,7 +43,8 @@ def plan_command(workspace_file: str, planner: str, seed: int, condition: int | 
 
     workspace = load_workspace(workspace_file, condition=condition)
     params = PlannerParams().with_overrides(parse_set_options(overrides), where="--set")
-    rng = np.random.default_rng(seed)
+    rng = run_generator(root_seed, spawn_key_for(planner, workspace.name, workspace.condition,
+                                                 seed))
     result = run_planner(workspace, planner, params, rng, seed=seed, time_limit_s=time_limit)
     write_plan(result, out)
     lengths = result.nominal_lengths

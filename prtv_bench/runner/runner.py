@@ -95,7 +95,6 @@ import sys
 import threading
 import time
 import traceback
-import zlib
 from collections import deque
 from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, wait
@@ -122,6 +121,7 @@ from prtv_bench.runner.store import (
     path_inside,
     safe_filename,
 )
+from prtv_bench.seeding import spawn_key_for
 
 log = logging.getLogger(__name__)
 
@@ -235,17 +235,6 @@ def _ompl_columns(spec: RunSpec) -> dict[str, Any]:
     out["param_ompl_planner"] = info.ompl_class if info else None
     out["param_ompl_version"] = ompl_version()
     return out
-
-
-def _key32(text: str) -> int:
-    return zlib.crc32(text.encode("utf-8"))
-
-
-def spawn_key_for(planner: str, workspace: str, condition: int | None, seed: int,
-                  grid_point: str) -> tuple[int, ...]:
-    """The stable spawn key of one run (see the module docstring)."""
-    return (_key32(planner), _key32(workspace), 0 if condition is None else condition + 1,
-            int(seed), _key32(grid_point) if grid_point else 0)
 
 
 def make_run_id(planner: str, workspace: str, condition: int | None, seed: int,

@@ -221,3 +221,24 @@ def test_help(runner):
     for option in ("--planner", "--seed", "--condition", "--out", "--plot", "--time-limit",
                    "--set"):
         assert option in result.output
+
+
+def test_plan_reproduces_the_batch_row(runner, tmp_path):
+    """`plan --seed S --condition C` gives the very plan a batch records for that run."""
+    ws = (SHIPPED_WORKSPACES / "ws1_random_circles.yaml").resolve()
+    config = tmp_path / "one.yaml"
+    config.write_text(
+        f"name: one\nworkspaces:\n  - path: {ws}\n    conditions: [2]\n"
+        "planners: [prt-v]\nseeds: [3]\nroot_seed: 7\ntime_limit_s: 30\n"
+        "simulate: false\nsave_plans: true\n")
+    res = runner.invoke(cli, ["run", str(config), "--jobs", "1", "--out",
+                              str(tmp_path / "res"), "--no-figures", "-q"])
+    assert res.exit_code == 0, res.output
+    (batch_plan,) = (tmp_path / "res" / "plans").glob("*.json")
+    out = tmp_path / "p.json"
+    res = runner.invoke(cli, ["plan", str(ws), "--planner", "prt-v", "--seed", "3",
+                              "--condition", "2", "--root-seed", "7", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    mine, theirs = json.loads(out.read_text()), json.loads(batch_plan.read_text())
+    assert mine["polygons"] == theirs["polygons"]
+    assert mine["stopovers"] == theirs["stopovers"]
