@@ -65,15 +65,24 @@ def coerce_value(value: Any, default: Any, path: str) -> Any:
     if isinstance(default, int):
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ConfigError(f"must be an integer, got {value!r}", field=path)
-        if not math.isfinite(value) or value != int(value):
+        if isinstance(value, float) and not math.isfinite(value) or value != int(value):
             raise ConfigError(f"must be an integer, got {value!r}", field=path)
+        if abs(int(value)) > 2**63 - 1:
+            digits = len(str(abs(int(value))))
+            raise ConfigError(f"must be an integer within ±2**63, got one of {digits} digits",
+                              field=path)
         return int(value)
     if isinstance(default, float):
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ConfigError(f"must be a number, got {value!r}", field=path)
-        if not math.isfinite(value):
+        try:
+            number = float(value)
+        except OverflowError:
+            raise ConfigError(f"must be a finite number, got an integer of {len(str(value))} "
+                              f"digits", field=path) from None
+        if not math.isfinite(number):
             raise ConfigError(f"must be finite, got {value!r}", field=path)
-        return float(value)
+        return number
     if isinstance(default, tuple):
         if not isinstance(value, (list, tuple)) or len(value) != len(default):
             raise ConfigError(f"must be a list of {len(default)} numbers, got {value!r}",

@@ -100,6 +100,17 @@ class PlannerParams(Overridable):
         for name in non_negative:
             if not getattr(self, name) >= 0:
                 raise ConfigError(f"must be >= 0, got {getattr(self, name)!r}", field=name)
+        # lengths far beyond any workspace (MAX_COORD_M) overflow the geometry, and
+        # spacings far below a millimetre ask for billions of reference points
+        for name in ("border_margin_m", "profile_smoothing_m", "stopover_threshold_min_m",
+                     "max_nominal_length_m", "initial_nominal_length_m",
+                     "fixed_nominal_length_m", "boundary_spacing_m", "resample_spacing_m"):
+            if getattr(self, name) > 1.0e6:
+                raise ConfigError(f"must be <= 1e6 m, got {getattr(self, name)!r}", field=name)
+        for name in ("boundary_spacing_m", "resample_spacing_m"):
+            if getattr(self, name) < 1.0e-3:
+                raise ConfigError(f"must be >= 0.001 m, got {getattr(self, name)!r}",
+                                  field=name)
         if not 0.0 <= self.mixing_factor <= 1.0:
             raise ConfigError(f"must be in [0, 1], got {self.mixing_factor!r}",
                               field="mixing_factor")

@@ -138,7 +138,7 @@ class Plan:
             try:
                 feet = np.array(raw["feet"], dtype=float)
                 length = float(raw["nominal_length"])
-            except (KeyError, TypeError, ValueError):
+            except (KeyError, TypeError, ValueError, OverflowError):
                 raise PlanFileError("needs 'feet' (3 points) and 'nominal_length'",
                                     file=source, field=where) from None
             if feet.shape != (3, 2) or not np.isfinite(feet).all():
@@ -154,16 +154,27 @@ class Plan:
             raise PlanFileError("must be a list", file=source, field="stopovers")
         for i, raw in enumerate(raw_stops):
             try:
-                stopovers.append(Stopover(np.array(raw["point"], dtype=float),
-                                          float(raw["desired_nominal_length"])))
-            except (KeyError, TypeError, ValueError):
+                point = np.array(raw["point"], dtype=float)
+                length = float(raw["desired_nominal_length"])
+            except (KeyError, TypeError, ValueError, OverflowError):
                 raise PlanFileError("needs 'point' and 'desired_nominal_length'",
                                     file=source, field=f"stopovers[{i}]") from None
+            if point.shape != (2,) or not np.isfinite(point).all() \
+                    or not (math.isfinite(length) and length > 0):
+                raise PlanFileError("needs a finite [x, y] point and a positive length",
+                                    file=source, field=f"stopovers[{i}]")
+            stopovers.append(Stopover(point, length))
+        raw_path = data.get("voronoi_path") or []
         try:
-            vpath = np.array(data.get("voronoi_path") or [], dtype=float).reshape(-1, 2)
-        except (TypeError, ValueError):
+            vpath = np.array(raw_path, dtype=float)
+        except (TypeError, ValueError, OverflowError):
             raise PlanFileError("must be a list of [x, y]", file=source,
                                 field="voronoi_path") from None
+        if (vpath.size and (vpath.ndim != 2 or vpath.shape[1] != 2)) \
+                or not np.isfinite(vpath).all():
+            raise PlanFileError("must be a list of finite [x, y]", file=source,
+                                field="voronoi_path")
+        vpath = vpath.reshape(-1, 2)
 
         def get(key: str, cast, default):
             value = data.get(key, default)
@@ -175,10 +186,17 @@ class Plan:
             if cast in (int, float) and isinstance(value, bool):
                 raise PlanFileError(f"must be a number, got {value!r}", file=source, field=key)
             try:
-                return cast(value)
-            except (TypeError, ValueError):
+                out = cast(value)
+            except (TypeError, ValueError, OverflowError):
                 raise PlanFileError(f"has the wrong type ({type(value).__name__})",
                                     file=source, field=key) from None
+            if cast is float and not math.isfinite(out):
+                raise PlanFileError(f"must be a finite number, got {value!r}", file=source,
+                                    field=key)
+            if cast is int and (out != value or out < 0):
+                raise PlanFileError(f"must be a non-negative integer, got {value!r:.40}",
+                                    file=source, field=key)
+            return out
 
         parameters = data.get("parameters") or {}
         stage_times = data.get("stage_times_s") or {}
@@ -224,9 +242,15 @@ def read_plan(path: str | os.PathLike[str]) -> Plan:
         text = Path(path).read_text(encoding="utf-8")
     except OSError as err:
         raise PlanFileError(f"cannot read: {err.strerror}", file=source) from None
+    except UnicodeDecodeError as err:
+        raise PlanFileError(f"not a UTF-8 text file (byte {err.start})", file=source) from None
     try:
         data = json.loads(text)
     except json.JSONDecodeError as err:
         raise PlanFileError(f"invalid JSON (line {err.lineno}): {err.msg}",
                             file=source) from None
+    except RecursionError:
+        raise PlanFileError("invalid JSON: nested too deeply", file=source) from None
+    except ValueError as err:  # e.g. an integer of more than 4300 digits
+        raise PlanFileError(f"invalid JSON: {str(err)[:80]}", file=source) from None
     return Plan.from_dict(data, source=source)

@@ -16,6 +16,8 @@ def parse_set_options(values: tuple[str, ...]) -> dict:
             raise ConfigError(f"expected NAME=VALUE, got {item!r}", field="--set")
         try:
             out[name.strip()] = yaml.safe_load(raw)
-        except yaml.YAMLError:
-            raise ConfigError(f"cannot parse value {raw!r}", field=f"--set {name}") from None
+        except (yaml.YAMLError, ValueError, TypeError, KeyError, AttributeError,
+                RecursionError):
+            shown = raw if len(raw) <= 40 else raw[:37] + "..."
+            raise ConfigError(f"cannot parse value {shown!r}", field=f"--set {name}") from None
     return out

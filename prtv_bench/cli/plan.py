@@ -2,11 +2,27 @@
 
 from __future__ import annotations
 
+from contextlib import contextmanager
+from pathlib import Path
+
 import click
 
 from prtv_bench.cli._options import parse_set_options
+from prtv_bench.errors import InputError
 from prtv_bench.params import PlannerParams
 from prtv_bench.seeding import run_generator, spawn_key_for
+
+
+@contextmanager
+def writing(path: str):
+    """An OSError (or matplotlib's ValueError for an unknown format) while writing
+    ``path`` is bad input: one line, exit 2."""
+    try:
+        yield
+    except OSError as err:
+        raise InputError(f"cannot write: {err.strerror or err}", file=path) from None
+    except ValueError as err:
+        raise InputError(f"cannot write: {err}", file=path) from None
 
 
 @click.command("plan")
@@ -46,7 +62,8 @@ def plan_command(workspace_file: str, planner: str, seed: int, root_seed: int,
     rng = run_generator(root_seed, spawn_key_for(planner, workspace.name, workspace.condition,
                                                  seed))
     result = run_planner(workspace, planner, params, rng, seed=seed, time_limit_s=time_limit)
-    write_plan(result, out)
+    with writing(out):
+        write_plan(result, out)
     lengths = result.nominal_lengths
     summary = f"{result.planner} on {result.workspace}: {result.status}"
     if result.reason:
@@ -63,7 +80,9 @@ def plan_command(workspace_file: str, planner: str, seed: int, root_seed: int,
         from prtv_bench.plots.roadmap import plan_figure
 
         fig = plan_figure(result, workspace)
-        fig.savefig(plot, dpi=130)
+        with writing(plot):
+            Path(plot).parent.mkdir(parents=True, exist_ok=True)
+            fig.savefig(plot, dpi=130)
         click.echo(f"figure written to {plot}")
 
 

@@ -34,7 +34,7 @@ def simulate(plan_file: str, report_path: str | None, gif_path: str | None, fram
     Exit code 0 whether or not the plan is locomotion-feasible (the report says so); 2 for
     a plan file that cannot be read or simulated.
     """
-    from prtv_bench.errors import InputError
+    from prtv_bench.errors import InputError, PlanFileError, SimulationError
     from prtv_bench.fileio import atomic_write_text
     from prtv_bench.locomotion import LocomotionParams, simulate_plan, workspace_of
     from prtv_bench.plan import read_plan
@@ -47,6 +47,8 @@ def simulate(plan_file: str, report_path: str | None, gif_path: str | None, fram
         result = simulate_plan(plan, params, workspace, record_every=record_every)
     except InputError as err:
         raise err.with_file(plan_file) from None
+    except SimulationError as err:
+        raise PlanFileError(f"cannot be simulated: {err}", file=plan_file) from None
     report = result.report()
     counts = ", ".join(f"{k} {v}" for k, v in report["violations"].items() if v)
     click.echo(f"{plan.planner} on {plan.workspace}: {len(plan.polygons)} polygons, "

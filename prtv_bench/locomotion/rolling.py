@@ -519,9 +519,13 @@ def simulate_plan(plan: Plan, params: LocomotionParams | None = None,
     if workspace is None:
         workspace = workspace_of(plan)
     started = time.perf_counter()
-    traj = roll(list(plan.polygons), params)
-    rolled = time.perf_counter()
-    result = evaluate(traj, params, list(plan.polygons), workspace, record_every=record_every)
+    try:
+        traj = roll(list(plan.polygons), params)
+        rolled = time.perf_counter()
+        result = evaluate(traj, params, list(plan.polygons), workspace,
+                          record_every=record_every)
+    except (OverflowError, FloatingPointError, ZeroDivisionError) as err:
+        raise SimulationError(f"numerical breakdown ({type(err).__name__}: {err})") from None
     done = time.perf_counter()
     result.metrics["simulation_time_s"] = done - started
     result.metrics["check_time_s"] = done - rolled

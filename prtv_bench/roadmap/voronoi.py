@@ -84,11 +84,34 @@ def _boundary_samples(geom: BaseGeometry, spacing: float) -> np.ndarray:
     return shapely.get_coordinates(shapely.line_interpolate_point(boundary, dists))
 
 
+#: more reference points than this make Qhull's run time unbounded by any deadline
+MAX_REFERENCE_POINTS = 400_000
+
+
 def reference_points(workspace: Workspace, border: BaseGeometry,
-                     spacing_m: float) -> np.ndarray:
-    """Reference points on every obstacle boundary and on the virtual border."""
+                     spacing_m: float, *, margin_m: float = 2.0) -> np.ndarray:
+    """Reference points on every obstacle boundary and on the virtual border.
+
+    Obstacles are clipped to the bounds grown by ``margin_m`` + 4 spacings first: the
+    robot never leaves the bounds, and an obstacle kilometres long outside them would
+    otherwise put millions of collinear points into Qhull (minutes, past any deadline).
+    Obstacles inside that region, i.e. every shipped workspace, are sampled unchanged.
+    """
+    region = workspace.bounds.polygon.buffer(margin_m + 4 * spacing_m, join_style="mitre")
+    shapely.prepare(region)
     chunks = [_boundary_samples(border, spacing_m)]
-    chunks += [_boundary_samples(g, spacing_m) for g in workspace.geometries]
+    total = len(chunks[0])
+    for g in workspace.geometries:
+        if not shapely.contains(region, g):
+            g = shapely.intersection(g, region)
+            if g.is_empty:
+                continue
+        total += max(8, math.ceil(g.boundary.length / spacing_m))
+        if total > MAX_REFERENCE_POINTS:
+            raise NoRoadmapPath(f"workspace too detailed for the roadmap (over "
+                                f"{MAX_REFERENCE_POINTS:,} reference points at "
+                                f"{spacing_m:g} m spacing)")
+        chunks.append(_boundary_samples(g, spacing_m))
     pts = np.concatenate(chunks)
     return np.unique(np.round(pts, 9), axis=0)
 
@@ -102,7 +125,8 @@ def voronoi_path(workspace: Workspace, params: PlannerParams, *,
                  deadline: float | None = None) -> Roadmap:
     """VoronoiPath(Q): the shortest start-goal path on the pruned Voronoi graph."""
     border = virtual_border(workspace, params.border_margin_m)
-    points = reference_points(workspace, border, params.boundary_spacing_m)
+    points = reference_points(workspace, border, params.boundary_spacing_m,
+                              margin_m=params.border_margin_m)
     _check_deadline(deadline, "roadmap reference points")
     if len(points) < 4:
         raise NoRoadmapPath("too few reference points for a Voronoi diagram")

@@ -323,6 +323,11 @@ class Sweep:
     def names(self) -> list[str]:
         return [k for k, _ in self.grid]
 
+    @property
+    def size(self) -> int:
+        """Number of grid points, without building them."""
+        return math.prod(len(vals) for _, vals in self.grid)
+
     def points(self) -> list[GridPoint]:
         names = self.names
         out = []
@@ -375,7 +380,8 @@ class RunConfig:
 
     def n_runs(self) -> int:
         per_ws = sum(len(w.conditions) for w in self.workspaces)
-        return per_ws * len(self.seeds) * len(self.planners) * len(self.grid_points())
+        points = self.sweep.size if self.sweep else 1
+        return per_ws * len(self.seeds) * len(self.planners) * points
 
     def simulates(self, planner: str) -> bool:
         """Whether the plans of ``planner`` are simulated (never an OMPL peer's: a disk
@@ -425,6 +431,11 @@ class RunConfig:
             changes["out"] = str(out)
         if grid:
             sweep = _resolve_sweep(dict(grid), where="--grid")
+            per_point = sum(len(w.conditions) for w in self.workspaces) * len(self.seeds) \
+                * len(self.planners)
+            if per_point * sweep.size > MAX_RUNS:
+                raise ConfigError(f"expands to {per_point * sweep.size} runs (more than "
+                                  f"{MAX_RUNS})", field="--grid")
             _check_grid(self.planners, sweep, where="--grid")
             changes["sweep"] = sweep
         return dataclasses.replace(self, **changes)
@@ -619,6 +630,11 @@ def _resolve(m: RunConfigModel, *, base_dir: Path, default_name: str,
 
     sweep = _resolve_sweep(m.sweep.grid, where="sweep.grid") if m.sweep else None
     if sweep:
+        per_ws = sum(len(w.conditions) for w in workspaces)
+        n_runs = per_ws * len(seeds) * len(planners) * sweep.size
+        if n_runs > MAX_RUNS:   # before _check_grid walks every point
+            raise ConfigError(f"expands to {n_runs} runs (more than {MAX_RUNS})",
+                              field="sweep.grid")
         _check_grid(planners, sweep, where="sweep.grid")
 
     locomotion = dict(m.locomotion)

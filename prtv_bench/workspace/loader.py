@@ -95,8 +95,27 @@ class _DuplicateKeyError(yaml.constructor.ConstructorError):
         self.again = again
 
 
+#: most values a document may expand to through aliases (a "billion laughs" file of a few
+#: hundred bytes expands to 9**9 values)
+MAX_EXPANDED_VALUES = 1_000_000
+
+
 class StrictSafeLoader(yaml.SafeLoader):
-    """``yaml.SafeLoader`` that refuses duplicate mapping keys (PyYAML keeps the last)."""
+    """``yaml.SafeLoader`` that refuses duplicate mapping keys (PyYAML keeps the last) and
+    reports a scalar its constructor cannot read (``!!timestamp x``, ``2001-13-45``, an
+    int of 5,000 digits) as a YAML error instead of a ValueError/KeyError/AttributeError."""
+
+    def construct_object(self, node: yaml.Node, deep: bool = False) -> Any:
+        try:
+            return super().construct_object(node, deep=deep)
+        except yaml.YAMLError:
+            raise
+        except (ValueError, TypeError, KeyError, AttributeError, OverflowError) as err:
+            text = node.value if isinstance(node, yaml.ScalarNode) else ""
+            shown = text if len(text) <= 40 else text[:37] + "..."
+            raise yaml.constructor.ConstructorError(
+                None, None, f"cannot read {shown!r} as {_tag(node.tag)} "
+                f"({str(err)[:80]})", node.start_mark) from None
 
     def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
         if isinstance(node, yaml.MappingNode):
@@ -134,6 +153,29 @@ def _node_path(root: yaml.Node, target: yaml.Node) -> str | None:
             for i, v in enumerate(node.value):
                 stack.append((v, (*loc, i)))
     return None
+
+
+def _expanded_values(root: yaml.Node, limit: int) -> int:
+    """Values of the document with every alias expanded (capped at ``limit`` + 1)."""
+    sizes: dict[int, int] = {}
+    stack: list[tuple[yaml.Node, bool]] = [(root, False)]
+    while stack:
+        node, done = stack.pop()
+        if id(node) in sizes:
+            continue
+        if isinstance(node, yaml.MappingNode):
+            kids = [n for pair in node.value for n in pair]
+        elif isinstance(node, yaml.SequenceNode):
+            kids = list(node.value)
+        else:
+            kids = []
+        if done:
+            sizes[id(node)] = min(limit + 1, 1 + sum(sizes.get(id(k), limit + 1)
+                                                     for k in kids))
+        else:
+            stack.append((node, True))
+            stack.extend((k, False) for k in kids if id(k) not in sizes)
+    return sizes[id(root)]
 
 
 def _tag(text: str) -> str:
@@ -179,6 +221,9 @@ def parse_yaml_text(text: str | bytes, *, source: str,
         root = loader.get_single_node()
         if root is None:
             return None
+        if _expanded_values(root, MAX_EXPANDED_VALUES) > MAX_EXPANDED_VALUES:
+            raise error_cls(f"YAML aliases expand to more than {MAX_EXPANDED_VALUES:,} values",
+                            file=source)
         return loader.construct_document(root)
     except _DuplicateKeyError as err:
         path = _node_path(root, err.mapping) if root is not None else None
@@ -389,7 +434,8 @@ def _build(data: Any, *, source: str, condition: Any, default_name: str | None) 
     name = spec.name if spec.name is not None else (default_name or "workspace")
     if spec.name is not None:
         bad = (not name.strip() or name != name.strip() or len(name) > _NAME_MAX
-               or any(c in name for c in "/\\") or any(ord(c) < 32 for c in name))
+               or any(c in name for c in "/\\") or any(ord(c) < 32 for c in name)
+               or any(0xD800 <= ord(c) <= 0xDFFF for c in name))
         if bad:
             raise WorkspaceError(
                 f"must be a non-empty name (at most {_NAME_MAX} characters, no '/', '\\', "

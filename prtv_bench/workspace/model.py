@@ -17,6 +17,11 @@ import shapely
 from shapely.geometry.base import BaseGeometry
 
 CIRCLE_QUAD_SEGS = 32
+#: up to this many circles, d_min is a brute-force min over all of them; above, a KD-tree
+#: picks the candidates (same arithmetic, same result: 2,000 circles x 100k Voronoi
+#: vertices is 2e8 distances, seconds past any deadline)
+_BRUTE_FORCE_CIRCLES = 256
+_KDTREE_K = 16
 
 Point = tuple[float, float]
 
@@ -133,7 +138,9 @@ class Workspace:
         if not self.obstacles or len(pts) == 0:
             return out
         mask, centers, radii = self._circle_arrays
-        if len(centers):
+        if len(centers) > _BRUTE_FORCE_CIRCLES:
+            out = np.maximum(self._circle_distance_kdtree(pts), 0.0)
+        elif len(centers):
             # chunk to bound memory on large point sets x many circles
             for lo in range(0, len(pts), 4096):
                 chunk = pts[lo:lo + 4096]
@@ -147,6 +154,32 @@ class Workspace:
             np.minimum.at(d_other, idx[0], dist)
             out = np.minimum(out, d_other)
         return out
+
+    @cached_property
+    def _circle_kdtree(self):
+        from scipy.spatial import cKDTree
+
+        return cKDTree(self._circle_arrays[1])
+
+    def _circle_distance_kdtree(self, pts: np.ndarray) -> np.ndarray:
+        """min over circles of |p - c| - r, exactly as the brute force computes it, looking
+        only at circles that can be the nearest: the k nearest centres, plus (rarely) the
+        circles within best + r_max when a larger circle further away could beat them."""
+        _, centers, radii = self._circle_arrays
+        tree = self._circle_kdtree
+        k = min(_KDTREE_K, len(centers))
+        dist, idx = tree.query(pts, k=k)
+        cand = centers[idx]                                        # (n, k, 2)
+        best = (np.linalg.norm(pts[:, None, :] - cand, axis=2) - radii[idx]).min(axis=1)
+        r_max = float(radii.max())
+        unsure = np.flatnonzero(dist[:, -1] - r_max <= best + 1e-9)   # margin: ties
+        for i, near in zip(unsure, tree.query_ball_point(pts[unsure], best[unsure] + r_max),
+                           strict=True):
+            if near:
+                near = np.asarray(near)
+                d = np.linalg.norm(pts[i][None, :] - centers[near], axis=1) - radii[near]
+                best[i] = min(best[i], d.min())
+        return best
 
     @cached_property
     def _other_tree(self) -> shapely.STRtree:

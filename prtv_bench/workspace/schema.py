@@ -243,7 +243,8 @@ def describe_validation_error(err: ValidationError,
         allowed = f" (allowed: {', '.join(model.model_fields)})" if model else ""
         reason = f"unknown key{allowed}"
         key = loc[-1]
-        path_loc = _strip_tags(loc[:-1]) + (key if isinstance(key, str) else repr(key),)
+        printable = isinstance(key, str) and key.isprintable() and len(key) <= 60
+        path_loc = _strip_tags(loc[:-1]) + (key if printable else _repr.repr(key),)
     elif etype == "missing":
         reason = "missing required key"
     elif etype == "union_tag_not_found":
