@@ -326,3 +326,14 @@ def test_plan_checks_catch_broken_plans(few_circles_world):
     for mutate in (nudge_shared_foot, jump_length, into_obstacle, out_of_bounds, drop_last,
                    wrong_stopover_length):
         broken(mutate)
+
+
+@pytest.mark.parametrize("planner", sorted(PAPER_PLANNERS))
+def test_a_start_in_the_corner_fails_saying_the_polygon_leaves_the_bounds(planner):
+    from prtv_bench.workspace import Bounds, Workspace
+
+    ws = Workspace("corner", Bounds(0, 10, 0, 10), (0.0, 0.0), (8.0, 8.0))
+    plan = run_planner(ws, planner, PlannerParams(), np.random.default_rng(0),
+                       time_limit_s=2)
+    assert plan.status == "failed"
+    assert plan.reason == "initial polygon leaves the bounds"

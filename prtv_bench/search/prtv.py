@@ -119,7 +119,10 @@ def prtv_plan(workspace: Workspace, spec, params: PlannerParams, rng: np.random.
         l_init = min(l_init, l_des_start)
         root = initial_polygon(start, l_init, targets[0])
     if not checker.free(root, l_init):
-        plan.status, plan.reason = FAILED, "initial polygon collides"
+        inside = workspace.bounds.contains(root).all()
+        plan.status = FAILED
+        plan.reason = ("initial polygon collides" if inside
+                       else "initial polygon leaves the bounds")
         return
     t1 = time.perf_counter()
     search = _PolygonSearch(workspace, spec.variable_size, params, rng, checker, deadline)
