@@ -47,6 +47,15 @@ class Overridable:
         except ConfigError as err:
             raise ConfigError(err.reason, field=f"{where}.{err.field}") from None
 
+    def _check_signs(self, positive: list[str], non_negative: list[str]) -> None:
+        """Raise ConfigError for the first named field that is not > 0 (resp. >= 0)."""
+        for name in positive:
+            if not getattr(self, name) > 0:
+                raise ConfigError(f"must be > 0, got {getattr(self, name)!r}", field=name)
+        for name in non_negative:
+            if not getattr(self, name) >= 0:
+                raise ConfigError(f"must be >= 0, got {getattr(self, name)!r}", field=name)
+
     @classmethod
     def names(cls) -> list[str]:
         return [f.name for f in dataclasses.fields(cls)]  # type: ignore[arg-type]

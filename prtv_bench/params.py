@@ -94,12 +94,7 @@ class PlannerParams(Overridable):
             "distortion_margin_ratio",
             "clearance_margin_ratio", "max_resets", "max_backtracks",
         ]
-        for name in positive:
-            if not getattr(self, name) > 0:
-                raise ConfigError(f"must be > 0, got {getattr(self, name)!r}", field=name)
-        for name in non_negative:
-            if not getattr(self, name) >= 0:
-                raise ConfigError(f"must be >= 0, got {getattr(self, name)!r}", field=name)
+        self._check_signs(positive, non_negative)
         # lengths far beyond any workspace (MAX_COORD_M) overflow the geometry, and
         # spacings far below a millimetre ask for billions of reference points
         for name in ("border_margin_m", "profile_smoothing_m", "stopover_threshold_min_m",

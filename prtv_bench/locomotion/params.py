@@ -108,12 +108,7 @@ class LocomotionParams(Overridable):
             "min_manipulability", "min_member_distance_ratio", "stability_margin_ratio",
             "min_obstacle_clearance_m", "ground_tolerance_m", "max_violation_events",
         ]
-        for name in positive:
-            if not getattr(self, name) > 0:
-                raise ConfigError(f"must be > 0, got {getattr(self, name)!r}", field=name)
-        for name in non_negative:
-            if not getattr(self, name) >= 0:
-                raise ConfigError(f"must be >= 0, got {getattr(self, name)!r}", field=name)
+        self._check_signs(positive, non_negative)
         if self.min_member_length_m >= self.max_member_length_m:
             raise ConfigError("must be below max_member_length_m", field="min_member_length_m")
         if not self.min_node_angle_deg < 60.0 < self.max_face_angle_deg < 180.0:
