@@ -823,8 +823,13 @@ class _Executor:
         except BaseException:
             self._shutdown()  # Ctrl-C: kill the workers; every finished run is recorded
             raise
-        # on success the pool is kept: loky's reusable executor serves the next batch and
-        # retires idle workers by itself
+        # every batch gets a pool of its own and shuts it down at the end: a worker that
+        # loky retires after its idle timeout while the next batch submits to it loses that
+        # run (seen: "A worker stopped while some jobs were given to the executor", the run
+        # then waits out max_duration_s and is recorded as timeout)
+        if self._executor is not None:
+            self._executor.shutdown(wait=True)
+            self._executor = None
 
     def _isolate(self, suspects: list[RunSpec]) -> None:
         """Re-run the runs of a broken pool, each in a fresh process (``jobs`` at a time):
@@ -847,9 +852,11 @@ class _Executor:
         from joblib.externals import loky
         from joblib.externals.loky.process_executor import BrokenProcessPool
 
-        self._executor = loky.get_reusable_executor(
-            max_workers=self.jobs, initializer=_worker_init, timeout=60,
-            env=worker_env(self.jobs))
+        if self._executor is None:
+            # timeout=None: no idle retirement inside a batch (same race as above)
+            self._executor = loky.get_reusable_executor(
+                max_workers=self.jobs, initializer=_worker_init, timeout=None,
+                env=worker_env(self.jobs), reuse=False)
         inflight: dict[Future, tuple[RunSpec, float]] = {}
         suspects: list[RunSpec] = []
         broken = False

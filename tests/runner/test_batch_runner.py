@@ -34,6 +34,9 @@ def test_results_identical_whatever_jobs(tmp_path):
     assert a.complete and b.complete and a.total == 3 * 3 * 2
     da = pd.read_parquet(tmp_path / "j1" / "runs.parquet")
     db = pd.read_parquet(tmp_path / "j2" / "runs.parquet")
+    odd = pd.concat([da, db])
+    odd = odd[odd.status.isin(["timeout", "error"])]
+    assert odd.empty, odd[["run_id", "status", "reason", "error", "wall_time_s"]].to_string()
     pd.testing.assert_frame_equal(_comparable(da), _comparable(db))
     assert (da["status"] == "solved").sum() >= 6          # prt-v solves the tiny worlds
     assert set(da.loc[da.planner == "prt-v", "status"]) == {"solved"}
