@@ -89,6 +89,7 @@ from prtv_bench.errors import ConfigError, InputError
 from prtv_bench.params import PlannerParams
 from prtv_bench.peers.ompl import OMPL_PREFIX, OmplParams
 from prtv_bench.runner.plugins import load_plugins, resolve_plugins
+from prtv_bench.workspace.schema import describe_common_error, show
 
 PACKAGED_CONFIG = "quick.yaml"
 DEFAULT_TIME_LIMIT_S = 1200.0
@@ -825,12 +826,6 @@ def _model_fields_at(loc: tuple[Any, ...]) -> list[str] | None:
     return list(model.model_fields) if model else None
 
 
-def _show(value: Any) -> str:
-    try:
-        from prtv_bench.workspace.schema import show
-    except ImportError:  # pragma: no cover
-        return repr(value)
-    return show(value)
 
 
 def describe_config_error(err: ValidationError) -> tuple[tuple[Any, ...], str]:
@@ -846,40 +841,22 @@ def describe_config_error(err: ValidationError) -> tuple[tuple[Any, ...], str]:
     elif etype == "missing":
         reason = "missing required key"
     elif etype in ("float_type", "float_parsing"):
-        reason = f"must be a number, got {_show(value)}"
-    elif etype == "finite_number":
-        reason = f"must be a finite number, got {_show(value)}"
-    elif etype in ("int_type", "int_parsing", "int_from_float"):
-        reason = f"must be an integer, got {_show(value)}"
-    elif etype in ("bool_type", "bool_parsing"):
-        reason = f"must be true or false, got {_show(value)}"
-    elif etype in ("string_type", "string_unicode"):
-        reason = f"must be a string, got {_show(value)}"
-    elif etype in ("list_type", "tuple_type", "iterable_type"):
-        reason = f"must be a list, got {_show(value)}"
-    elif etype in ("model_type", "model_attributes_type", "dict_type"):
-        reason = f"must be a mapping, got {_show(value)}"
+        reason = f"must be a number, got {show(value)}"
     elif etype == "too_short":
         reason = "must not be empty"
     elif etype == "too_long":
         reason = f"too many entries (at most {ctx.get('max_length')})"
-    elif etype in ("greater_than", "greater_than_equal", "less_than", "less_than_equal"):
-        op, bound = {"greater_than": (">", ctx.get("gt")),
-                     "greater_than_equal": (">=", ctx.get("ge")),
-                     "less_than": ("<", ctx.get("lt")),
-                     "less_than_equal": ("<=", ctx.get("le"))}[etype]
-        reason = f"must be {op} {bound}, got {_show(value)}"
-    elif etype == "literal_error":
-        reason = f"must be {ctx.get('expected', '')}, got {_show(value)}"
+    elif (common := describe_common_error(etype, value, ctx)) is not None:
+        reason = common
     elif etype == "union_tag_invalid":  # pragma: no cover - discriminators are total
         reason = "has the wrong form"
     else:
         reason = str(first.get("msg", "invalid value")).removeprefix("Value error, ")
     if loc[:1] == ("jobs",):
-        loc, reason = ("jobs",), f"must be a positive integer or 'auto', got {_show(value)}"
+        loc, reason = ("jobs",), f"must be a positive integer or 'auto', got {show(value)}"
     elif loc[:1] == ("simulate",) and not (len(loc) > 2 and isinstance(loc[2], int)):
         loc, reason = ("simulate",), ("must be true, false or a list of planner names, got "
-                                      f"{_show(value)}")
+                                      f"{show(value)}")
     return loc, reason
 
 

@@ -228,6 +228,33 @@ def _model_at(loc: tuple[Any, ...]) -> type[BaseModel] | None:
     return None
 
 
+def describe_common_error(etype: str, value: Any, ctx: Mapping[str, Any]) -> str | None:
+    """The reason for the pydantic error types every input file words the same way
+    (workspace and run config alike); ``None`` for any other type."""
+    if etype == "finite_number":
+        return f"must be a finite number, got {show(value)}"
+    if etype in ("int_type", "int_parsing", "int_from_float"):
+        return f"must be an integer, got {show(value)}"
+    if etype in ("bool_type", "bool_parsing"):
+        return f"must be true or false, got {show(value)}"
+    if etype in ("string_type", "string_unicode"):
+        return f"must be a string, got {show(value)}"
+    if etype in ("list_type", "tuple_type", "iterable_type"):
+        return f"must be a list, got {show(value)}"
+    if etype in ("model_type", "model_attributes_type", "dict_type"):
+        return f"must be a mapping, got {show(value)}"
+    if etype in _COMPARISONS:
+        op, key = _COMPARISONS[etype]
+        return f"must be {op} {show(ctx.get(key))}, got {show(value)}"
+    if etype == "literal_error":
+        return f"must be {ctx.get('expected', '')}, got {show(value)}"
+    return None
+
+
+_COMPARISONS = {"greater_than": (">", "gt"), "greater_than_equal": (">=", "ge"),
+                "less_than": ("<", "lt"), "less_than_equal": ("<=", "le")}
+
+
 def describe_validation_error(err: ValidationError,
                               data: Any = None) -> tuple[str, str]:
     """``(field path, reason)`` of the first problem of ``err`` (+ how many more)."""
@@ -267,26 +294,10 @@ def describe_validation_error(err: ValidationError,
             reason += f"; write the number as {hint}, unquoted"
         if isinstance(value, int) and not isinstance(value, bool):
             reason = f"must be a number within ±{MAX_COORD_M:g}, got {show(value)}"
-    elif etype == "finite_number":
-        reason = f"must be a finite number, got {show(value)}"
-    elif etype in ("int_type", "int_parsing", "int_from_float"):
-        reason = f"must be an integer, got {show(value)}"
-    elif etype in ("string_type", "string_unicode"):
-        reason = f"must be a string, got {show(value)}"
-    elif etype in ("list_type", "tuple_type", "iterable_type"):
-        reason = f"must be a list, got {show(value)}"
-    elif etype in ("model_type", "model_attributes_type", "dict_type"):
-        reason = f"must be a mapping, got {show(value)}"
     elif etype in ("too_short", "too_long"):
         reason = _length_reason(path_loc, value)
-    elif etype in ("greater_than", "greater_than_equal", "less_than", "less_than_equal"):
-        op, bound = {"greater_than": (">", ctx.get("gt")),
-                     "greater_than_equal": (">=", ctx.get("ge")),
-                     "less_than": ("<", ctx.get("lt")),
-                     "less_than_equal": ("<=", ctx.get("le"))}[etype]
-        reason = f"must be {op} {show(bound)}, got {show(value)}"
-    elif etype == "literal_error":
-        reason = f"must be {ctx.get('expected', '')}, got {show(value)}"
+    elif (common := describe_common_error(etype, value, ctx)) is not None:
+        reason = common
     else:  # pragma: no cover - a pydantic error type we have not dressed
         reason = str(first.get("msg", "invalid value"))
     if len(errors) > 1:
