@@ -50,6 +50,18 @@ class PlannerParams(Overridable):
     - ``max_backtracks``: steps back to a previous stopover before the run fails.
     - ``max_total_iterations``: iteration budget of the whole run (caps a runaway search).
     - ``max_tree_size``: polygon budget of one segment tree.
+
+    Executable plans (beyond the paper; ``docs/planner.md``):
+
+    - ``executable_steps``: on (default), the planner only makes steps the keyframe gait
+      can roll with the robot's limits (``locomotion:`` of the run config): no outward
+      distortion (at most ``max_inward_distortion_ratio``·L̂ inward), size changes within
+      the ratios the gait rolls at each size and L̂_max no larger than the member limit
+      allows (:mod:`prtv_bench.locomotion.step_limits`), and a footprint that covers the
+      whole roll (the hull of parent and child, grown by the clearance). Off: the paper's
+      rules literally.
+    - ``max_inward_distortion_ratio``: how far (·L̂) a distorted foot may come toward the
+      shared edge with ``executable_steps``.
     """
 
     override_where = "parameters"
@@ -80,6 +92,9 @@ class PlannerParams(Overridable):
     max_backtracks: int = 10
     max_total_iterations: int = 500_000
     max_tree_size: int = 200_000
+    # executable plans
+    executable_steps: bool = True
+    max_inward_distortion_ratio: float = 0.03
 
     def __post_init__(self) -> None:
         positive = [
@@ -93,6 +108,7 @@ class PlannerParams(Overridable):
             "border_margin_m", "stopover_threshold_min_m", "profile_smoothing_m",
             "distortion_margin_ratio",
             "clearance_margin_ratio", "max_resets", "max_backtracks",
+            "max_inward_distortion_ratio",
         ]
         self._check_signs(positive, non_negative)
         # lengths far beyond any workspace (MAX_COORD_M) overflow the geometry, and

@@ -70,12 +70,15 @@ def planner_names() -> list[str]:
 
 def run_planner(workspace: Workspace, planner: str, params: PlannerParams,
                 rng: np.random.Generator, *, seed: int | None = None,
-                time_limit_s: float | None = None, ompl_params=None) -> Plan:
+                time_limit_s: float | None = None, ompl_params=None,
+                locomotion=None) -> Plan:
     """Plan from ``workspace.start`` to ``workspace.goal`` with the named planner.
 
     ``time_limit_s`` is a cooperative deadline checked in every stage (roadmap, search);
     past it the plan comes back with status ``timeout``. ``ompl_params``
-    (:class:`prtv_bench.peers.ompl.OmplParams`) configures the ``ompl-*`` peers.
+    (:class:`prtv_bench.peers.ompl.OmplParams`) configures the ``ompl-*`` peers;
+    ``locomotion`` (:class:`prtv_bench.locomotion.params.LocomotionParams`) the robot whose
+    limits ``executable_steps`` plans for.
     """
     if planner.startswith("ompl-"):
         from prtv_bench.peers.ompl import plan_ompl
@@ -95,7 +98,8 @@ def run_planner(workspace: Workspace, planner: str, params: PlannerParams,
                 status=FAILED, plan_time_s=0.0, workspace_spec=workspace.to_spec(),
                 parameters=params.to_dict(), condition=workspace.condition)
     try:
-        prtv_plan(workspace, spec, params, rng, plan, deadline=deadline)
+        prtv_plan(workspace, spec, params, rng, plan, deadline=deadline,
+                  locomotion=locomotion)
     except PlanningTimeout:
         plan.status, plan.reason, plan.success = TIMEOUT, "time limit exceeded", False
         plan.polygons = []

@@ -122,8 +122,62 @@ def _foot_set(feet: np.ndarray) -> set[tuple[float, float]]:
     return {(float(x), float(y)) for x, y in feet}
 
 
+def hull_footprint_violations(workspace: Workspace, polys, params: PlannerParams) -> list[str]:
+    """Steps whose rolling footprint (the hull of both polygons' feet, grown by the
+    clearance of the larger) touches an obstacle; exact distances as above."""
+    bad = []
+    for i in range(1, len(polys)):
+        pts = np.vstack([polys[i - 1].feet, polys[i].feet])
+        hull = shapely.MultiPoint(pts).convex_hull
+        margin = params.clearance_margin_ratio * max(polys[i - 1].nominal_length_m,
+                                                     polys[i].nominal_length_m)
+        for k, ob in enumerate(workspace.obstacles):
+            if isinstance(ob, Circle):
+                d = hull.distance(shapely.Point(ob.center)) - ob.radius_m
+                allowed = margin - TOL - CIRCLE_TOLERANCE_RATIO * ob.radius_m
+            else:
+                d = hull.distance(ob.geometry())
+                allowed = margin - TOL
+            if d <= allowed:
+                bad.append(f"step {i}: hull touches obstacle {k}: {d:.6g} <= {margin:.6g}")
+    return bad
+
+
+def assert_executable_steps(polys, params: PlannerParams, limits) -> None:
+    """The guarantees of ``executable_steps``: no outward foot (at most the inward limit),
+    size changes within the gait's ratios at each size."""
+    for i in range(1, len(polys)):
+        prev, cur = polys[i - 1], polys[i]
+        shared = [f for f in np.asarray(prev.feet, float)
+                  if any(np.array_equal(f, g) for g in np.asarray(cur.feet, float))]
+        new = [g for g in np.asarray(cur.feet, float)
+               if not any(np.array_equal(g, f) for f in shared)][0]
+        third = [f for f in np.asarray(prev.feet, float)
+                 if not any(np.array_equal(f, g) for g in shared)][0]
+        p1, p2 = shared
+        edge = p2 - p1
+        normal = np.array([-edge[1], edge[0]]) / np.linalg.norm(edge)
+        if (0.5 * (p1 + p2) - third) @ normal < 0:
+            normal = -normal
+        apex = math.sqrt(cur.nominal_length_m ** 2 - (np.linalg.norm(edge) / 2) ** 2)
+        depth = float((new - p1) @ normal)
+        inward = params.max_inward_distortion_ratio * cur.nominal_length_m
+        assert depth <= apex + 1e-9, f"step {i}: new foot {depth - apex:.3g} m outward"
+        assert depth >= apex - inward - 1e-9, f"step {i}: new foot {apex - depth:.3g} m inward"
+        ratio = cur.nominal_length_m / prev.nominal_length_m
+        # a step may land on its target when that is within 1 % of the limit (nominal.py)
+        lo = limits.min_ratio(prev.nominal_length_m) * 0.99
+        hi = limits.max_ratio(prev.nominal_length_m) * 1.01
+        assert lo - 1e-6 <= ratio <= hi + 1e-6, \
+            f"step {i}: ratio {ratio:.4f} outside the gait's [{lo:.4f}, {hi:.4f}]"
+
+
 def assert_valid_plan(plan: Plan, workspace: Workspace, params: PlannerParams) -> None:
-    """Every promise FORMATS §4 and PLANNER_NOTES make about a solved plan."""
+    """Every promise FORMATS §4 and PLANNER_NOTES make about a solved plan, and with
+    ``executable_steps`` the guarantees the gait relies on (L̂_max is then the derived one)."""
+    from prtv_bench.search.prtv import executable_limits
+
+    limits, params = executable_limits(params)
     assert plan.success is True, f"plan not solved: {plan.status} ({plan.reason})"
     assert plan.status == "solved"
     polys = plan.polygons
@@ -174,6 +228,11 @@ def assert_valid_plan(plan: Plan, workspace: Workspace, params: PlannerParams) -
             side = math.dist(new[0], s)
             assert cur.nominal_length_m - m - 1e-9 <= side <= cur.nominal_length_m + m + 1e-9, \
                 f"polygon {i}: side {side} vs L̂ {cur.nominal_length_m} ± {m}"
+
+    if limits is not None:
+        bad = hull_footprint_violations(workspace, polys, params)
+        assert not bad, f"{len(bad)} rolling footprints collide, e.g. {bad[:3]}"
+        assert_executable_steps(polys, params, limits)
 
     lengths = [float(p.nominal_length_m) for p in polys]
     if plan.planner in ("prt", "prt-stopover"):

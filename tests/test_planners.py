@@ -20,9 +20,12 @@ from plan_checks import (
 from prtv_bench.errors import ConfigError
 from prtv_bench.params import PlannerParams
 from prtv_bench.planners import PAPER_PLANNERS, planner_names, run_planner
+from prtv_bench.search.prtv import executable_limits
 
 PLANNERS = ["prt", "prt-stopover", "prt-v"]
 P = PlannerParams()
+#: the largest nominal length PRT-V plans with (executable_steps: what the member limit allows)
+L_MAX = executable_limits(P)[1].max_nominal_length_m
 
 
 def plan_with(ws, planner, seed=1, params=P, time_limit_s=60.0):
@@ -117,8 +120,8 @@ def test_prtv_shrinks_in_a_narrow_passage_and_grows_in_open_space():
     in_passage = (centres[:, 0] > 19.0) & (centres[:, 0] < 21.0)
     assert in_passage.any()
     assert L[in_passage].max() < 1.0                      # small enough for the 1 m gap
-    assert L.max() == pytest.approx(2.5, rel=1e-9)        # full size in open space
-    big = L > 2.5 - 1e-9
+    assert L.max() == pytest.approx(L_MAX, rel=1e-9)      # full size in open space
+    big = L > L_MAX - 1e-9
     # the full-size polygons are in open ground, far from the wall
     assert (np.abs(centres[big, 0] - 20.0) > 3.0).all()
     # the passage's stopover asks for eq. (5) of its 0.5 m clearance: 0.5·√3·0.5 = 0.433
@@ -137,7 +140,7 @@ def test_prtv_starts_smaller_when_the_start_is_tighter_than_1_25_m():
     plan = plan_with(ws, "prt-v", seed=0)
     assert_valid_plan(plan, ws, P)
     assert plan.polygons[0].nominal_length_m == pytest.approx(0.5196152423, rel=1e-9)
-    assert plan.nominal_lengths.max() == pytest.approx(2.5)     # grows once out of it
+    assert plan.nominal_lengths.max() == pytest.approx(L_MAX)   # grows once out of it
 
 
 def test_fixed_size_planners_cannot_change_size_through_the_passage():
@@ -157,7 +160,9 @@ def test_prtv_repeats_shrink_and_grow_on_two_passages():
     assert dips == 2, "expected two separate shrink phases, one per passage"
     first_dip_end = int(np.flatnonzero(np.diff(small) == -1)[0])
     second_dip = int(np.flatnonzero(np.diff(small) == 1)[-1])
-    assert plan.nominal_lengths[first_dip_end:second_dip].max() == pytest.approx(2.5)
+    # between the passages it grows back close to full size (the gait's growth limit
+    # shrinks near L̂_max, so the 20 m between them do not quite reach it)
+    assert plan.nominal_lengths[first_dip_end:second_dip].max() >= 0.95 * L_MAX
 
 
 def test_prtv_needs_far_fewer_steps_than_prt():
@@ -267,7 +272,9 @@ SHORT_SEGMENTS = dict(max_iterations_per_length=1.0, max_resets=1, max_backtrack
 
 def test_plan_found_after_backtracking_is_valid():
     ws = load_shipped("ws3_two_passages.yaml")
-    params = dataclasses.replace(P, max_iterations_min=200, **SHORT_SEGMENTS)
+    # 240 iterations: short enough to force resets and backtracks on this world (with the
+    # executable step limits a passage takes more steps than the paper's band allows)
+    params = dataclasses.replace(P, max_iterations_min=240, **SHORT_SEGMENTS)
     plan = plan_with(ws, "prt-v", seed=2, params=params)
     assert plan.backtracks > 0 and plan.resets > 0
     assert_valid_plan(plan, ws, params)

@@ -121,8 +121,8 @@ def _run(config_file: str | None, *, jobs, out, time_limit, force, no_figures, q
             click.echo(f"warning: {counts['error']} run(s) ended in an error; see the error "
                        f"column of {out_dir / 'runs.csv'}", err=True)
         summary_df = summarize(_frame(result.rows))
-        click.echo(format_summary(summary_df, "markdown", time_limit_s=config.time_limit_s),
-                   nl=False)
+        click.echo(format_summary(summary_df, "markdown", time_limit_s=config.time_limit_s,
+                                  locomotion=config.locomotion), nl=False)
 
 
 def _frame(rows):
@@ -192,8 +192,9 @@ def table_command(results, formats, output):
                               field="--format")
     df, meta = load_results(results)
     summary = summarize(df)
-    text = "\n".join(format_summary(summary, f, time_limit_s=meta.get("time_limit_s"))
-                     for f in fmts)
+    locomotion = (meta.get("config") or {}).get("locomotion")
+    text = "\n".join(format_summary(summary, f, time_limit_s=meta.get("time_limit_s"),
+                                    locomotion=locomotion) for f in fmts)
     if output:
         from prtv_bench.fileio import atomic_write_text
 

@@ -55,6 +55,9 @@ def simulate(plan_file: str, report_path: str | None, gif_path: str | None, fram
                f"{report['landings']} landings, locomotion {report['locomotion_time_s']:.0f} s, "
                f"members {report['shortest_member_m']:.2f}-{report['longest_member_m']:.2f} m")
     click.echo("locomotion-feasible" if report["feasible"] else f"infeasible: {counts}")
+    for item in (report.get("infeasible_steps") or [])[:5]:
+        click.echo(f"  step {item['step']} ({item['keyframe']}): no pose within the limits "
+                   f"({', '.join(item['constraints'])})")
     if report_path:
         with _writing(report_path):
             atomic_write_text(report_path, json.dumps(report, indent=1) + "\n")

@@ -17,6 +17,10 @@ from prtv_bench.errors import ConfigError
 from prtv_bench.overrides import Overridable
 
 MASS_MODELS = ("nodes", "members")
+#: ``keyframe``: the default gait of :mod:`.gait` (explicit poses under every limit);
+#: ``shape_pull``: the first gait (:func:`prtv_bench.locomotion.rolling.roll_shape_pull`),
+#: which pulls every member toward L̂ and only records the limits it breaks.
+GAITS = ("keyframe", "shape_pull")
 
 
 @dataclass(frozen=True)
@@ -44,10 +48,34 @@ class LocomotionParams(Overridable):
       mass ``member_masses_kg`` at its midpoint). With equal member masses both models give
       the same x_C, since every node carries four members.
 
-    Gait (see :mod:`prtv_bench.locomotion.rolling`):
+    Gait (see :mod:`prtv_bench.locomotion.gait` and :mod:`prtv_bench.locomotion.rolling`):
 
-    - ``time_step_ratio``: dt = ratio·L̂/v_max, i.e. no member changes by more than
-      ratio·L̂ in one time step (1 s at L̂ = 1.25 m, 0.16 s at 0.2 m).
+    - ``gait``: ``keyframe`` (default) or ``shape_pull`` (the first gait, kept to compare).
+    - ``time_step_ratio``: resolution of the simulated instants: no node moves and no member
+      changes by more than ratio·L̂ between two instants (keyframe gait); dt = ratio·L̂/v_max
+      (shape-pull gait).
+    - ``touchdown_margin_ratio`` / ``liftoff_margin_ratio``: x_C this deep (·L̂) inside the
+      old polygon when the front node touches down, and inside the new one when the rear
+      node lifts and in stand poses (keyframe gait; at least ``stability_margin_ratio``).
+    - ``pace_fraction``: the keyframe gait times every move so the fastest member runs at
+      this fraction of v_max between any two instants.
+    - ``keyframe_margin_fraction``: the keyframe gait solves its poses with every limit
+      tightened by this fraction of its value (3.5 m → 3.43 m, 25° → 25.5°, ...), so a
+      straight move between two poses has room before a limit.
+    - ``keyframe_min_height_ratio``: free nodes of a keyframe at least this high (·L̂).
+    - ``lift_height_ratio``: after the transfer the rear node first rises straight up by
+      this much (·L̂), then the truss moves straight to the next hover pose when that move
+      keeps every limit (0.3: measured on workspace 2, 0.05-0.5 tried, 0.3-0.4 rolled the
+      most steps without a stand pose and gave the shortest locomotion time).
+    - ``shadow_margin_ratio``: the keyframe gait keeps every node's ground projection inside
+      the hull of the support triangles in use, or at most this far (·L̂) outside it; the
+      planner's footprint (``clearance_margin_ratio``, 0.1·L̂) covers that band with room
+      to spare, so members stay clear of obstacles.
+    - ``hover_height_ratio``: the front node stops this high (·L̂) above its foot at the end
+      of the moving phase, then comes straight down (landing).
+    - ``max_repair_depth``: a straight move that would miss a non-convex limit (an angle,
+      manipulability, member distance) is split at a pose solved at its worst instant, at most this many
+      times in a row; a violation left after that is reported as an infeasible step.
     - ``com_speed_m_s``: nominal speed of x_C along its reference path in the moving phase;
       in the transfer (two free nodes) it is scaled by their share of the mass relative to
       half the mass (2/3 with equal masses), so that the free nodes keep the same speed.
@@ -57,9 +85,10 @@ class LocomotionParams(Overridable):
       more than this fraction of v_max·dt.
     - ``speed_safety``: the QP bounds |RΔx| by safety·v_max·dt, leaving room for the
       second-order length change that the linearisation misses.
-    - ``switch_margin_ratio``: moving → landing when x_C is this close (·L̂) to the edge.
-    - ``transfer_margin_ratio``: the rear node lifts when x_C is this deep (·L̂) inside the
-      new triangle.
+    - ``switch_margin_ratio``: x_C is this deep (·L̂) inside the old polygon when the front
+      node touches down (shape-pull gait: moving → landing at this distance to the edge).
+    - ``transfer_margin_ratio``: x_C is this deep (·L̂) inside the new triangle when the rear
+      node lifts, and in the stand pose after the lift.
     - ``landing_tolerance_m``: a front node has landed when its height and its xy error
       are both below this.
     - ``max_phase_steps``: a phase that has not finished after this many time steps is
@@ -85,7 +114,17 @@ class LocomotionParams(Overridable):
     node_masses_kg: tuple[float, ...] = (1.0,) * 6
     member_masses_kg: tuple[float, ...] = (1.0,) * 12
     # gait
+    gait: str = "keyframe"
+    touchdown_margin_ratio: float = 0.09
+    liftoff_margin_ratio: float = 0.09
+    pace_fraction: float = 0.999
     time_step_ratio: float = 0.04
+    keyframe_margin_fraction: float = 0.02
+    keyframe_min_height_ratio: float = 0.1
+    hover_height_ratio: float = 0.05
+    shadow_margin_ratio: float = 0.05
+    lift_height_ratio: float = 0.3
+    max_repair_depth: int = 6
     com_speed_m_s: float = 0.025
     node_speed_m_s: float = 0.04
     shape_gain: float = 0.25
@@ -120,6 +159,25 @@ class LocomotionParams(Overridable):
         for name in ("shape_speed_fraction", "speed_safety"):
             if not 0.0 < getattr(self, name) <= 1.0:
                 raise ConfigError(f"must be in (0, 1], got {getattr(self, name)!r}", field=name)
+        for name in ("touchdown_margin_ratio", "liftoff_margin_ratio"):
+            if getattr(self, name) < self.stability_margin_ratio:
+                raise ConfigError("must be >= stability_margin_ratio", field=name)
+        if not 0.0 < self.pace_fraction <= 1.0:
+            raise ConfigError(f"must be in (0, 1], got {self.pace_fraction!r}",
+                              field="pace_fraction")
+        if self.gait not in GAITS:
+            raise ConfigError(f"must be one of {', '.join(GAITS)}, got {self.gait!r}",
+                              field="gait")
+        if not 0.0 <= self.keyframe_margin_fraction < 0.5:
+            raise ConfigError(f"must be in [0, 0.5), got {self.keyframe_margin_fraction!r}",
+                              field="keyframe_margin_fraction")
+        for name in ("keyframe_min_height_ratio", "hover_height_ratio", "shadow_margin_ratio",
+                     "lift_height_ratio"):
+            if not 0.0 < getattr(self, name) < 1.0:
+                raise ConfigError(f"must be in (0, 1), got {getattr(self, name)!r}", field=name)
+        if not 0 <= self.max_repair_depth <= 10:
+            raise ConfigError(f"must be in [0, 10], got {self.max_repair_depth!r}",
+                              field="max_repair_depth")
         if self.mass_model not in MASS_MODELS:
             raise ConfigError(f"must be one of {', '.join(MASS_MODELS)}, got "
                               f"{self.mass_model!r}", field="mass_model")

@@ -282,6 +282,9 @@ def evaluate(traj: Trajectory, params: LocomotionParams, polygons: list[SupportP
         "max_landing_error_m": (float(traj.landing_errors_m.max())
                                 if len(traj.landing_errors_m) else 0.0),
         "qp_active_set_iterations": int(traj.qp_iterations),
+        "gait": p.gait,
+        "infeasible_steps": list(traj.infeasible_steps),
+        **{k: int(v) for k, v in traj.gait_stats.items()},
     }
 
     keep = np.arange(0, count, max(int(record_every), 1))

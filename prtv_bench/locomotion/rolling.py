@@ -1,9 +1,16 @@
 """Quasi-static non-impact rolling of the octahedron along a support-polygon plan.
 
-One support-polygon step k (from polygon k to k+1 over their shared edge (a, b); r is the
-third foot of polygon k, f = antipode(r) the front node, t₁ = antipode(a), t₂ = antipode(b))
-runs four phases. At each time step dt the free-node displacement solves the small
-constrained least-squares problem of :mod:`.qp` (ground nodes are not variables):
+:func:`roll` dispatches on ``LocomotionParams.gait``: the default ``keyframe`` gait of
+:mod:`.gait` (explicit poses under every limit), or the first gait kept here as
+``shape_pull`` (:func:`roll_shape_pull`), described below. It pulls every member toward L̂
+and checks the limits afterwards; on the planner's polygons at L̂ = 2.5 m it stretches the
+roll-over members to 1.5-1.8·L̂, so it is kept only to compare against.
+
+Shape-pull gait. One support-polygon step k (from polygon k to k+1 over their shared edge
+(a, b); r is the third foot of polygon k, f = antipode(r) the front node,
+t₁ = antipode(a), t₂ = antipode(b)) runs four phases. At each time step dt the free-node
+displacement solves the small constrained least-squares problem of :mod:`.qp` (ground
+nodes are not variables):
 
 1. **moving** (ground a, b, r; free f, t₁, t₂): x_C follows its reference path from where it
    is, through the centroid c_k, toward the midpoint of (a, b), and stops where its distance
@@ -119,6 +126,10 @@ class Trajectory:
     stalls: list[tuple[int, int, float, int]] = field(default_factory=list)
     # (step, phase, time, time steps) of phases forced to end after max_phase_steps
     qp_iterations: int = 0
+    #: keyframe gait: the plan steps with no admissible pose ({step, keyframe, constraints})
+    infeasible_steps: list[dict] = field(default_factory=list)
+    #: keyframe gait: keyframes solved / taken from a template, mid-move repairs
+    gait_stats: dict[str, int] = field(default_factory=dict)
 
 
 def step_labels(polygons: list[SupportPolygon]) -> tuple[np.ndarray, list[StepLabels]]:
@@ -399,7 +410,47 @@ def initial_pose(polygon: SupportPolygon) -> np.ndarray:
 
 
 def roll(polygons: list[SupportPolygon], params: LocomotionParams) -> Trajectory:
-    """Simulate the rolling along ``polygons``; return every instant."""
+    """Simulate the rolling along ``polygons`` with the gait ``params.gait``."""
+    if params.gait == "shape_pull":
+        return roll_shape_pull(polygons, params)
+    return roll_keyframes(polygons, params)
+
+
+def roll_keyframes(polygons: list[SupportPolygon], params: LocomotionParams) -> Trajectory:
+    """The keyframe gait of :mod:`.gait`, paced so the fastest member runs at
+    ``pace_fraction``·v_max between any two instants."""
+    from prtv_bench.locomotion.gait import KeyframeGait
+
+    if not polygons:
+        raise PlanFileError("the plan holds no support polygons to simulate", field="polygons")
+    p = params
+    weights = node_weights(p.mass_model, np.array(p.node_masses_kg),
+                           np.array(p.member_masses_kg))
+    nodes0, labels = step_labels(polygons)
+    out = KeyframeGait(list(polygons), p, weights, labels).run(nodes0)
+    poses = np.array(out.poses)
+    if not np.isfinite(poses).all():
+        raise SimulationError("non-finite pose in the keyframe gait")
+    vec = poses[:, MEMBERS[:, 1]] - poses[:, MEMBERS[:, 0]]
+    lengths = np.sqrt(np.einsum("tij,tij->ti", vec, vec))
+    change = np.abs(np.diff(lengths, axis=0)).max(axis=1) if len(poses) > 1 else np.zeros(0)
+    dt = np.maximum(change / (p.pace_fraction * p.max_member_speed_m_s), 1e-9)
+    times = np.concatenate([[0.0], np.cumsum(dt)])
+    if not (np.isfinite(lengths).all() and np.isfinite(times).all()):
+        raise SimulationError("member lengths or times overflow (coordinates too large)")
+    return Trajectory(
+        time_s=times, poses=poses, phase=np.array(out.phase, dtype=np.int8),
+        step=np.array(out.step, dtype=np.int32), ground=np.array(out.ground, dtype=bool),
+        support_length_m=np.array(out.support), target_length_m=np.array(out.target),
+        weights=weights, landings=len(labels), landing_errors_m=np.zeros(len(labels)),
+        infeasible_steps=out.infeasible_steps,
+        gait_stats={"keyframes_solved": out.keyframes_solved,
+                    "keyframes_reused": out.keyframes_reused, "repairs": out.repairs,
+                    "direct_lifts": out.direct})
+
+
+def roll_shape_pull(polygons: list[SupportPolygon], params: LocomotionParams) -> Trajectory:
+    """Simulate the shape-pull gait along ``polygons``; return every instant."""
     if not polygons:
         raise PlanFileError("the plan holds no support polygons to simulate", field="polygons")
     p = params

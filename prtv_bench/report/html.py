@@ -237,6 +237,10 @@ def _table1_section(res: Results) -> str:
     body += ('<p class="note">Steps are support polygons for prt / prt-stopover / prt-v and '
              "waypoints of the disk robot's path for ompl-* planners; steps and path length "
              "over solved runs, times over all runs.</p>")
+    if "locomotion_feasible" in res.runs and res.runs["locomotion_feasible"].notna().any():
+        from prtv_bench.results.tables import locomotion_note
+
+        body += f'<p class="note">{_e(locomotion_note(res.config.get("locomotion")))}</p>'
     return _section("table1", "Table I", body)
 
 

@@ -36,17 +36,19 @@ FORMAT_COLUMNS = [
 EXTRA_COLUMNS = [
     "reason", "planner_label", "planner_base", "grid_point", "run_id", "run_index",
     "time_limit_s", "seed_entropy", "spawn_key", "locomotion_violations",
-    "locomotion_landings", "locomotion_error", "plan_file", "wall_time_s", "simulate_time_s",
-    "worker_pid", "finished_at",
+    "locomotion_landings", "locomotion_violated", "locomotion_member_travel_m",
+    "locomotion_time_per_m", "locomotion_error", "plan_file", "wall_time_s",
+    "simulate_time_s", "worker_pid", "finished_at",
 ]
 INT_COLUMNS = ["condition", "seed", "steps", "iterations", "tree_size", "resets", "backtracks",
                "n_stopovers", "run_index", "locomotion_violations", "locomotion_landings",
                "worker_pid"]
 FLOAT_COLUMNS = ["plan_time_s", "min_nominal_length", "max_nominal_length", "path_length_m",
-                 "locomotion_time_s", "time_limit_s", "wall_time_s", "simulate_time_s"]
+                 "locomotion_time_s", "locomotion_member_travel_m", "locomotion_time_per_m",
+                 "time_limit_s", "wall_time_s", "simulate_time_s"]
 STR_COLUMNS = ["planner", "workspace", "status", "error", "reason", "planner_label",
                "planner_base", "grid_point", "run_id", "spawn_key", "locomotion_error",
-               "plan_file", "finished_at"]
+               "locomotion_violated", "plan_file", "finished_at"]
 
 
 def rows_to_frame(rows: list[dict[str, Any]]) -> pd.DataFrame:
@@ -100,8 +102,10 @@ def write_results_folder(out_dir: str | os.PathLike[str], rows: list[dict[str, A
     summary = summarize(df)
     limit = meta.get("time_limit_s")
     atomic_write_text(out / "table1.csv", format_summary(summary, "csv"))
+    locomotion = (meta.get("config") or {}).get("locomotion")
     atomic_write_text(out / "table1.md", format_summary(summary, "markdown",
-                                                        time_limit_s=limit))
+                                                        time_limit_s=limit,
+                                                        locomotion=locomotion))
     if figures and len(df):
         from prtv_bench.plots.results import write_figures
 

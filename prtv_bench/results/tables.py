@@ -9,6 +9,13 @@ Definitions (the paper leaves them implicit):
 - *running time* and *total steps*: mean (sample std, ddof 1) over the **solved** runs; a
   failed run has no trajectory, and its time is only the censoring limit. The median
   running time is over the solved runs too; ``time_mean_all_s`` (CSV) is over all runs.
+- *executable success ratio* = runs that are solved **and** locomotion-feasible (the
+  keyframe gait rolls the plan with no limit violated) / all runs; it leads Table I, since a
+  plan the robot cannot roll is no success to the robot. NaN when the runs were not
+  simulated.
+- Locomotion rows (over the solved, simulated runs): feasible ratio, mean locomotion time,
+  median time per metre of centre path, mean member travel Σ|ΔL|, mean landings, and how
+  many runs violated each constraint.
 - The 95 % interval of a ratio k/n is Wilson's score interval (good at small n and at
   ratios near 0 or 1, unlike the normal approximation).
 
@@ -38,7 +45,9 @@ SUMMARY_COLUMNS = [
     "grid_point", "workspace", "planner", "label", "runs", "solved", "timeouts", "failed",
     "errors", "success_ratio", "success_ci_low", "success_ci_high", "time_mean_s",
     "time_std_s", "time_median_s", "time_mean_all_s", "steps_mean", "steps_std",
-    "steps_median", "locomotion_feasible_ratio", "locomotion_time_mean_s",
+    "steps_median", "executable_ratio", "executable_ci_low", "executable_ci_high",
+    "locomotion_feasible_ratio", "locomotion_time_mean_s", "locomotion_time_per_m_median",
+    "locomotion_member_travel_mean_m", "locomotion_landings_mean", "locomotion_violated_runs",
 ]
 
 
@@ -81,17 +90,49 @@ def _stats(sub: pd.DataFrame) -> dict[str, Any]:
         "steps_mean": _mean(s_ok), "steps_std": _std(s_ok),
         "steps_median": float(np.median(s_ok)) if len(s_ok) else math.nan,
     }
-    if "locomotion_feasible" in sub:
-        f = sub["locomotion_feasible"][solved_mask].dropna()
-        out["locomotion_feasible_ratio"] = float(f.astype(bool).mean()) if len(f) else math.nan
-    else:
-        out["locomotion_feasible_ratio"] = math.nan
-    if "locomotion_time_s" in sub:
-        lt = pd.to_numeric(sub["locomotion_time_s"], errors="coerce").to_numpy(dtype=float)
-        lt = lt[solved_mask]
-        out["locomotion_time_mean_s"] = _mean(lt[np.isfinite(lt)])
-    else:
-        out["locomotion_time_mean_s"] = math.nan
+    out.update(_locomotion_stats(sub, solved_mask))
+    return out
+
+
+def _column(sub: pd.DataFrame, name: str, mask: np.ndarray) -> np.ndarray:
+    if name not in sub:
+        return np.zeros(0)
+    x = pd.to_numeric(sub[name], errors="coerce").to_numpy(dtype=float)[mask]
+    return x[np.isfinite(x)]
+
+
+def _locomotion_stats(sub: pd.DataFrame, solved_mask: np.ndarray) -> dict[str, Any]:
+    """Executable success and the locomotion rows (see the module docstring)."""
+    n = len(sub)
+    out: dict[str, Any] = {}
+    feasible = (sub["locomotion_feasible"] if "locomotion_feasible" in sub
+                else pd.Series([None] * n, index=sub.index))
+    simulated = feasible.notna().to_numpy() & solved_mask
+    f = feasible[simulated].astype(bool)
+    out["locomotion_feasible_ratio"] = float(f.mean()) if len(f) else math.nan
+    if simulated.any() or not solved_mask.any():
+        k = int(f.sum())
+        lo, hi = wilson_interval(k, n)
+        out.update(executable_ratio=k / n if n else math.nan, executable_ci_low=lo,
+                   executable_ci_high=hi)
+    else:  # solved runs that were not simulated: executability unknown
+        out.update(executable_ratio=math.nan, executable_ci_low=math.nan,
+                   executable_ci_high=math.nan)
+    out["locomotion_time_mean_s"] = _mean(_column(sub, "locomotion_time_s", simulated))
+    per_m = _column(sub, "locomotion_time_per_m", simulated)
+    out["locomotion_time_per_m_median"] = float(np.median(per_m)) if len(per_m) else math.nan
+    out["locomotion_member_travel_mean_m"] = _mean(
+        _column(sub, "locomotion_member_travel_m", simulated))
+    out["locomotion_landings_mean"] = _mean(_column(sub, "locomotion_landings", simulated))
+    counts: dict[str, int] = {}
+    if "locomotion_violated" in sub:
+        for text in sub["locomotion_violated"][simulated]:
+            for part in str(text or "").split(";"):
+                name = part.split(":")[0].strip()
+                if name:
+                    counts[name] = counts.get(name, 0) + 1
+    out["locomotion_violated_runs"] = ", ".join(f"{k} {v}" for k, v in
+                                                sorted(counts.items(), key=lambda kv: -kv[1]))
     return out
 
 
@@ -190,6 +231,10 @@ def _mean_std(m: float, s: float) -> str:
 def _paper_rows(block: pd.DataFrame) -> list[tuple[str, list[str]]]:
     r = block.to_dict("records")
     return [
+        ("Executable success ratio", [_pct(x.get("executable_ratio", math.nan)) for x in r]),
+        ("Executable success, 95 % Wilson interval",
+         [_ci(x.get("executable_ci_low", math.nan), x.get("executable_ci_high", math.nan))
+          for x in r]),
         ("Success ratio", [_pct(x["success_ratio"]) for x in r]),
         ("Success ratio, 95 % Wilson interval",
          [_ci(x["success_ci_low"], x["success_ci_high"]) for x in r]),
@@ -201,14 +246,44 @@ def _paper_rows(block: pd.DataFrame) -> list[tuple[str, list[str]]]:
          [_pct(x.get("locomotion_feasible_ratio", math.nan)) for x in r]),
         ("Locomotion time (sec), mean",
          [_num(x.get("locomotion_time_mean_s", math.nan)) for x in r]),
+        ("Locomotion time per metre (s/m), median",
+         [_num(x.get("locomotion_time_per_m_median", math.nan)) for x in r]),
+        ("Member travel (m), mean",
+         [_num(x.get("locomotion_member_travel_mean_m", math.nan)) for x in r]),
+        ("Landings, mean", [_num(x.get("locomotion_landings_mean", math.nan)) for x in r]),
+        ("Runs with violations, by constraint",
+         [str(x.get("locomotion_violated_runs") or ("none" if math.isfinite(
+             x.get("locomotion_feasible_ratio", math.nan)) else "–")) for x in r]),
         ("Runs (solved / timeout / failed / error)",
          [f"{x['runs']} ({x['solved']} / {x['timeouts']} / {x['failed']} / {x['errors']})"
           for x in r]),
     ]
 
 
-NOTE = ("Success ratio over all runs; running time and total steps: mean (std) and median "
-        "over the solved runs.")
+NOTE = ("Executable success: solved and locomotion-feasible, over all runs. Success ratio "
+        "over all runs; running time and total steps: mean (std) and median over the solved "
+        "runs; locomotion rows over the solved, simulated runs.")
+
+#: One line on what "locomotion-feasible" means, for every place that prints the ratio.
+LOCOMOTION_NOTE = (
+    "Locomotion-feasible: the keyframe gait rolls the plan with no limit violated at any "
+    "instant; limits (assumptions, overridable under `locomotion:`): members {min_len:g}-"
+    "{max_len:g} m, speed <= {speed:g} m/s, node angles >= {angle:g} deg, face angles <= "
+    "{face:g} deg, manipulability >= {manip:g}, member distance >= {dist:g} L, x_C margin >= "
+    "{stab:g} L, members' ground shadows clear of obstacles.")
+
+
+def locomotion_note(overrides: dict | None = None) -> str:
+    """:data:`LOCOMOTION_NOTE` filled with the limits of the robot ``overrides`` (the
+    ``locomotion:`` mapping of a run config) describe."""
+    from prtv_bench.locomotion.params import LocomotionParams
+
+    p = LocomotionParams().with_overrides(dict(overrides or {}), where="locomotion")
+    return LOCOMOTION_NOTE.format(
+        min_len=p.min_member_length_m, max_len=p.max_member_length_m,
+        speed=p.max_member_speed_m_s, angle=p.min_node_angle_deg, face=p.max_face_angle_deg,
+        manip=p.min_manipulability, dist=p.min_member_distance_ratio,
+        stab=p.stability_margin_ratio)
 
 
 def _md_table(header: Sequence[str], rows: Sequence[Sequence[str]],
@@ -259,7 +334,16 @@ def _short(v: Any) -> str:
     return str(v)
 
 
-def to_markdown(summary: pd.DataFrame, *, time_limit_s: float | None = None) -> str:
+def _has_locomotion(summary: pd.DataFrame) -> bool:
+    return ("locomotion_feasible_ratio" in summary
+            and np.isfinite(pd.to_numeric(summary["locomotion_feasible_ratio"],
+                                          errors="coerce")).any())
+
+
+def to_markdown(summary: pd.DataFrame, *, time_limit_s: float | None = None,
+                locomotion: dict | None = None) -> str:
+    """Table I per workspace; with simulated runs, one line on what locomotion-feasible
+    means and the limits used (``locomotion``: the config's overrides)."""
     if summary.empty:
         return "_no runs recorded_\n"
     if summary["grid_point"].astype(str).ne("").any():
@@ -280,6 +364,8 @@ def to_markdown(summary: pd.DataFrame, *, time_limit_s: float | None = None) -> 
             out += [_md_table(header, rows, ["l"] + ["r"] * len(block)), ""]
         out.pop()
     out += ["", f"_{NOTE}_"]
+    if _has_locomotion(summary):
+        out += ["", f"_{locomotion_note(locomotion)}_"]
     return "\n".join(out) + "\n"
 
 
@@ -338,9 +424,9 @@ def to_latex(summary: pd.DataFrame, *, time_limit_s: float | None = None) -> str
 
 
 def format_summary(summary: pd.DataFrame, fmt: str, *,
-                   time_limit_s: float | None = None) -> str:
+                   time_limit_s: float | None = None, locomotion: dict | None = None) -> str:
     if fmt == "markdown":
-        return to_markdown(summary, time_limit_s=time_limit_s)
+        return to_markdown(summary, time_limit_s=time_limit_s, locomotion=locomotion)
     if fmt == "csv":
         return to_csv(summary)
     if fmt == "latex":

@@ -211,7 +211,8 @@ class RunSpec:
             "max_nominal_length": math.nan, "path_length_m": math.nan,
             "locomotion_feasible": None, "locomotion_time_s": math.nan,
             "locomotion_violations": None, "locomotion_landings": None,
-            "locomotion_error": "", "plan_file": "",
+            "locomotion_violated": "", "locomotion_member_travel_m": math.nan,
+            "locomotion_time_per_m": math.nan, "locomotion_error": "", "plan_file": "",
             "seed_entropy": self.entropy, "spawn_key": list(self.spawn_key),
             "wall_time_s": math.nan, "simulate_time_s": math.nan,
             "worker_pid": os.getpid(), "finished_at": "",
@@ -498,6 +499,13 @@ def _fill_from_plan(row: dict[str, Any], plan: Plan) -> None:
             row[f"param_{name}"] = value
 
 
+def _locomotion_params(spec: RunSpec):
+    """The run's robot (``locomotion:`` of the config), for the planner's step limits."""
+    from prtv_bench.locomotion.params import LocomotionParams
+
+    return LocomotionParams().with_overrides(spec.locomotion, where="locomotion")
+
+
 def _simulate(row: dict[str, Any], plan: Plan, workspace: Any, spec: RunSpec) -> None:
     try:
         from prtv_bench.locomotion import simulate_plan
@@ -520,10 +528,16 @@ def _simulate(row: dict[str, Any], plan: Plan, workspace: Any, spec: RunSpec) ->
         violations = report.get("violations") or {}
         n_viol = sum(int(v) for v in violations.values()) if isinstance(violations, dict) \
             else int(violations)
+        loco_time = float(report.get("locomotion_time_s", math.nan))
+        path = float(row.get("path_length_m") or math.nan)
         row.update(locomotion_feasible=bool(report.get("feasible")),
-                   locomotion_time_s=float(report.get("locomotion_time_s", math.nan)),
+                   locomotion_time_s=loco_time,
                    locomotion_violations=n_viol,
-                   locomotion_landings=int(report.get("landings", 0)))
+                   locomotion_landings=int(report.get("landings", 0)),
+                   locomotion_violated=";".join(f"{k}:{int(v)}" for k, v in
+                                                violations.items() if v),
+                   locomotion_member_travel_m=float(report.get("member_travel_m", math.nan)),
+                   locomotion_time_per_m=loco_time / path if path > 0 else math.nan)
     except HardTimeout:
         row["locomotion_error"] = f"simulation time limit ({limit:g} s)"
     except Exception as err:  # noqa: BLE001 - a failed simulation does not void the plan
@@ -564,7 +578,8 @@ def execute_run(spec: RunSpec) -> dict[str, Any]:
                        will, spec.will_path):
             plan = run_planner(workspace, spec.planner_base, spec.params, rng,
                                seed=spec.seed, time_limit_s=spec.time_limit_s,
-                               ompl_params=spec.ompl_params)
+                               ompl_params=spec.ompl_params,
+                               locomotion=_locomotion_params(spec))
     except HardTimeout:
         row.update(status=TIMEOUT, success=False, plan_time_s=time.perf_counter() - t0,
                    reason="hard time limit: the planner did not stop at its deadline")

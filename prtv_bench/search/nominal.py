@@ -11,6 +11,10 @@ Where the paper is silent (written down here, with the reason):
 - Every step is finally clamped into the open ratio band of eq. (6) and into
   [L̂_min, L̂_max], so the invariant "consecutive nominal lengths differ by a ratio inside the
   band" holds whatever the starting state.
+- With ``executable_steps`` (the default) the band of eq. (6) is narrowed to the ratios the
+  gait can roll, and each step is further clamped to the ratio the member-length limit
+  allows at its size (:class:`~prtv_bench.locomotion.step_limits.StepLimits`): a step near
+  L̂_max grows or shrinks less than a step of a small truss.
 """
 
 from __future__ import annotations
@@ -20,8 +24,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from prtv_bench.locomotion.step_limits import StepLimits
+
 #: Fraction by which the band's ends are pulled in, so clamped ratios stay strictly inside.
 _BAND_EPS = 1e-9
+#: relative slack within which a clamped step may still land on its target
+_SNAP = 0.01
 
 
 def calculate_ratio(l_des_i: float, l_des_prev: float, n_step_initial: int = 6,
@@ -97,16 +105,18 @@ class SegmentSchedule:
     ratio_band: tuple[float, float]
     l_min: float
     l_max: float
+    step_limits: StepLimits | None = None
 
     @classmethod
     def create(cls, stopover: np.ndarray, l_des_i: float, l_des_prev: float,
                l_initial: float, *, n_step_initial: int, ratio_band: tuple[float, float],
-               k: float, l_min: float, l_max: float) -> SegmentSchedule:
+               k: float, l_min: float, l_max: float,
+               step_limits: StepLimits | None = None) -> SegmentSchedule:
         r, n_step = calculate_ratio(l_des_i, l_des_prev, n_step_initial, ratio_band)
         r_adj, _ = calculate_ratio(l_des_prev, l_initial, n_step_initial, ratio_band)
         return cls(np.asarray(stopover, dtype=float), float(l_des_i), float(l_des_prev), r,
                    n_step, threshold_distance(r, n_step, l_des_prev, k), r_adj,
-                   ratio_band, l_min, l_max)
+                   ratio_band, l_min, l_max, step_limits)
 
     def next_nominal_length(self, l_pre: float, center: np.ndarray) -> float:
         """NextNominalLength (Algorithm 4) for a polygon of nominal length ``l_pre`` whose
@@ -133,14 +143,26 @@ def next_nominal_length(l_pre: float, center: np.ndarray, seg: SegmentSchedule) 
         else:
             new = seg.r * l_pre
             new = min(new, seg.l_des_i) if growing else max(new, seg.l_des_i)
-    return clamp_step(l_pre, new, seg.ratio_band, seg.l_min, seg.l_max)
+    return clamp_step(l_pre, new, seg.ratio_band, seg.l_min, seg.l_max, seg.step_limits)
 
 
 def clamp_step(l_pre: float, l_new: float, ratio_band: tuple[float, float],
-               l_min: float, l_max: float) -> float:
+               l_min: float, l_max: float, step_limits: StepLimits | None = None) -> float:
     """Clamp one nominal-length step into the open ratio band and into [L̂_min, L̂_max]
-    (as far as the band allows)."""
+    (as far as the band allows); with ``step_limits`` also into the ratios the gait can
+    roll from ``l_pre``."""
     lo, hi = ratio_band
+    if step_limits is not None:
+        lo = max(lo, step_limits.min_ratio(l_pre) - _BAND_EPS)
+        hi = min(hi, step_limits.max_ratio(l_pre) + _BAND_EPS)
+        # a target within 1 % of the allowed step is reached in that step (the keyframe
+        # margin, 2 % of the member limit, covers it): without this, L̂ would creep toward
+        # L̂_max by ever smaller steps, since the member limit binds exactly there
+        want = l_new / l_pre
+        if hi < want <= min(hi * (1 + _SNAP), ratio_band[1]):
+            hi = want + _BAND_EPS
+        if max(lo * (1 - _SNAP), ratio_band[0]) <= want < lo:
+            lo = want - _BAND_EPS
     lo_s, hi_s = lo + _BAND_EPS, hi - _BAND_EPS
     ratio = min(max(l_new / l_pre, lo_s), hi_s)
     new = l_pre * ratio

@@ -49,14 +49,41 @@ def make_foots(feet: np.ndarray, nominal_length: np.ndarray | float) -> tuple[np
     return mid + height[..., None] * normal, valid
 
 
-def distort_foot(alternative: np.ndarray, objective: np.ndarray, margin_m: float) -> np.ndarray:
+def distort_foot(alternative: np.ndarray, objective: np.ndarray, margin_m: float,
+                 outward: np.ndarray | None = None, max_inward_m: float = 0.0) -> np.ndarray:
     """The point of the disc of radius ``margin_m`` around ``alternative`` closest to the
-    objective point (the distortion margin of Sec. III-C)."""
+    objective point (the distortion margin of Sec. III-C).
+
+    With ``outward`` (the unit normal of the shared edge pointing away from the polygon;
+    ``executable_steps``) the disc is cut to the slab that keeps the new foot no farther
+    from the edge than the undistorted apex and at most ``max_inward_m`` nearer: the foot
+    moves sideways or a little inward, never outward, so the gait's front members are not
+    stretched beyond what the planner's step limits assume. The closest point of that
+    convex set: the disc's closest point if it lies in the slab, else the closest point of
+    the chord where the slab's violated side cuts the disc.
+    """
     d = objective - alternative
     dist = math.hypot(d[0], d[1])
-    if dist <= margin_m:
-        return objective.copy()
-    return alternative + d * (margin_m / dist)
+    foot = objective.copy() if dist <= margin_m else alternative + d * (margin_m / dist)
+    if outward is None:
+        return foot
+    depth = float((foot - alternative) @ outward)      # > 0: outward of the apex
+    inward = min(max_inward_m, margin_m)
+    if -inward <= depth <= 0.0:
+        return foot
+    level = 0.0 if depth > 0.0 else -inward
+    along = np.array([-outward[1], outward[0]])
+    half = math.sqrt(max(margin_m ** 2 - level ** 2, 0.0))
+    t = min(max(float((objective - alternative) @ along), -half), half)
+    return alternative + level * outward + t * along
+
+
+def edge_outward_normal(feet: np.ndarray, edge: int) -> np.ndarray:
+    """Unit normal of ``edge`` of a polygon, pointing away from its opposite vertex."""
+    p1, p2, p3 = feet[EDGE_A[edge]], feet[EDGE_B[edge]], feet[EDGE_OPP[edge]]
+    d = p2 - p1
+    n = np.array([-d[1], d[0]]) / max(math.hypot(d[0], d[1]), 1e-300)
+    return n if (0.5 * (p1 + p2) - p3) @ n >= 0 else -n
 
 
 def make_polygon(parent_feet: np.ndarray, edge: int, foot: np.ndarray) -> np.ndarray:
@@ -98,23 +125,37 @@ class CollisionChecker:
     footprint, the triangle grown by ``clearance_ratio · L̂``, touches no obstacle. The test
     asks the workspace's STRtree for obstacles within that distance of the triangle
     (``dwithin``), which equals intersecting the grown triangle without building it.
+
+    With ``rolling_footprint`` (``executable_steps``) a child polygon's footprint is the
+    convex hull of its parent's feet and its own, grown by the clearance of the larger of
+    the two: the keyframe gait keeps every node and member shadow of the roll from parent
+    to child inside that hull, so the obstacle limit holds by construction.
     """
 
-    def __init__(self, workspace: Workspace, clearance_ratio: float):
+    def __init__(self, workspace: Workspace, clearance_ratio: float,
+                 rolling_footprint: bool = False):
         self.workspace = workspace
         self.clearance_ratio = clearance_ratio
+        self.rolling_footprint = rolling_footprint
         self._low = workspace.bounds.low
         self._high = workspace.bounds.high
         self._has_obstacles = len(workspace.geometries) > 0
         self.checks = 0
 
-    def free(self, feet: np.ndarray, nominal_length: float) -> bool:
+    def free(self, feet: np.ndarray, nominal_length: float,
+             parent_feet: np.ndarray | None = None, parent_length: float = 0.0) -> bool:
+        """CollisionFree of ``feet``; ``parent_feet``: the polygon it is rolled from."""
         self.checks += 1
         if (feet < self._low).any() or (feet > self._high).any():
             return False
         if not self._has_obstacles:
             return True
-        tri = shapely.Polygon(feet)
-        hits = self.workspace.tree.query(tri, predicate="dwithin",
-                                         distance=self.clearance_ratio * nominal_length)
+        if self.rolling_footprint and parent_feet is not None:
+            shape = shapely.MultiPoint(np.vstack([parent_feet, feet])).convex_hull
+            length = max(nominal_length, parent_length)
+        else:
+            shape = shapely.Polygon(feet)
+            length = nominal_length
+        hits = self.workspace.tree.query(shape, predicate="dwithin",
+                                         distance=self.clearance_ratio * length)
         return hits.size == 0

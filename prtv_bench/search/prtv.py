@@ -11,6 +11,7 @@ polygon); an alternative that collided stays open, as in the paper.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import time
 from dataclasses import dataclass
@@ -31,6 +32,7 @@ from prtv_bench.search.polygons import (
     CollisionChecker,
     contains_point,
     distort_foot,
+    edge_outward_normal,
     initial_polygon,
     make_polygon,
 )
@@ -79,10 +81,42 @@ def analyse_workspace(workspace: Workspace, params: PlannerParams, *,
                            l_des_start=float(l_des[0]), roadmap=roadmap)
 
 
+def executable_limits(params: PlannerParams, locomotion=None):
+    """The gait's step limits for ``params`` (None with ``executable_steps`` off) and the
+    parameters with L̂_max capped to what the member limit allows."""
+    if not params.executable_steps:
+        return None, params
+    from prtv_bench.locomotion.step_limits import step_limits
+
+    limits = step_limits(locomotion, params.distortion_margin_ratio,
+                         params.max_inward_distortion_ratio)
+    l_max = min(params.max_nominal_length_m, limits.max_nominal_length_m)
+    lo, hi = params.ratio_band
+    band = (max(lo, limits.shrink_ratio), min(hi, limits.growth_ratio))
+    if band[0] >= 1.0 or band[1] <= 1.0:
+        band = params.ratio_band  # the gait rolls no size change: keep eq. (6) defined
+    # eq. (5) caps at the derived L̂_max; eq. (6) and RemoveClosePoint's d_thr use the
+    # ratios the gait rolls, so stopovers stay far enough apart for the slower changes
+    params = dataclasses.replace(params, max_nominal_length_m=l_max, ratio_band=band,
+                                 min_nominal_length_m=min(params.min_nominal_length_m, l_max))
+    return limits, params
+
+
 def prtv_plan(workspace: Workspace, spec, params: PlannerParams, rng: np.random.Generator,
-              plan: Plan, *, deadline: float | None = None) -> None:
-    """Fill ``plan`` by running Algorithm 1 with the planner ``spec`` (see planners.py)."""
+              plan: Plan, *, deadline: float | None = None, locomotion=None) -> None:
+    """Fill ``plan`` by running Algorithm 1 with the planner ``spec`` (see planners.py).
+
+    ``locomotion`` (:class:`~prtv_bench.locomotion.params.LocomotionParams`, default the
+    documented robot) sets the limits ``executable_steps`` derives its step rules from.
+    """
     t0 = time.perf_counter()
+    limits, params = executable_limits(params, locomotion)
+    if limits is not None and not spec.variable_size and \
+            params.fixed_nominal_length_m > limits.max_nominal_length_m:
+        plan.status = FAILED
+        plan.reason = (f"fixed nominal length {params.fixed_nominal_length_m:g} m is more "
+                       f"than the gait can roll ({limits.max_nominal_length_m:.3f} m)")
+        return
     start = np.asarray(workspace.start, dtype=float)
     goal = np.asarray(workspace.goal, dtype=float)
     if spec.use_stopovers:
@@ -112,7 +146,8 @@ def prtv_plan(workspace: Workspace, spec, params: PlannerParams, rng: np.random.
         l_init = params.fixed_nominal_length_m
         l_des = np.full(len(targets), params.fixed_nominal_length_m)
         l_des_start = params.fixed_nominal_length_m
-    checker = CollisionChecker(workspace, params.clearance_margin_ratio)
+    checker = CollisionChecker(workspace, params.clearance_margin_ratio,
+                               rolling_footprint=limits is not None)
     root = initial_polygon(start, l_init, targets[0])
     if not checker.free(root, l_init) and spec.variable_size:
         # a start tighter than the initial size: begin at the start's own eq. (5) size
@@ -125,7 +160,8 @@ def prtv_plan(workspace: Workspace, spec, params: PlannerParams, rng: np.random.
                        else "initial polygon leaves the bounds")
         return
     t1 = time.perf_counter()
-    search = _PolygonSearch(workspace, spec.variable_size, params, rng, checker, deadline)
+    search = _PolygonSearch(workspace, spec.variable_size, params, rng, checker, deadline,
+                            limits)
     try:
         polygons = search.run(root, l_init, targets, l_des, l_des_start)
         plan.status = SOLVED
@@ -145,8 +181,9 @@ class _PolygonSearch:
 
     def __init__(self, workspace: Workspace, variable_size: bool, params: PlannerParams,
                  rng: np.random.Generator, checker: CollisionChecker,
-                 deadline: float | None):
+                 deadline: float | None, step_limits=None):
         self.ws = workspace
+        self.step_limits = step_limits
         self.variable = variable_size
         self.p = params
         self.rng = rng
@@ -204,7 +241,8 @@ class _PolygonSearch:
             schedule = SegmentSchedule.create(
                 target, l_des_i, l_des_prev, root_len, n_step_initial=p.n_step_initial,
                 ratio_band=p.ratio_band, k=p.threshold_margin_k,
-                l_min=p.min_nominal_length_m, l_max=p.max_nominal_length_m)
+                l_min=p.min_nominal_length_m, l_max=p.max_nominal_length_m,
+                step_limits=self.step_limits)
         else:
             schedule = None
         next_len = self._next_length_fn(schedule, root_len)
@@ -230,9 +268,15 @@ class _PolygonSearch:
                     break                                  # every alternative used: reset
                 parent, edge = divmod(k, 3)
                 length = float(tree.child_length[parent])
-                foot = distort_foot(tree.alts[k], obj, p.distortion_margin_ratio * length)
+                if self.step_limits is None:
+                    foot = distort_foot(tree.alts[k], obj, p.distortion_margin_ratio * length)
+                else:                  # sideways or a little inward, never outward
+                    foot = distort_foot(tree.alts[k], obj, p.distortion_margin_ratio * length,
+                                        edge_outward_normal(tree.feet[parent], edge),
+                                        p.max_inward_distortion_ratio * length)
                 feet = make_polygon(tree.feet[parent], edge, foot)   # line 17
-                if self.checker.free(feet, length):                   # line 18
+                if self.checker.free(feet, length, tree.feet[parent],
+                                     float(tree.length[parent])):     # line 18
                     tree.alt_open[k] = False
                     if len(tree) >= p.max_tree_size:
                         break

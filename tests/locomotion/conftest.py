@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import pytest
 
-from prtv_bench.locomotion import simulate_plan
+from prtv_bench.locomotion import LocomotionParams, simulate_plan
 from prtv_bench.locomotion.synthetic import make_plan, passage_lengths, strip
 
 
@@ -36,4 +36,5 @@ def passage_plan(passage_nominal_lengths):
 
 @pytest.fixture(scope="session")
 def passage_result(passage_plan):
-    return simulate_plan(passage_plan)
+    """The shape-pull gait (the first one) on the passage: its size-change behaviour."""
+    return simulate_plan(passage_plan, LocomotionParams(gait="shape_pull"))

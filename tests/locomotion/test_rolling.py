@@ -18,6 +18,7 @@ from prtv_bench.locomotion.truss import ANTIPODE, member_lengths
 from prtv_bench.plan import Plan, SupportPolygon
 from prtv_bench.workspace import Bounds, Circle, Workspace
 
+SHAPE_PULL = LocomotionParams(gait="shape_pull")
 LANDING = PHASES.index("landing")
 TRANSFER = PHASES.index("transfer")
 
@@ -55,7 +56,7 @@ def test_straight_strip_rolls_without_violation(straight_result):
     assert report["steps_simulated"] == 10
     row = res.row()
     assert row["locomotion_feasible"] is True and row["locomotion_violations"] == ""
-    assert row["locomotion_time_s"] == report["locomotion_time_s"]
+    assert row["locomotion_time_s"] == pytest.approx(report["locomotion_time_s"], rel=1e-8)
     assert report["locomotion_time_s"] > 0 and report["member_travel_m"] > 0
     assert report["max_member_speed_m_s"] <= 0.05 + 1e-12
 
@@ -165,10 +166,12 @@ def _world(*obstacles):
 
 @pytest.mark.parametrize("gap, hit", [(1.0, True), (1.25, False)])
 def test_members_projected_into_an_obstacle_are_reported(straight_plan, gap, hit):
+    """The shape-pull gait's top face overhangs the footprint (the keyframe gait keeps its
+    shadows inside: tests/locomotion/test_gait.py)."""
     # the feet of the strip stay within y <= 0.722; the planner's footprint (grown by
     # 0.1·L̂ = 0.125 m) ends at y = 0.847, but top nodes project up to 0.29·L̂ further out
     circle = Circle((3.0, gap + 0.3), 0.3)
-    res = simulate_plan(straight_plan, workspace=_world(circle))
+    res = simulate_plan(straight_plan, SHAPE_PULL, workspace=_world(circle))
     assert ("obstacle" in _violated(res)) is hit
     if hit:
         event = next(e for e in res.events if e.constraint == "obstacle")
@@ -179,7 +182,7 @@ def test_members_projected_into_an_obstacle_are_reported(straight_plan, gap, hit
 
 def test_workspace_comes_from_the_plan_spec(straight_plan):
     spec = {"bounds": {"x": [-5, 20], "y": [-5, 5]}, "start": [0, 0], "goal": [10, 0],
-            "obstacles": [{"type": "circle", "center": [3.0, 1.3], "radius": 0.3}]}
+            "obstacles": [{"type": "circle", "center": [3.0, 0.3], "radius": 0.3}]}
     plan = make_plan(list(straight_plan.polygons), workspace_spec=spec)
     res = simulate_plan(plan)
     assert res.workspace is not None and len(res.workspace.obstacles) == 1
@@ -210,7 +213,8 @@ def test_record_every_thins_the_series_only(straight_plan, straight_result):
 
 
 def test_violation_events_carry_step_time_and_value():
-    params = LocomotionParams(min_node_angle_deg=40.0, max_violation_events=5)
+    params = LocomotionParams(min_node_angle_deg=40.0, max_violation_events=5,
+                              gait="shape_pull")
     res = simulate_plan(make_plan(strip([1.25] * 3)), params)
     assert res.violations["node_angle"] > 5
     assert len(res.events) == 5
@@ -224,7 +228,8 @@ def test_violation_events_carry_step_time_and_value():
 
 
 def test_a_phase_that_cannot_finish_is_a_stall():
-    res = simulate_plan(make_plan(strip([1.25] * 3)), LocomotionParams(max_phase_steps=3))
+    res = simulate_plan(make_plan(strip([1.25] * 3)),
+                        LocomotionParams(max_phase_steps=3, gait="shape_pull"))
     assert res.violations["stall"] > 0 and not res.feasible
     assert any(e.constraint == "stall" for e in res.events)
 

@@ -46,9 +46,12 @@ def test_simulate_reports_infeasible_plans_with_exit_0(plan_file, tmp_path):
     result = CliRunner().invoke(cli, ["simulate", str(plan_file), "--report", str(report),
                                       "--set", "max_member_length_m=1.5"])
     assert result.exit_code == 0, result.output
-    assert "infeasible: member_length" in result.output
+    assert "infeasible: " in result.output
+    # the keyframe gait names the step that has no pose within the 1.5 m members
+    assert "step 0 (touchdown): no pose within the limits" in result.output
     data = json.loads(report.read_text())
-    assert data["feasible"] is False and data["violations"]["member_length"] > 0
+    assert data["feasible"] is False and sum(data["violations"].values()) > 0
+    assert data["infeasible_steps"][0]["step"] == 0
 
 
 @pytest.mark.parametrize("content, message", [

@@ -78,7 +78,7 @@ def test_markdown_is_in_the_papers_layout():
     assert "| Running time (sec) | 13.5(2.4) | 5.50(3.03) |" in body
     assert "| Total steps | 553.5(2.4) | 94.5(3.0) |" in body
     assert "Wilson" in body and "Median running time" in body
-    assert "solved runs" in lines[-1]
+    assert any("solved runs" in line for line in lines[-3:])
 
 
 def test_csv_has_one_row_per_planner():

@@ -261,11 +261,13 @@ def test_ompl_parameters_split_per_planner(tmp_path):
 #: Fingerprints of the shipped configs. A results folder is resumed only by a config with
 #: its fingerprint: changing these (by changing how configs are fingerprinted) makes every
 #: existing results/<config> folder refuse to resume. Change them only on purpose.
+#: (Changed with executable_steps, which adds planner parameters: runs planned before it
+#: used the paper's literal step rules and are not the same runs.)
 SHIPPED_FINGERPRINTS = {
-    "table1.yaml": "9de480549d44a811cb8dc20aa576d079ed3fa77ee3c8e1332d3a3d836cef7bcd",
-    "quick.yaml": "2e74aa219cb7980c66804b6a56560363e4c171c42216e2bc40cc7e616b72991b",
+    "table1.yaml": "bc84472f2d23752cb513684924d89c54450634cd3ec23bec97be13649da00631",
+    "quick.yaml": "9a97e27d8a6b2cad79e45aaa2c97fa542b7f0f46cbbd0ae468dea92f64448927",
     "sweep_alpha_mixing.yaml":
-        "8b2e36167b0695bda079f44e478cb93dc07773e631e502699f44f468e1f28fa9",
+        "bc97d4728e1ba6632f2cdd0dd341f043b3657032a14081870c1a49316b4b42a5",
 }
 
 

@@ -1,0 +1,519 @@
+"""The keyframe gait (default): explicit poses under every limit, straight moves between them.
+
+One support-polygon step k rolls from polygon k to k+1 over their shared edge (a, b); r is
+the rear foot of polygon k, f = antipode(r) the front node, t₁ = antipode(a) and
+t₂ = antipode(b) the two other top nodes. H_k is the convex hull of the four feet of
+polygons k and k+1 ("the support triangles in use"). Per step the gait solves three
+keyframes (:mod:`.keyframes`):
+
+- **touchdown** A_k: four contacts (a, b, r and f on its planned foot), free t₁, t₂; x_C in
+  polygon k at ``touchdown_margin_ratio``·L̂;
+- **lift-off** B_k: the same contacts, x_C in polygon k+1 at ``liftoff_margin_ratio``·L̂;
+- **stand** S_{k+1}: three contacts (polygon k+1), free r, t₁, t₂, x_C in polygon k+1 at
+  ``liftoff_margin_ratio``·L̂, every shadow in H_k ∩ H_{k+1} (so the next step starts inside
+  its own hull too);
+
+and moves through four phases with every node on a straight line between two poses:
+
+1. **moving** S_k → A'_k (A_k with the front node ``hover_height_ratio``·L̂ above its foot);
+2. **landing** A'_k → A_k: the front node comes straight down onto its foot;
+3. **transfer** A_k → B_k: x_C crosses into polygon k+1 over four contacts;
+4. **lift** B_k → S_{k+1}: the rear node leaves the ground and becomes a top node.
+
+Why this enforces the limits rather than recording them: on a straight move every member
+length is a convex function of time, so it never exceeds the larger of its end values; x_C
+is linear in the nodes, so it stays in the (convex) support polygon with its margin when
+both end poses have it; every shadow stays in the convex hull H_k when both ends are in it,
+and the planner keeps H_k clear of obstacles (``executable_steps``). The non-convex limits
+(angles, manipulability, member distance, shortest member) are checked at every instant of
+the move; where one would be missed, a pose half-way is solved under all limits and the move
+goes through it (up to ``max_repair_depth`` halvings). Each move is paced so that the
+fastest member runs at ``speed_safety``·v_max. A violation left after that means the plan
+step itself admits no pose; the result names the step, the keyframe and the constraints
+(:attr:`Trajectory.infeasible_steps`).
+
+Templates: a keyframe's solution is kept in the frame of its shared edge (origin at the edge
+midpoint, axes along the edge and toward the new foot, lengths in units of L̂) and is the
+first guess for the next keyframe of the same kind; most steps of a plan are close enough
+in shape that the guess already satisfies every tightened bound and no solve is needed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from prtv_bench.locomotion.keyframes import (
+    KeyframeProblem,
+    Limits,
+    halfplanes,
+    solve_keyframe,
+)
+from prtv_bench.locomotion.params import LocomotionParams
+from prtv_bench.locomotion.truss import ANTIPODE, MEMBERS, N_NODES
+from prtv_bench.plan import SupportPolygon
+
+START, MOVING, LANDING, TRANSFER, LIFT = range(5)
+
+
+@dataclass
+class _Frame:
+    """The frame of a shared edge: origin at its midpoint, u along a→b, n toward the new
+    foot, lengths divided by ``scale``."""
+
+    origin: np.ndarray
+    u: np.ndarray
+    n: np.ndarray
+    scale: float
+
+    @classmethod
+    def of_edge(cls, pa: np.ndarray, pb: np.ndarray, toward: np.ndarray,
+                scale: float) -> _Frame:
+        u = (pb - pa) / max(float(np.linalg.norm(pb - pa)), 1e-300)
+        n = np.array([-u[1], u[0]])
+        mid = 0.5 * (pa + pb)
+        if (toward - mid) @ n < 0:
+            n = -n
+        return cls(mid, u, n, float(scale))
+
+    def to_local(self, points: np.ndarray) -> np.ndarray:
+        pts = np.asarray(points, dtype=float)
+        d = pts[:, :2] - self.origin
+        return np.column_stack([d @ self.u, d @ self.n, pts[:, 2]]) / self.scale
+
+    def to_world(self, local: np.ndarray) -> np.ndarray:
+        q = np.asarray(local, dtype=float) * self.scale
+        xy = self.origin + q[:, :1] * self.u + q[:, 1:2] * self.n
+        return np.column_stack([xy, q[:, 2]])
+
+
+def balanced_guess(pose: np.ndarray, free: tuple[int, int], weights: np.ndarray,
+                   com_target: np.ndarray, spread: np.ndarray, height: float) -> np.ndarray:
+    """Positions of the two free nodes that put x_C exactly on ``com_target``: their
+    weighted midpoint is solved from eq. (2), and they sit ±``spread`` about it at
+    ``height``."""
+    i, j = free
+    others = [n for n in range(N_NODES) if n not in free]
+    rest = weights[others] @ pose[others, :2]
+    wi, wj = weights[i], weights[j]
+    mid = (com_target - rest - wi * spread - wj * (-spread)) / (wi + wj)
+    out = np.zeros((2, 3))
+    out[0, :2], out[1, :2] = mid + spread, mid - spread
+    out[:, 2] = height
+    return out
+
+
+def compact_stand_guess(feet: np.ndarray, ground: list[int], shrink: float = 0.45,
+                        height: float = 0.6, scale: float = 1.0) -> dict[int, np.ndarray]:
+    """Top-node guesses over a support triangle: each antipode above the point reflection of
+    its foot through the centroid scaled by ``shrink``, at ``height``·scale."""
+    feet = np.asarray(feet, dtype=float)
+    centre = feet.mean(axis=0)
+    out = {}
+    for foot, node in zip(feet, ground, strict=True):
+        xy = centre + shrink * (centre - foot)
+        out[int(ANTIPODE[node])] = np.array([xy[0], xy[1], height * scale])
+    return out
+
+
+@dataclass
+class GaitOutput:
+    """Instants of the keyframe gait, in the order they happen."""
+
+    poses: list[np.ndarray]
+    phase: list[int]
+    step: list[int]
+    ground: list[np.ndarray]
+    support: list[float]
+    target: list[float]
+    infeasible_steps: list[dict]
+    keyframes_solved: int
+    keyframes_reused: int
+    repairs: int
+    direct: int = 0
+
+
+class KeyframeGait:
+    """Builds the instants of the keyframe gait along ``polygons``."""
+
+    def __init__(self, polygons: list[SupportPolygon], params: LocomotionParams,
+                 weights: np.ndarray, labels: list):
+        self.polys = polygons
+        self.p = params
+        self.w = weights
+        self.labels = labels
+        self.templates: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        # solved contact poses by step shape, first guesses for later steps of the same
+        # shape; kept per plan (not per process), so a plan rolls the same whatever ran
+        # before it in the process
+        self.shapes: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+        self.out = GaitOutput([], [], [], [], [], [], [], 0, 0, 0)
+        n = len(polygons)
+        self.tri = [halfplanes(np.asarray(pl.feet, dtype=float)) for pl in polygons]
+        # the shadow regions: hulls of the triangles in use, grown by the shadow margin
+        self.hull = []
+        for k in range(n - 1):
+            normal, offset = halfplanes(np.vstack([polygons[k].feet, polygons[k + 1].feet]))
+            grow = params.shadow_margin_ratio * max(polygons[k].nominal_length_m,
+                                                    polygons[k + 1].nominal_length_m)
+            self.hull.append((normal, offset + grow))
+        if n == 1:
+            normal, offset = self.tri[0]
+            self.single = (normal, offset + params.shadow_margin_ratio
+                           * polygons[0].nominal_length_m)
+
+    # ----------------------------------------------------------------- helpers
+    def _problem(self, base: np.ndarray, free: list[int], support, region, scale: float,
+                 l_ref: float, com_margin_ratio: float, fraction: float | None = None):
+        limits = Limits.from_params(self.p, scale, com_margin_ratio, fraction)
+        return KeyframeProblem(base, free, self.w, limits, support, region, scale, l_ref)
+
+    def _keyframe(self, name: str, step: int, base: np.ndarray, free: list[int], support,
+                  region, scale: float, l_ref: float, com_margin_ratio: float,
+                  guesses: list[np.ndarray], weight: float = 0.05) -> np.ndarray:
+        margin = self.p.keyframe_margin_fraction
+        prob = self._problem(base, free, support, region, scale, l_ref, com_margin_ratio)
+        true = self._problem(base, free, support, region, scale, l_ref,
+                             self.p.stability_margin_ratio, 0.0)
+        accept = self._problem(base, free, support, region, scale, l_ref, com_margin_ratio,
+                               0.5 * margin)
+        poses = []
+        for guess in guesses:
+            pose = base.copy()
+            pose[free] = guess
+            poses.append(pose)
+        sol = solve_keyframe(prob, poses, true, accept, weight=weight)
+        if sol.solved:
+            self.out.keyframes_solved += 1
+        else:
+            self.out.keyframes_reused += 1
+        if not sol.feasible:
+            self.out.infeasible_steps.append({"step": step, "keyframe": name,
+                                              "constraints": sol.violated})
+        return sol.pose
+
+    def _emit(self, p0: np.ndarray, p1: np.ndarray, phase: int, step: int,
+              ground: list[int], support_len: float, target_len: float, problem_args,
+              depth: int = 0, last_ground: list[int] | None = None) -> None:
+        """Append the instants of the straight move p0 → p1 (p0 excluded), repairing
+        moves that would miss a non-convex limit by going through a solved mid pose."""
+        p = self.p
+        poses = self._samples(p0, p1, support_len)
+        true = self._problem(p0, problem_args["free"], problem_args["support"],
+                             problem_args["region"], support_len, target_len,
+                             p.stability_margin_ratio, 0.0)
+        g = true.values(poses)
+        worst = g.min(axis=1)
+        bad = worst < -_TOL
+        if bad[:-1].any() and depth < p.max_repair_depth:
+            # split at the worst instant (not always half-way: a dip next to an end pose
+            # that sits close to a limit is only cured by a via pose next to it)
+            at = int(np.argmin(worst[:-1]))
+            mid_guess = poses[at]
+            self.out.repairs += 1
+            mid = self._keyframe(f"{_PHASE_NAMES[phase]} mid pose", step, mid_guess,
+                                 problem_args["free"], problem_args["support"],
+                                 problem_args["region"], problem_args["scale"], target_len,
+                                 problem_args["com_margin"],
+                                 [mid_guess[problem_args["free"]]], weight=2.0)
+            self._emit(p0, mid, phase, step, ground, support_len, target_len, problem_args,
+                       depth + 1)
+            self._emit(mid, p1, phase, step, ground, support_len, target_len, problem_args,
+                       depth + 1, last_ground)
+            return
+        self._append(poses, phase, step, ground, support_len, target_len, last_ground)
+
+    def _samples(self, p0: np.ndarray, p1: np.ndarray, support_len: float) -> np.ndarray:
+        """Instants of the straight move p0 → p1 (p0 excluded): no node moves and no
+        member changes by more than ``time_step_ratio``·L̂ between two of them."""
+        p = self.p
+        res = p.time_step_ratio * support_len
+        disp = float(np.abs(p1 - p0).max())
+        change = float(np.abs(_lengths(p1) - _lengths(p0)).max())
+        count = int(min(max(math.ceil(max(disp, change) / res), 2), p.max_phase_steps))
+        lam = np.linspace(0.0, 1.0, count + 1)[1:]
+        return p0[None] + lam[:, None, None] * (p1 - p0)[None]
+
+    def _append(self, poses: np.ndarray, phase: int, step: int, ground: list[int],
+                support_len: float, target_len: float,
+                last_ground: list[int] | None = None) -> None:
+        mask = np.zeros(N_NODES, dtype=bool)
+        mask[ground] = True
+        for i, pose in enumerate(poses):
+            self.out.poses.append(pose)
+            self.out.phase.append(phase)
+            self.out.step.append(step)
+            if last_ground is not None and i == len(poses) - 1:
+                end = np.zeros(N_NODES, dtype=bool)
+                end[last_ground] = True
+                self.out.ground.append(end)
+            else:
+                self.out.ground.append(mask)
+            self.out.support.append(support_len)
+            self.out.target.append(target_len)
+
+    def _template(self, key: str, frame: _Frame, base: np.ndarray,
+                  free: list[int]) -> list[np.ndarray]:
+        """The kept solution of ``key`` in this step's ``frame``: shifted so that x_C sits
+        where it sat in the template's own frame (so its distance to the shared edge, the
+        binding stability margin, carries over), and as it is."""
+        kept = self.templates.get(key)
+        if kept is None:
+            return []
+        local, com_local = kept
+        guess = frame.to_world(local)
+        pose = base.copy()
+        pose[free] = guess
+        target = frame.to_world(np.array([[com_local[0], com_local[1], 0.0]]))[0, :2]
+        shift = (target - self.w @ pose[:, :2]) / max(float(self.w[free].sum()), 1e-12)
+        moved = guess.copy()
+        moved[:, :2] += shift
+        return [moved, guess]
+
+    def _keep(self, key: str, frame: _Frame, pose: np.ndarray, free: list[int],
+              shape: tuple | None = None) -> None:
+        com = self.w @ pose[:, :2]
+        com_local = frame.to_local(np.array([[com[0], com[1], 0.0]]))[0, :2]
+        self.templates[key] = (frame.to_local(pose[free]), com_local)
+        if shape is not None:
+            self.shapes[(key, shape)] = self.templates[key]
+
+    def _cached(self, key: str, shape: tuple, frame: _Frame, base: np.ndarray,
+                free: list[int]) -> list[np.ndarray]:
+        """A pose solved earlier in this plan for a step of the same shape."""
+        kept = self.shapes.get((key, shape))
+        if kept is None:
+            return []
+        self.templates[f"cached-{key}"] = kept
+        return self._template(f"cached-{key}", frame, base, free)[:1]
+
+    # ----------------------------------------------------------------- the walk
+    def run(self, nodes0: np.ndarray) -> GaitOutput:
+        """Touchdown and lift-off poses of every step first (they depend only on the
+        feet), then the stand poses, each anchored half-way between the lift-off before
+        it and the hover pose after it, so the lift and the next moving phase are short."""
+        polys, p = self.polys, self.p
+        feet0 = np.asarray(polys[0].feet, dtype=float)
+        l0 = polys[0].nominal_length_m
+        base = np.zeros((N_NODES, 3))
+        base[nodes0, :2] = feet0
+        contacts = []
+        ground_pose = base
+        for k, lab in enumerate(self.labels):
+            step = self._contact_keyframes(k, lab, ground_pose)
+            contacts.append(step)
+            ground_pose = step.lift
+        ground = [int(n) for n in nodes0]
+        free = [int(ANTIPODE[n]) for n in ground]
+        compact = compact_stand_guess(feet0, ground, scale=l0)
+        guesses = [np.array([compact[f] for f in free])]
+        if contacts:
+            guesses.insert(0, 0.5 * (guesses[0] + contacts[0].hover[free]))
+        region = self.hull[0] if len(polys) > 1 else self.single
+        pose = self._keyframe("initial stand", 0, base, free, self.tri[0], region, l0, l0,
+                              p.liftoff_margin_ratio, guesses, weight=0.5)
+        self._record_start(pose, ground, l0)
+        hovering = False
+        for k, step in enumerate(contacts):
+            nxt = contacts[k + 1] if k + 1 < len(contacts) else None
+            pose, hovering = self._roll_step(k, step, pose, nxt, hovering)
+        return self.out
+
+    def _record_start(self, pose: np.ndarray, ground: list[int], length: float) -> None:
+        mask = np.zeros(N_NODES, dtype=bool)
+        mask[ground] = True
+        self.out.poses.append(pose)
+        self.out.phase.append(START)
+        self.out.step.append(0)
+        self.out.ground.append(mask)
+        self.out.support.append(length)
+        self.out.target.append(length)
+
+    def _contact_keyframes(self, k: int, lab, ground_pose: np.ndarray) -> _Contacts:
+        """Touchdown A_k (and its hover pose A'_k) and lift-off B_k of step k."""
+        p = self.p
+        old, new = self.polys[k], self.polys[k + 1]
+        l_old, l_new = old.nominal_length_m, new.nominal_length_m
+        l_span = max(l_old, l_new)
+        l_ref = math.sqrt(l_old * l_new)
+        a, b, r, f = lab.a, lab.b, lab.rear, lab.front
+        pa, pb = ground_pose[a, :2].copy(), ground_pose[b, :2].copy()
+        if _cross(pb - pa, lab.new_foot - pa) < 0:  # a right-handed edge frame: mirrored
+            a, b, pa, pb = b, a, pb, pa             # steps share their templates
+        t1, t2 = int(ANTIPODE[a]), int(ANTIPODE[b])
+        frame = _Frame.of_edge(pa, pb, lab.new_foot, l_span)
+        hull = self.hull[k]
+        base = ground_pose.copy()
+        base[f] = np.array([lab.new_foot[0], lab.new_foot[1], 0.0])
+        base[[t1, t2]] = 0.0
+        spread = 0.25 * (pb - pa)
+        inward = np.asarray(old.feet, dtype=float).mean(axis=0) - 0.5 * (pa + pb)
+        inward /= max(float(np.linalg.norm(inward)), 1e-300)
+        target = 0.5 * (pa + pb) + inward * (p.touchdown_margin_ratio + 0.04) * l_old
+        shape = _shape_key(frame, base[[r, f], :2], pa, l_old, l_new)
+        guesses = (self._cached("touchdown", shape, frame, base, [t1, t2])
+                   + self._template("touchdown", frame, base, [t1, t2])
+                   + [balanced_guess(base, (t1, t2), self.w, target, spread, 0.45 * l_old)])
+        touch = self._keyframe("touchdown", k, base, [t1, t2], self.tri[k], hull, l_span,
+                               l_ref, p.touchdown_margin_ratio, guesses)
+        self._keep("touchdown", frame, touch, [t1, t2], shape)
+        hover = touch.copy()
+        hover[f, 2] = p.hover_height_ratio * l_old
+        target = 0.5 * (pa + pb) - inward * (p.liftoff_margin_ratio + 0.04) * l_new
+        guesses = (self._cached("liftoff", shape, frame, touch, [t1, t2])
+                   + self._template("liftoff", frame, touch, [t1, t2])
+                   + [balanced_guess(touch, (t1, t2), self.w, target, spread, 0.45 * l_new)])
+        lift = self._keyframe("lift-off", k, touch, [t1, t2], self.tri[k + 1], hull, l_span,
+                              l_ref, p.liftoff_margin_ratio, guesses)
+        self._keep("liftoff", frame, lift, [t1, t2], shape)
+        return _Contacts(a, b, r, f, t1, t2, touch, hover, lift, l_old, l_new, l_span)
+
+    def _roll_step(self, k: int, c: _Contacts, pose: np.ndarray, nxt: _Contacts | None,
+                   hovering: bool = False):
+        """The moves of step k from ``pose`` (S_k, or A'_k when ``hovering``); returns the
+        pose it ends in and whether that is already the next step's hover pose.
+
+        After the transfer the truss goes straight from the lift-off pose to the next
+        step's hover pose when every instant of that move keeps every limit and every node
+        and member shadow inside the two hulls in use (H_k ∪ H_{k+1}): the rear node lifts
+        on the way. Otherwise it goes through a solved stand pose S_{k+1}.
+        """
+        p = self.p
+        old, new = self.polys[k], self.polys[k + 1]
+        hull = self.hull[k]
+        a, b, r, f, t1, t2 = c.a, c.b, c.r, c.f, c.t1, c.t2
+        new_ground = [a, b, f]
+        free_s = [r, t1, t2]
+        three = [a, b, r]
+        four = [a, b, r, f]
+        args_k = {"free": [f, t1, t2], "support": self.tri[k], "region": hull,
+                  "scale": c.l_old, "com_margin": p.touchdown_margin_ratio}
+        if not hovering:
+            self._emit(pose, c.hover, MOVING, k, three, c.l_old, c.l_old, args_k)
+        self._emit(c.hover, c.touch, LANDING, k, three, c.l_old, c.l_span, args_k,
+                   last_ground=four)
+        args_t = {"free": [t1, t2], "support": halfplanes(np.vstack([old.feet, new.feet])),
+                  "region": hull, "scale": c.l_span, "com_margin": p.stability_margin_ratio}
+        self._emit(c.touch, c.lift, TRANSFER, k, four, c.l_new, c.l_span, args_t)
+        if nxt is not None:
+            # the rear node first rises straight up off its foot (the mirror of a landing),
+            # then everything moves straight to the next hover pose
+            raised = c.lift.copy()
+            raised[r, 2] = p.lift_height_ratio * c.l_new
+            up = self._samples(c.lift, raised, c.l_new)
+            across = self._samples(raised, nxt.hover, c.l_new)
+            if self._direct_ok(np.concatenate([up, across]), free_s, k, c.l_new):
+                half = len(across) // 2
+                self._append(up, LIFT, k, new_ground, c.l_new, c.l_new)
+                self._append(across[:half], LIFT, k, new_ground, c.l_new, c.l_new)
+                self._append(across[half:], MOVING, k + 1, new_ground, c.l_new, c.l_new)
+                self.out.direct += 1
+                return nxt.hover, True
+        region_next = hull if nxt is None else _intersect(hull, self.hull[k + 1])
+        new_feet = np.asarray(new.feet, dtype=float)
+        order = [_foot_index(new_feet, c.lift[n, :2]) for n in new_ground]
+        compact = compact_stand_guess(new_feet[order], new_ground, scale=c.l_new)
+        guesses = [np.array([compact[n] for n in free_s])]
+        if nxt is not None:  # half-way between this lift-off and the next hover pose
+            guesses.insert(0, 0.5 * (c.lift[free_s] + nxt.hover[free_s]))
+        stand = self._keyframe("stand", k, c.lift, free_s, self.tri[k + 1], region_next,
+                               c.l_new, c.l_new, p.liftoff_margin_ratio, guesses, weight=0.5)
+        args_l = {"free": free_s, "support": self.tri[k + 1], "region": hull,
+                  "scale": c.l_new, "com_margin": p.liftoff_margin_ratio}
+        self._emit(c.lift, stand, LIFT, k, new_ground, c.l_new, c.l_new, args_l)
+        return stand, False
+
+    def _direct_ok(self, poses: np.ndarray, free: list[int], k: int, length: float) -> bool:
+        """Every instant of a lift-to-hover move keeps every limit, x_C in polygon k+1 and
+        every node and member shadow in H_k ∪ H_{k+1}."""
+        nothing = (np.zeros((0, 2)), np.zeros(0))
+        true = self._problem(poses[0], free, self.tri[k + 1], nothing, length, length,
+                             self.p.stability_margin_ratio, 0.0)
+        if true.values(poses).min() < -_TOL:
+            return False
+        starts = poses[:, MEMBERS[:, 0], :2].reshape(-1, 2)
+        ends = poses[:, MEMBERS[:, 1], :2].reshape(-1, 2)
+        lo_a, hi_a = _inside_interval(starts, ends, self.hull[k])
+        lo_b, hi_b = _inside_interval(starts, ends, self.hull[k + 1])
+        eps = 1e-9
+        covered = (((lo_a <= eps) & (hi_a >= 1 - eps)) | ((lo_b <= eps) & (hi_b >= 1 - eps))
+                   | ((lo_a <= eps) & (lo_b <= hi_a + eps) & (hi_b >= 1 - eps) & (lo_b <= hi_b))
+                   | ((lo_b <= eps) & (lo_a <= hi_b + eps) & (hi_a >= 1 - eps) & (lo_a <= hi_a)))
+        return bool(covered.all())
+
+
+@dataclass
+class _Contacts:
+    """The contact keyframes of one step and its node roles (a, b in a right-handed
+    edge frame)."""
+
+    a: int
+    b: int
+    r: int
+    f: int
+    t1: int
+    t2: int
+    touch: np.ndarray
+    hover: np.ndarray
+    lift: np.ndarray
+    l_old: float
+    l_new: float
+    l_span: float
+
+
+#: slack tolerance (units of L̂): a node exactly on a hull vertex is inside
+_TOL = 1e-7
+
+_PHASE_NAMES = ("start", "moving", "landing", "transfer", "lift")
+
+
+def _lengths(pose: np.ndarray) -> np.ndarray:
+    v = pose[MEMBERS[:, 1]] - pose[MEMBERS[:, 0]]
+    return np.sqrt((v * v).sum(-1))
+
+
+#: resolution of the shape key, in units of L̂
+_SHAPE_STEP = 0.02
+
+
+def _shape_key(frame: _Frame, rear_and_foot: np.ndarray, pa: np.ndarray, l_old: float,
+               l_new: float) -> tuple:
+    """Quantised step geometry in the edge frame: rear foot, new foot, edge half-length and
+    the two sizes (all over the frame's scale)."""
+    pts = np.column_stack([rear_and_foot, np.zeros(2)])
+    local = frame.to_local(pts)[:, :2].ravel()
+    half = float(np.linalg.norm(pa - frame.origin)) / frame.scale
+    values = np.append(local, [half, l_old / frame.scale, l_new / frame.scale])
+    return tuple(np.round(values / _SHAPE_STEP).astype(int).tolist())
+
+
+def _inside_interval(p: np.ndarray, q: np.ndarray, region) -> tuple[np.ndarray, np.ndarray]:
+    """The parameter interval [lo, hi] of each segment p + λ(q − p), λ ∈ [0, 1], that lies
+    in the convex region N x ≤ c (lo > hi: none of it)."""
+    normal, offset = region
+    a = p @ normal.T                       # (S, m): n·p
+    b = (q - p) @ normal.T                 # (S, m): n·(q − p)
+    room = offset[None, :] - a             # n·p + λ b ≤ c  ⇔  λ b ≤ room
+    with np.errstate(divide="ignore", invalid="ignore"):
+        bound = room / b
+    lo = np.where(b < 0, bound, -np.inf).max(axis=1)
+    hi = np.where(b > 0, bound, np.inf).min(axis=1)
+    outside = ((b == 0) & (room < 0)).any(axis=1)
+    lo = np.maximum(lo, 0.0)
+    hi = np.minimum(hi, 1.0)
+    hi = np.where(outside, -1.0, hi)
+    return lo, hi
+
+
+def _cross(u: np.ndarray, v: np.ndarray) -> float:
+    return float(u[0] * v[1] - u[1] * v[0])
+
+
+def _intersect(h1, h2):
+    return np.vstack([h1[0], h2[0]]), np.concatenate([h1[1], h2[1]])
+
+
+def _foot_index(feet: np.ndarray, xy: np.ndarray) -> int:
+    return int(np.argmin(np.abs(feet - xy).sum(axis=1)))

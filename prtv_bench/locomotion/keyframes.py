@@ -1,0 +1,333 @@
+"""Keyframe poses of the rolling gait: touchdown, lift-off and stand poses under every limit.
+
+A keyframe is a pose of the octahedron with some nodes fixed on the ground (the contacts)
+and the others free. :class:`KeyframeProblem` states what a keyframe must satisfy, as a
+vector ``g(x) ≥ 0`` over the free-node coordinates ``x``:
+
+- every member with a free end within ``[L_min, L_max]``;
+- every angle at a node ≥ the node-angle limit, every face angle ≤ the face-angle limit;
+- manipulability σ_min/σ_max of R ≥ its limit;
+- distance between non-adjacent members ≥ ratio·L̂;
+- x_C (eq. 2) inside the support polygon (a convex polygon given by half-planes) with a
+  margin ``x_C margin``·L̂;
+- the ground projection ("shadow") of every free node inside a convex region (the hull of
+  the support triangles in use), so member shadows are inside it too (the hull is convex);
+- free nodes at least ``min_height``·L̂ above the ground.
+
+The limits are those of :class:`~prtv_bench.locomotion.params.LocomotionParams` tightened by
+``keyframe_margin_fraction`` (each bound moved inward by that fraction of its value), so a
+straight-line motion between two keyframes has room before any limit is reached.
+
+:func:`solve_keyframe` first tries the initial guess it is given (a template carried over
+from an earlier step of the same kind, transformed into this step's frame): when it already
+satisfies every tightened bound it is taken as it is (most steps of a plan). Otherwise SLSQP
+(scipy) minimises the shape objective Σ(L/L_ref − 1)² + w·‖x − x_guess‖² under ``g ≥ 0``,
+in units of L̂ (poses scale with the nominal length, so one normalised problem serves every
+size). The finite-difference Jacobian is computed for all perturbations in one vectorised
+call. A solution that misses a *true* limit (not only a margin) means the plan step itself
+has no admissible pose; the caller reports it with the constraints named.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import minimize
+
+from prtv_bench.locomotion.params import LocomotionParams
+from prtv_bench.locomotion.truss import (
+    ANGLE_TRIPLES,
+    FACE_ANGLE_MASK,
+    MEMBERS,
+    N_NODES,
+    NONADJACENT_PAIRS,
+    segment_distances,
+)
+
+_EPS = 1e-12
+#: Names of the blocks of g, in order (the constraint names of the locomotion report).
+BLOCKS = ("member_length", "node_angle", "face_angle", "manipulability", "member_distance",
+          "stability", "obstacle", "ground")
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Bounds of one keyframe problem, in metres and cosines (already tightened)."""
+
+    min_length_m: float
+    max_length_m: float
+    cos_min_angle: float        # cos of the smallest allowed node angle
+    cos_max_face: float         # cos of the largest allowed face angle
+    min_manipulability: float
+    min_member_distance_m: float
+    com_margin_m: float
+    min_height_m: float
+
+    @classmethod
+    def from_params(cls, p: LocomotionParams, scale_m: float, com_margin_ratio: float,
+                    fraction: float | None = None) -> Limits:
+        """The limits of ``p`` at nominal length ``scale_m``, tightened by ``fraction``
+        (default ``p.keyframe_margin_fraction``; 0 gives the true limits)."""
+        m = p.keyframe_margin_fraction if fraction is None else fraction
+        return cls(
+            min_length_m=p.min_member_length_m * (1 + m),
+            max_length_m=p.max_member_length_m * (1 - m),
+            cos_min_angle=math.cos(math.radians(p.min_node_angle_deg * (1 + m))),
+            cos_max_face=math.cos(math.radians(p.max_face_angle_deg * (1 - m))),
+            min_manipulability=p.min_manipulability * (1 + m),
+            min_member_distance_m=p.min_member_distance_ratio * (1 + m) * scale_m,
+            com_margin_m=com_margin_ratio * scale_m,
+            min_height_m=p.keyframe_min_height_ratio * scale_m if m > 0 else 0.0,
+        )
+
+
+def halfplanes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Outward unit normals N (m, 2) and offsets c (m,) of the convex hull of ``points``:
+    a point p is inside when N p ≤ c."""
+    pts = np.asarray(points, dtype=float)
+    hull = convex_hull(pts)
+    nxt = np.roll(hull, -1, axis=0)
+    edge = nxt - hull
+    normal = np.stack([edge[:, 1], -edge[:, 0]], axis=1)  # outward for a CCW hull
+    normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), _EPS)
+    return normal, (normal * hull).sum(axis=1)
+
+
+def convex_hull(points: np.ndarray) -> np.ndarray:
+    """Counter-clockwise convex hull (Andrew's monotone chain) of a few 2-D points."""
+    pts = sorted({(float(x), float(y)) for x, y in np.asarray(points, dtype=float)})
+    if len(pts) < 3:
+        return np.array(pts)
+
+    def cross(o, a, b):
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    lower: list = []
+    for p in pts:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
+            lower.pop()
+        lower.append(p)
+    upper: list = []
+    for p in reversed(pts):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
+            upper.pop()
+        upper.append(p)
+    return np.array(lower[:-1] + upper[:-1])
+
+
+class KeyframeProblem:
+    """The constraints ``g(x) ≥ 0`` of one keyframe (see the module docstring).
+
+    ``base`` (6, 3) holds the fixed nodes (its free rows are ignored), ``free`` the free node
+    numbers, ``support`` the half-planes (N, c) of the polygon x_C must stay in, ``region``
+    those of the convex set the free nodes' shadows must stay in.
+    """
+
+    def __init__(self, base: np.ndarray, free: list[int], weights: np.ndarray,
+                 limits: Limits, support: tuple[np.ndarray, np.ndarray],
+                 region: tuple[np.ndarray, np.ndarray], scale_m: float,
+                 reference_length_m: float):
+        self.base = np.array(base, dtype=float)
+        self.free = np.array(free, dtype=int)
+        self.weights = np.asarray(weights, dtype=float)
+        self.limits = limits
+        self.support = support
+        self.region = region
+        self.scale = float(scale_m)
+        self.l_ref = float(reference_length_m)
+        is_free = np.zeros(N_NODES, dtype=bool)
+        is_free[self.free] = True
+        self.members = np.nonzero(is_free[MEMBERS].any(axis=1))[0]
+        self.triples = np.nonzero(is_free[ANGLE_TRIPLES].any(axis=1))[0]
+        self.face_triples = self.triples[FACE_ANGLE_MASK[self.triples]]
+        pairs_free = is_free[MEMBERS[NONADJACENT_PAIRS]].any(axis=(1, 2))
+        self.pairs = np.nonzero(pairs_free)[0]
+        sizes = (2 * len(self.members), len(self.triples), len(self.face_triples), 1,
+                 len(self.pairs), len(support[1]), len(region[1]) * len(self.free),
+                 len(self.free))
+        self.block_slices = {}
+        start = 0
+        for name, size in zip(BLOCKS, sizes, strict=True):
+            self.block_slices[name] = slice(start, start + size)
+            start += size
+        self.size = start
+
+    # ----------------------------------------------------------------- poses
+    def poses(self, x: np.ndarray) -> np.ndarray:
+        """(K, 6, 3) poses for (K, 3·n_free) normalised free coordinates (×scale)."""
+        x = np.atleast_2d(x)
+        poses = np.broadcast_to(self.base, (len(x), N_NODES, 3)).copy()
+        poses[:, self.free, :] = x.reshape(len(x), len(self.free), 3) * self.scale
+        return poses
+
+    def encode(self, pose: np.ndarray) -> np.ndarray:
+        return (np.asarray(pose, dtype=float)[self.free] / self.scale).ravel()
+
+    # ----------------------------------------------------------------- g(x)
+    def values(self, poses: np.ndarray) -> np.ndarray:
+        """(K, size) constraint values of (K, 6, 3) poses; ≥ 0 where satisfied, in units
+        of L̂ for lengths."""
+        lim = self.limits
+        s = self.scale
+        vec = poses[:, MEMBERS[:, 1]] - poses[:, MEMBERS[:, 0]]
+        lengths = np.sqrt((vec * vec).sum(-1))
+        lm = lengths[:, self.members]
+        out = [(lim.max_length_m - lm) / s, (lm - lim.min_length_m) / s]
+        tri = ANGLE_TRIPLES[self.triples]
+        va = poses[:, tri[:, 1]] - poses[:, tri[:, 0]]
+        vb = poses[:, tri[:, 2]] - poses[:, tri[:, 0]]
+        cos = (va * vb).sum(-1) / np.maximum(
+            np.sqrt((va * va).sum(-1) * (vb * vb).sum(-1)), _EPS)
+        out.append(lim.cos_min_angle - cos)
+        face = FACE_ANGLE_MASK[self.triples]
+        out.append(cos[:, face] - lim.cos_max_face)
+        out.append(_manipulability(poses, vec, lengths)[:, None] - lim.min_manipulability)
+        pr = NONADJACENT_PAIRS[self.pairs]
+        m1, m2 = MEMBERS[pr[:, 0]], MEMBERS[pr[:, 1]]
+        dist = segment_distances(poses[:, m1[:, 0]], poses[:, m1[:, 1]],
+                                 poses[:, m2[:, 0]], poses[:, m2[:, 1]])
+        out.append((dist - lim.min_member_distance_m) / s)
+        com = np.einsum("i,kic->kc", self.weights, poses[..., :2])
+        n_sup, c_sup = self.support
+        out.append((c_sup[None, :] - com @ n_sup.T - lim.com_margin_m) / s)
+        n_reg, c_reg = self.region
+        shadows = poses[:, self.free, :2]                       # (K, F, 2)
+        inside = c_reg[None, None, :] - shadows @ n_reg.T       # (K, F, m)
+        out.append(inside.reshape(len(poses), -1) / s)
+        out.append((poses[:, self.free, 2] - lim.min_height_m) / s)
+        return np.concatenate(out, axis=1)
+
+    def violated(self, g: np.ndarray, tol: float = 1e-7) -> list[str]:
+        """Names of the blocks of one g vector with a negative entry."""
+        return [name for name, sl in self.block_slices.items() if (g[sl] < -tol).any()]
+
+    def objective(self, x: np.ndarray, guess: np.ndarray, weight: float) -> np.ndarray:
+        """Shape cost of (K, n) coordinates: 0.1·Σ(q − 1)² + 100·Σ max(q − 1.1, 0)² over
+        the members with a free end (q = L/L_ref), plus weight·‖x − guess‖².
+
+        The first term keeps the truss near its nominal size; the second, much stronger
+        above 1.1·L_ref, keeps the longest member short: the room the next size change
+        and the member limit need.
+        """
+        x = np.atleast_2d(x)
+        poses = self.poses(x)
+        vec = poses[:, MEMBERS[self.members, 1]] - poses[:, MEMBERS[self.members, 0]]
+        q = np.sqrt((vec * vec).sum(-1)) / self.l_ref
+        d = x - guess
+        return (0.1 * ((q - 1.0) ** 2).sum(-1) + 100.0 * (np.maximum(q - 1.1, 0.0) ** 2).sum(-1)
+                + weight * (d * d).sum(-1))
+
+
+def _most_feasible(problem: KeyframeProblem, x0: np.ndarray, eye: np.ndarray,
+                   max_iterations: int, cap: float = 0.02) -> tuple[np.ndarray, float]:
+    """Phase 1: maximise the smallest slack t of g (up to ``cap``) from ``x0``; return the
+    point and its smallest tightened slack (negative: no admissible pose was found)."""
+    n = len(x0)
+    step = eye[0, 0]
+
+    def cons(y):
+        return problem.values(problem.poses(y[:n]))[0] - y[n]
+
+    def cons_jac(y):
+        g = problem.values(problem.poses(np.vstack([y[:n], y[:n] + eye])))
+        jac = np.empty((g.shape[1], n + 1))
+        jac[:, :n] = ((g[1:] - g[0]) / step).T
+        jac[:, n] = -1.0
+        return jac
+
+    def fun(y):
+        d = y[:n] - x0
+        return -y[n] + 1e-3 * float(d @ d)
+
+    def fun_jac(y):
+        return np.append(2e-3 * (y[:n] - x0), -1.0)
+
+    t0 = float(problem.values(problem.poses(x0))[0].min())
+    res = minimize(fun, np.append(x0, min(t0, cap)), jac=fun_jac, method="SLSQP",
+                   bounds=[(None, None)] * n + [(None, cap)],
+                   constraints=[{"type": "ineq", "fun": cons, "jac": cons_jac}],
+                   options={"maxiter": max_iterations, "ftol": 1e-10})
+    x = res.x[:n] if np.isfinite(res.x).all() else x0
+    worst = float(min(problem.values(problem.poses(x))[0].min(), 0.0))
+    if worst < min(t0, 0.0):
+        return x0, min(t0, 0.0)
+    return x, worst
+
+
+def _manipulability(poses: np.ndarray, vec: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    """σ_min/σ_max of R for a batch, from RRᵀ (12×12) built directly from unit vectors."""
+    unit = vec / np.maximum(lengths[..., None], _EPS)                # (K, 12, 3)
+    ends = MEMBERS
+    same_a = ends[:, 0][:, None] == ends[None, :, 0]
+    same_b = ends[:, 1][:, None] == ends[None, :, 1]
+    a_b = ends[:, 0][:, None] == ends[None, :, 1]
+    b_a = ends[:, 1][:, None] == ends[None, :, 0]
+    sign = (same_a.astype(float) + same_b - a_b - b_a)               # (12, 12)
+    gram = np.einsum("kic,kjc->kij", unit, unit) * sign[None]
+    eig = np.linalg.eigvalsh(gram)
+    return np.sqrt(np.maximum(eig[:, 0], 0.0) / np.maximum(eig[:, -1], _EPS))
+
+
+@dataclass
+class KeyframeSolution:
+    pose: np.ndarray
+    solved: bool          # False: the guess was taken as it is
+    feasible: bool        # every *true* limit holds
+    violated: list[str]   # constraint names missed (true limits)
+    worst: float          # most negative tightened g (0 when all hold)
+
+
+def solve_keyframe(problem: KeyframeProblem, guesses: list[np.ndarray],
+                   true_problem: KeyframeProblem, accept: KeyframeProblem | None = None, *,
+                   weight: float = 0.05, max_iterations: int = 80) -> KeyframeSolution:
+    """The first guess that meets every bound of ``accept`` (the limits tightened by half
+    the solver's margin, so a template solved at the margin survives small changes of the
+    step), else the SLSQP optimum of ``problem`` from each guess in turn, stopping at the
+    first that meets the true limits.
+
+    ``true_problem`` is the same keyframe with untightened limits (for the verdict).
+    """
+    xs = [problem.encode(g) for g in guesses]
+    if accept is not None:
+        gs = accept.values(accept.poses(np.array(xs)))
+        for x, g in zip(xs, gs, strict=True):
+            if g.min() >= -1e-7:
+                return KeyframeSolution(problem.poses(x)[0], False, True, [], 0.0)
+    best: tuple[float, np.ndarray] | None = None
+    n = len(xs[0])
+    step = 1e-6
+    eye = step * np.eye(n)
+
+    def cons(x):
+        return problem.values(problem.poses(x))[0]
+
+    def cons_jac(x):  # forward differences, every perturbation in one vectorised call
+        g = problem.values(problem.poses(np.vstack([x, x + eye])))
+        return ((g[1:] - g[0]) / step).T
+
+    for x0 in xs:
+        def fun(x, x0=x0):
+            return float(problem.objective(x, x0, weight)[0])
+
+        def fun_jac(x, x0=x0):
+            f = problem.objective(np.vstack([x, x + eye]), x0, weight)
+            return (f[1:] - f[0]) / step
+
+        res = minimize(fun, x0, jac=fun_jac, method="SLSQP",
+                       constraints=[{"type": "ineq", "fun": cons, "jac": cons_jac}],
+                       options={"maxiter": max_iterations, "ftol": 1e-7})
+        x = res.x if np.isfinite(res.x).all() else x0
+        worst = float(min(cons(x).min(), 0.0))
+        if best is None or worst > best[0]:
+            best = (worst, x)
+        if worst >= -1e-7:
+            break
+    worst, x = best
+    if worst < -1e-7:
+        x, worst = _most_feasible(problem, x, eye, max_iterations)
+    pose = problem.poses(x)[0]
+    g_true = true_problem.values(pose[None])[0]
+    missed = true_problem.violated(g_true)
+    return KeyframeSolution(pose, True, not missed, missed, worst)

@@ -1,0 +1,192 @@
+"""The keyframe gait enforces the robot's limits (issue: executable plans)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from prtv_bench.locomotion import LocomotionParams, simulate_plan
+from prtv_bench.locomotion.rolling import roll
+from prtv_bench.locomotion.step_limits import step_limits
+from prtv_bench.locomotion.synthetic import equilateral, make_plan, strip
+from prtv_bench.locomotion.truss import member_lengths
+from prtv_bench.plan import SupportPolygon
+from prtv_bench.search.polygons import distort_foot
+
+DEFAULTS = LocomotionParams()
+LIMITS = step_limits()
+
+
+def _violated(result) -> set[str]:
+    return {name for name, count in result.violations.items() if count}
+
+
+def planner_strip(lengths, objectives, distortion=0.12, inward=0.03):
+    """Polygons as the planner makes them with ``executable_steps``: each new foot is the
+    apex on the edge that advances most along +x, distorted toward an objective point into
+    the region the planner allows (sideways, at most ``inward``·L̂ inward, never out)."""
+    feet = equilateral((0.0, 0.0), lengths[0])
+    polygons = [SupportPolygon(feet, float(lengths[0]))]
+    entry = None
+    for length, obj in zip(lengths[1:], objectives, strict=False):
+        best = None
+        for e in ((0, 1), (1, 2), (2, 0)):
+            if entry is not None and set(e) == entry:
+                continue
+            p1, p2, third = feet[e[0]], feet[e[1]], feet[3 - e[0] - e[1]]
+            mid = 0.5 * (p1 + p2)
+            d = p2 - p1
+            n = np.array([-d[1], d[0]]) / np.linalg.norm(d)
+            if (mid - third) @ n < 0:
+                n = -n
+            half = 0.5 * np.linalg.norm(d)
+            apex = mid + math.sqrt(length ** 2 - half ** 2) * n
+            if best is None or apex[0] > best[0][0]:
+                best = (apex, e, n)
+        apex, e, n = best
+        foot = distort_foot(apex, apex + np.asarray(obj) * length, distortion * length, n,
+                            inward * length)
+        feet = np.array([feet[e[0]], feet[e[1]], foot])
+        entry = {0, 1}
+        polygons.append(SupportPolygon(feet, float(length)))
+    return polygons
+
+
+# ------------------------------------------------------------------ limits enforced
+def test_a_245_m_strip_the_old_gait_overstretches_rolls_cleanly():
+    plan = make_plan(strip([2.45] * 6))
+    old = simulate_plan(plan, LocomotionParams(gait="shape_pull"))
+    assert "member_length" in _violated(old)         # the shape pull stretches to ~1.6·L̂
+    new = simulate_plan(plan)
+    assert new.feasible, new.violations
+    assert new.metrics["longest_member_m"] <= DEFAULTS.max_member_length_m
+    assert new.metrics["infeasible_steps"] == []
+
+
+def test_obstacle_beside_the_strip_is_avoided_by_the_new_gait_only():
+    """An obstacle 0.12·L̂ from the polygons: the regular octahedron's top face shadow
+    (0.29·L̂ past the support edges) crosses it, the keyframe gait's shadows do not."""
+    from prtv_bench.workspace import Bounds, Circle, Workspace
+
+    length = 1.0
+    polygons = strip([length] * 8, start=(5.0, 5.0))
+    feet = np.vstack([p.feet for p in polygons])
+    top = feet[:, 1].max()
+    radius = 1.0
+    centre = (float(feet[:, 0].mean()), float(top + 0.12 * length + radius))
+    ws = Workspace(name="beside", bounds=Bounds(0, 20, 0, 20), start=(5.0, 5.0),
+                   goal=(15.0, 5.0), obstacles=(Circle(center=centre, radius_m=radius),))
+    plan = make_plan(polygons, workspace_spec=ws.to_spec())
+    old = simulate_plan(plan, LocomotionParams(gait="shape_pull"), workspace=ws)
+    assert "obstacle" in _violated(old)
+    new = simulate_plan(plan, workspace=ws)
+    assert new.feasible, new.violations
+    assert new.metrics["min_obstacle_clearance_m"] > 0.0
+
+
+def test_growth_by_1_5_at_the_member_limit_is_reported_infeasible_at_that_step():
+    plan = make_plan(strip([2.2, 2.2, 3.3, 3.3]))
+    res = simulate_plan(plan)
+    assert not res.feasible
+    steps = res.metrics["infeasible_steps"]
+    assert steps, "the infeasible step is named"
+    assert steps[0]["step"] == 1                     # polygon 1 -> 2 is the ×1.5 step
+    assert "member_length" in steps[0]["constraints"]
+    assert "member_length" in _violated(res)
+    assert res.summary["member_length"]["first_step"] == 1
+
+
+def test_the_fastest_member_runs_at_the_speed_limit():
+    res = simulate_plan(make_plan(strip([1.25] * 5)))
+    lengths = res.series.member_lengths_m
+    rates = np.abs(np.diff(lengths, axis=0)).max(axis=1) / np.diff(res.series.time_s)
+    moving = rates > 0
+    v = DEFAULTS.max_member_speed_m_s
+    assert rates.max() <= v * (1 + 1e-9)
+    assert np.allclose(rates[moving], DEFAULTS.pace_fraction * v, rtol=1e-6)
+
+
+def test_ground_nodes_never_move_and_landings_are_exact():
+    plan = make_plan(strip([1.0, 1.05, 1.1, 1.1, 1.05]))
+    traj = roll(plan.polygons, DEFAULTS)
+    for t in range(1, len(traj.time_s)):
+        still = traj.ground[t] & traj.ground[t - 1]
+        np.testing.assert_array_equal(traj.poses[t, still], traj.poses[t - 1, still])
+        assert (traj.poses[t, traj.ground[t], 2] == 0.0).all()
+    # every planned foot is stood on exactly
+    for poly in plan.polygons:
+        on = [np.any(np.all(traj.poses[traj.ground[:, n], n, :2] == f, axis=1))
+              for f in poly.feet for n in range(6)]
+        assert sum(on) >= 3
+
+
+def test_old_gait_stays_available_and_documented_default_is_keyframe():
+    assert DEFAULTS.gait == "keyframe"
+    res = simulate_plan(make_plan(strip([1.25] * 3)), LocomotionParams(gait="shape_pull"))
+    assert res.metrics["gait"] == "shape_pull"
+
+
+# ------------------------------------------------------------------ random rollable steps
+@st.composite
+def rollable_strips(draw):
+    """3 steps from a size in [0.3, 2.2] m, each ratio inside the derived band at its
+    size, new feet anywhere the planner may put them."""
+    length = draw(st.floats(0.3, 2.2))
+    lengths = [length]
+    for _ in range(3):
+        lo, hi = LIMITS.min_ratio(lengths[-1]), LIMITS.max_ratio(lengths[-1])
+        lengths.append(lengths[-1] * draw(st.floats(lo, hi)))
+    objectives = [(draw(st.floats(-1, 1)), draw(st.floats(-1, 1))) for _ in range(3)]
+    return lengths, objectives
+
+
+@settings(max_examples=12, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow])
+@given(rollable_strips())
+def test_random_steps_inside_the_derived_band_roll_without_violation(case):
+    lengths, objectives = case
+    res = simulate_plan(make_plan(planner_strip(lengths, objectives)))
+    assert res.feasible, (lengths, res.violations, res.metrics["infeasible_steps"])
+
+
+# ------------------------------------------------------------------ derived limits
+def test_derived_limits_follow_the_member_limit():
+    assert LIMITS.shrink_ratio < 1.0 < LIMITS.growth_ratio
+    assert LIMITS.max_nominal_length_m * LIMITS.stretch_at(1.0) <= LIMITS.max_member_m + 1e-9
+    # the bigger the truss, the smaller the size change it may make
+    assert LIMITS.max_ratio(2.3) < LIMITS.max_ratio(1.0)
+    assert LIMITS.min_ratio(2.45) >= LIMITS.min_ratio(1.0)
+    # a longer member limit allows a larger truss
+    longer = step_limits(dataclasses.replace(DEFAULTS, max_member_length_m=4.5))
+    assert longer.max_nominal_length_m > LIMITS.max_nominal_length_m
+
+
+def test_steady_step_at_the_derived_maximum_size_rolls():
+    top = LIMITS.max_nominal_length_m * 0.999
+    res = simulate_plan(make_plan(planner_strip([top] * 5, [(0.0, 1.0), (0.0, -1.0)] * 2)))
+    assert res.feasible, (res.violations, res.metrics["infeasible_steps"])
+    assert res.metrics["longest_member_m"] <= DEFAULTS.max_member_length_m
+
+
+@pytest.mark.slow
+def test_shipped_default_table_matches_a_fresh_derivation():
+    from prtv_bench.locomotion.step_limits import DEFAULT_TABLE, derive_step_limits
+
+    fresh = derive_step_limits()
+    assert fresh.shrink_ratio == DEFAULT_TABLE.shrink_ratio
+    assert fresh.growth_ratio == DEFAULT_TABLE.growth_ratio
+    for (r1, m1), (r2, m2) in zip(fresh.stretch, DEFAULT_TABLE.stretch, strict=True):
+        assert r1 == r2 and m1 == pytest.approx(m2, abs=1e-3)
+
+
+def test_keyframe_poses_stay_short_at_touchdown():
+    """The touchdown pose of a steady step needs far less than the shape-pull gait's
+    1.5-1.8·L̂ (LOCOMOTION.md measures ~1.22-1.28·L̂ for an ideal pose)."""
+    plan = make_plan(strip([1.0] * 4))
+    traj = roll(plan.polygons, DEFAULTS)
+    assert member_lengths(traj.poses).max() <= 1.35
