@@ -41,7 +41,7 @@ in shape that the guess already satisfies every tightened bound and no solve is 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -133,6 +133,9 @@ class GaitOutput:
     keyframes_reused: int
     repairs: int
     direct: int = 0
+    #: keyframes whose node shadows could not all be kept inside the hull of the triangles
+    #: in use (+ shadow margin): every limit holds, the exact obstacle check decides
+    unguarded_steps: list = field(default_factory=list)
 
 
 class KeyframeGait:
@@ -178,7 +181,7 @@ class KeyframeGait:
         true = self._problem(base, free, support, region, scale, l_ref,
                              self.p.stability_margin_ratio, 0.0)
         accept = self._problem(base, free, support, region, scale, l_ref, com_margin_ratio,
-                               0.5 * margin)
+                               ACCEPT_FRACTION * margin)
         poses = []
         for guess in guesses:
             pose = base.copy()
@@ -189,7 +192,9 @@ class KeyframeGait:
             self.out.keyframes_solved += 1
         else:
             self.out.keyframes_reused += 1
-        if not sol.feasible:
+        if sol.violated == ["shadow"]:  # every limit holds; only the shadow guarantee not
+            self.out.unguarded_steps.append({"step": step, "keyframe": name})
+        elif not sol.feasible:
             self.out.infeasible_steps.append({"step": step, "keyframe": name,
                                               "constraints": sol.violated})
         return sol.pose
@@ -463,6 +468,9 @@ class _Contacts:
     l_span: float
 
 
+#: a guess is taken without solving when it meets the limits tightened by this fraction of
+#: the solver's margin
+ACCEPT_FRACTION = 0.5
 #: slack tolerance (units of L̂): a node exactly on a hull vertex is inside
 _TOL = 1e-7
 

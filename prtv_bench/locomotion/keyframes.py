@@ -48,8 +48,11 @@ from prtv_bench.locomotion.truss import (
 
 _EPS = 1e-12
 #: Names of the blocks of g, in order (the constraint names of the locomotion report).
+#: ``shadow`` is the gait's own guarantee (node shadows in the hull of the triangles in use,
+#: which the planner keeps clear), not a robot limit: the obstacle limit itself is checked
+#: exactly by the locomotion report.
 BLOCKS = ("member_length", "node_angle", "face_angle", "manipulability", "member_distance",
-          "stability", "obstacle", "ground")
+          "stability", "shadow", "ground")
 
 
 @dataclass(frozen=True)
@@ -184,11 +187,7 @@ class KeyframeProblem:
         face = FACE_ANGLE_MASK[self.triples]
         out.append(cos[:, face] - lim.cos_max_face)
         out.append(_manipulability(poses, vec, lengths)[:, None] - lim.min_manipulability)
-        pr = NONADJACENT_PAIRS[self.pairs]
-        m1, m2 = MEMBERS[pr[:, 0]], MEMBERS[pr[:, 1]]
-        dist = segment_distances(poses[:, m1[:, 0]], poses[:, m1[:, 1]],
-                                 poses[:, m2[:, 0]], poses[:, m2[:, 1]])
-        out.append((dist - lim.min_member_distance_m) / s)
+        out.append((self._member_distances(poses, lengths) - lim.min_member_distance_m) / s)
         com = np.einsum("i,kic->kc", self.weights, poses[..., :2])
         n_sup, c_sup = self.support
         out.append((c_sup[None, :] - com @ n_sup.T - lim.com_margin_m) / s)
@@ -198,6 +197,25 @@ class KeyframeProblem:
         out.append(inside.reshape(len(poses), -1) / s)
         out.append((poses[:, self.free, 2] - lim.min_height_m) / s)
         return np.concatenate(out, axis=1)
+
+    def _member_distances(self, poses: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+        """Distances of the non-adjacent member pairs with a free end. Pairs whose bounding
+        spheres (midpoint, half length) are far apart in the first pose get that lower
+        bound instead of the exact distance, for the whole batch (the constraint is slack
+        there, and a finite-difference batch keeps one consistent formula per pair)."""
+        pr = NONADJACENT_PAIRS[self.pairs]
+        m1, m2 = MEMBERS[pr[:, 0]], MEMBERS[pr[:, 1]]
+        mid = 0.5 * (poses[:, MEMBERS[:, 0]] + poses[:, MEMBERS[:, 1]])       # (K, 12, 3)
+        centre = mid[:, pr[:, 0]] - mid[:, pr[:, 1]]
+        bound = (np.sqrt((centre * centre).sum(-1))
+                 - 0.5 * (lengths[:, pr[:, 0]] + lengths[:, pr[:, 1]]))
+        near = (bound < self.limits.min_member_distance_m + 0.25 * self.scale).any(axis=0)
+        out = bound.copy()
+        if near.any():
+            k = np.nonzero(near)[0]
+            out[:, k] = segment_distances(poses[:, m1[k, 0]], poses[:, m1[k, 1]],
+                                          poses[:, m2[k, 0]], poses[:, m2[k, 1]])
+        return out
 
     def violated(self, g: np.ndarray, tol: float = 1e-7) -> list[str]:
         """Names of the blocks of one g vector with a negative entry."""
@@ -300,12 +318,23 @@ def solve_keyframe(problem: KeyframeProblem, guesses: list[np.ndarray],
     step = 1e-6
     eye = step * np.eye(n)
 
-    def cons(x):
-        return problem.values(problem.poses(x))[0]
+    memo: dict = {}
 
-    def cons_jac(x):  # forward differences, every perturbation in one vectorised call
-        g = problem.values(problem.poses(np.vstack([x, x + eye])))
-        return ((g[1:] - g[0]) / step).T
+    def batch(x):
+        """g and its forward-difference Jacobian at x from one vectorised call (SLSQP asks
+        for the value and the Jacobian at the same point; both come from this batch)."""
+        key = x.tobytes()
+        if key not in memo:
+            memo.clear()
+            g = problem.values(problem.poses(np.vstack([x, x + eye])))
+            memo[key] = (g[0], ((g[1:] - g[0]) / step).T)
+        return memo[key]
+
+    def cons(x):
+        return batch(x)[0]
+
+    def cons_jac(x):
+        return batch(x)[1]
 
     for x0 in xs:
         def fun(x, x0=x0):
