@@ -1,7 +1,7 @@
 """Planner parameters: one frozen dataclass, validated once at the edge.
 
 Every field has the paper's value (or, where the paper is silent, the default of
-``PLANNER_NOTES.md``) as its default. Field names carry their unit (``_m`` metres,
+``docs/planner.md``) as its default. Field names carry their unit (``_m`` metres,
 ``_ratio`` a fraction of the current nominal length L̂). The core never sees raw dicts:
 :meth:`PlannerParams.with_overrides` is the only way a YAML mapping becomes parameters.
 """

@@ -1,4 +1,4 @@
-"""The result of one planner run and its JSON plan file (FORMATS §4)."""
+"""The result of one planner run and its JSON plan file (docs/formats.md §4)."""
 
 from __future__ import annotations
 
@@ -78,7 +78,7 @@ class Plan:
     # ------------------------------------------------------------ metrics
     @property
     def steps(self) -> int:
-        """Total steps: polygons on the trajectory from start to goal (PLANNER_NOTES)."""
+        """Total steps: polygons on the trajectory from start to goal (docs/planner.md)."""
         return len(self.polygons)
 
     @property

@@ -1,5 +1,5 @@
 """Shared helpers of the planner tests: small worlds built from the model dataclasses and
-independent checks of a support-polygon plan (FORMATS §4).
+independent checks of a support-polygon plan (docs/formats.md §4).
 
 The checks recompute what a plan promises from the plan and the workspace alone, with
 shapely and plain arithmetic; they never call the planner's own collision checker,
@@ -173,7 +173,7 @@ def assert_executable_steps(polys, params: PlannerParams, limits) -> None:
 
 
 def assert_valid_plan(plan: Plan, workspace: Workspace, params: PlannerParams) -> None:
-    """Every promise FORMATS §4 and PLANNER_NOTES make about a solved plan, and with
+    """Every promise docs/formats.md §4 and docs/planner.md make about a solved plan, and with
     ``executable_steps`` the guarantees the gait relies on (L̂_max is then the derived one)."""
     from prtv_bench.search.prtv import executable_limits
 

@@ -1,4 +1,4 @@
-"""The plan file (FORMATS §4): write_plan / read_plan round trip and one-line errors."""
+"""The plan file (docs/formats.md §4): write_plan / read_plan round trip and one-line errors."""
 
 from __future__ import annotations
 

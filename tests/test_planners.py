@@ -1,4 +1,4 @@
-"""run_planner end to end: every plan of every planner passes the FORMATS §4 invariants,
+"""run_planner end to end: every plan of every planner passes the docs/formats.md §4 invariants,
 PRT-V changes size with the environment, runs are reproducible, deadlines hold."""
 
 from __future__ import annotations

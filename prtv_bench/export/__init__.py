@@ -1,4 +1,4 @@
-"""Reading a results folder (FORMATS §5) for the exporters and the HTML report.
+"""Reading a results folder (docs/formats.md §5) for the exporters and the HTML report.
 
 :func:`load_results` reads ``runs.parquet`` (falling back to ``runs.csv``, then to the
 runner's durable ``runs.jsonl`` of an interrupted batch) and ``meta.json``. A folder that is
@@ -20,7 +20,7 @@ import pandas as pd
 
 from prtv_bench.errors import ConfigError
 
-#: The columns FORMATS §5 promises in runs.parquet / runs.csv.
+#: The columns docs/formats.md §5 promises in runs.parquet / runs.csv.
 RUN_COLUMNS = (
     "planner", "workspace", "condition", "seed", "status", "success", "plan_time_s", "steps",
     "iterations", "tree_size", "resets", "backtracks", "n_stopovers", "min_nominal_length",
@@ -28,7 +28,7 @@ RUN_COLUMNS = (
 )
 #: Without these a table of runs cannot be read as runs at all.
 REQUIRED_COLUMNS = ("planner", "workspace", "status")
-#: Run statuses (FORMATS §5).
+#: Run statuses (docs/formats.md §5).
 STATUSES = ("solved", "timeout", "failed", "error")
 #: Prefixes a runner may put in front of parameter columns.
 PARAM_PREFIXES = ("param.", "params.", "parameters.", "param_", "p_")
@@ -66,7 +66,7 @@ def load_results(folder: str | Path, *, allow_empty: bool = True) -> Results:
     runs, source = _read_runs(path, where)
     missing = [c for c in REQUIRED_COLUMNS if c not in runs.columns]
     if missing:
-        raise ConfigError(f"missing column(s) {', '.join(missing)} (FORMATS §5)",
+        raise ConfigError(f"missing column(s) {', '.join(missing)} (docs/formats.md §5)",
                           file=str(path / source))
     if not allow_empty and runs.empty:
         raise ConfigError(f"{source} holds no runs", file=where)

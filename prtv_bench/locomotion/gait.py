@@ -148,6 +148,7 @@ class KeyframeGait:
         self.w = weights
         self.labels = labels
         self.templates: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self._repair_budget = _REPAIRS_PER_MOVE
         # solved contact poses by step shape, first guesses for later steps of the same
         # shape; kept per plan (not per process), so a plan rolls the same whatever ran
         # before it in the process
@@ -212,7 +213,10 @@ class KeyframeGait:
         g = true.values(poses)
         worst = g.min(axis=1)
         bad = worst < -_TOL
-        if bad[:-1].any() and depth < p.max_repair_depth:
+        if depth == 0:
+            self._repair_budget = _REPAIRS_PER_MOVE
+        if bad[:-1].any() and depth < p.max_repair_depth and self._repair_budget > 0:
+            self._repair_budget -= 1
             # split at the worst instant (not always half-way: a dip next to an end pose
             # that sits close to a limit is only cured by a via pose next to it)
             at = int(np.argmin(worst[:-1]))
@@ -471,6 +475,9 @@ class _Contacts:
 #: a guess is taken without solving when it meets the limits tightened by this fraction of
 #: the solver's margin
 ACCEPT_FRACTION = 0.5
+#: at most this many via poses per move (a move that needs more is a plan step the gait
+#: cannot roll; more tries only cost time)
+_REPAIRS_PER_MOVE = 12
 #: slack tolerance (units of L̂): a node exactly on a hull vertex is inside
 _TOL = 1e-7
 

@@ -336,7 +336,7 @@ def solve_keyframe(problem: KeyframeProblem, guesses: list[np.ndarray],
     def cons_jac(x):
         return batch(x)[1]
 
-    for x0 in xs:
+    for x0 in xs[:2]:  # the two best-informed guesses (a third rarely helps, and costs)
         def fun(x, x0=x0):
             return float(problem.objective(x, x0, weight)[0])
 
@@ -355,7 +355,7 @@ def solve_keyframe(problem: KeyframeProblem, guesses: list[np.ndarray],
             break
     worst, x = best
     if worst < -1e-7:
-        x, worst = _most_feasible(problem, x, eye, max_iterations)
+        x, worst = _most_feasible(problem, x, eye, max_iterations // 2)
     pose = problem.poses(x)[0]
     g_true = true_problem.values(pose[None])[0]
     missed = true_problem.violated(g_true)

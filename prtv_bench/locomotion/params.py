@@ -1,6 +1,7 @@
 """Locomotion parameters: one frozen dataclass, validated once at the edge.
 
-The constraint limits are the defaults of ``LOCOMOTION.md``; the rolling-gait settings are
+The constraint limits are the defaults of ``docs/locomotion.md`` (assumptions of this
+project); the rolling-gait settings are
 the choices of :mod:`prtv_bench.locomotion.rolling` (their reasons are written there).
 Field names carry their unit: ``_m`` metres, ``_m_s`` metres per second, ``_deg`` degrees,
 ``_kg`` kilograms, ``_ratio`` a fraction of the nominal length L̂ of the current support
@@ -27,7 +28,7 @@ GAITS = ("keyframe", "shape_pull")
 class LocomotionParams(Overridable):
     """Limits checked at every simulated instant, the mass model and the gait settings.
 
-    Constraints (LOCOMOTION.md, "Constraints"):
+    Constraints (docs/locomotion.md, "Constraints"):
 
     - ``min_member_length_m`` / ``max_member_length_m``: every member length in this range.
     - ``max_member_speed_m_s``: ‖L̇‖∞ bound v_max (also the bound of every time step's QP).
@@ -74,8 +75,9 @@ class LocomotionParams(Overridable):
     - ``hover_height_ratio``: the front node stops this high (·L̂) above its foot at the end
       of the moving phase, then comes straight down (landing).
     - ``max_repair_depth``: a straight move that would miss a non-convex limit (an angle,
-      manipulability, member distance) is split at a pose solved at its worst instant, at most this many
-      times in a row; a violation left after that is reported as an infeasible step.
+      manipulability, member distance) is split at a pose solved at its worst instant, at
+      most this many times in a row; a violation left after that is reported as an
+      infeasible step.
     - ``com_speed_m_s``: nominal speed of x_C along its reference path in the moving phase;
       in the transfer (two free nodes) it is scaled by their share of the mass relative to
       half the mass (2/3 with equal masses), so that the free nodes keep the same speed.

@@ -131,7 +131,7 @@ class LocomotionResult:
         }
 
     def report(self) -> dict[str, Any]:
-        """JSON-ready report (FORMATS §3 plus metrics and a per-constraint summary)."""
+        """JSON-ready report (docs/formats.md §3 plus metrics and a per-constraint summary)."""
         out: dict[str, Any] = {
             "feasible": bool(self.feasible),
             "violations": {k: int(v) for k, v in self.violations.items()},

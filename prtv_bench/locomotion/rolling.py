@@ -16,7 +16,7 @@ nodes are not variables):
    is, through the centroid c_k, toward the midpoint of (a, b), and stops where its distance
    to that edge is ``switch_margin_ratio``·L̂_k (the last increment is shortened to stop there
    exactly). Δx_des = −gain·Rᵀ(L − L̂_{k+1}) pulls every member toward the *next* polygon's
-   nominal length, so size changes happen here (LOCOMOTION.md).
+   nominal length, so size changes happen here (docs/locomotion.md).
 2. **landing** (x_C and the ground held): the front node follows an arc about the axis
    (a, b) to its planned foot. Choice: the node's cylindrical coordinates about that axis
    (axial position, radius, angle from the ground on the far side) are interpolated linearly

@@ -5,10 +5,10 @@ keyframe gait (:mod:`.gait`) finds admissible poses for it. :func:`derive_step_l
 measures that on canonical steps, in units of L̂ (every limit except the member length
 scales with L̂, so one normalised measurement serves every size):
 
-- for each ratio r of a grid it rolls the two-polygon step 1 → r three times, with the new
-  foot on the apex, moved sideways by the distortion margin, and moved to the inner corner
-  of the region the planner distorts into with ``executable_steps`` (never outward, at
-  most ``max_inward`` toward the edge), with the member-length limit lifted;
+- for each ratio r of a grid it rolls three-step strips 1 → r → r² → r³ five ways: new feet
+  on the apex, moved sideways by the distortion margin, and on the inner corner of the
+  region the planner distorts into with ``executable_steps`` (never outward, at most
+  ``max_inward`` toward the edge), to alternating sides and always to the same side;
 - a ratio is *rollable* when all three roll with no violation; ``shrink_ratio`` and
   ``growth_ratio`` are the smallest and largest rollable ratios next to 1;
 - ``stretch`` is the longest member the gait needed, over L̂, for each rollable ratio: the
@@ -36,6 +36,8 @@ from prtv_bench.locomotion.params import LocomotionParams
 
 #: Ratios tried, each side of 1 (the paper's band is (0.75, 1.25)).
 GRID = (0.75, 0.8, 0.85, 0.9, 0.95, 1.0, 1.05, 1.1, 1.15, 1.2, 1.25)
+#: Reserve on every measured stretch (see StepLimits.reserve_fraction).
+RESERVE_FRACTION = 0.05
 #: The planner's default distortion margin and inward limit (fractions of L̂).
 DISTORTION_RATIO = 0.12
 INWARD_RATIO = 0.03
@@ -49,13 +51,18 @@ class StepLimits:
     growth_ratio: float
     stretch: tuple[tuple[float, float], ...]  # (r, longest member / L̂) for rollable r
     max_member_m: float                       # L_max tightened by the keyframe margin
+    #: the canonical strips do not cover every shape the planner's distortions leave
+    #: behind: every stretch is taken this much larger (with 0, 5 of 24 PRT-V plans of
+    #: workspace 1 missed a node angle at lift-offs at L̂_max; see docs/locomotion.md)
+    reserve_fraction: float = RESERVE_FRACTION
 
     @property
     def max_nominal_length_m(self) -> float:
         """The largest L̂ from which both a steady step and a shrink step by
         ``shrink_ratio`` fit the member limit (a truss at L̂_max must still be able to
         shrink before a bottleneck)."""
-        return self.max_member_m / max(self.stretch_at(1.0), self.stretch_at(self.shrink_ratio))
+        return self.max_member_m / ((1.0 + self.reserve_fraction)
+                                    * max(self.stretch_at(1.0), self.stretch_at(self.shrink_ratio)))
 
     def stretch_at(self, ratio: float) -> float:
         rs, ms = zip(*self.stretch, strict=True)
@@ -76,7 +83,7 @@ class StepLimits:
 
     def _limit(self, nominal_length_m: float, ratios: list[float]) -> float:
         """Walk ``ratios`` away from 1 while stretch(r)·L̂ fits; interpolate the crossing."""
-        need = self.max_member_m / max(nominal_length_m, 1e-12)
+        need = self.max_member_m / ((1.0 + self.reserve_fraction) * max(nominal_length_m, 1e-12))
         best = 1.0
         for r in ratios:
             m = self.stretch_at(r)
@@ -98,8 +105,8 @@ class StepLimits:
 def _test_steps(ratio: float, distortion: float, inward: float) -> list[list]:
     """Canonical size changes by ``ratio``: three-step strips 1 → r → r² → r³ built by the
     planner's apex rule (each new foot on the edge whose apex advances most), with the new
-    feet on the apex, moved sideways by the distortion margin (alternating sides), and on
-    the inner corner of the executable distortion region (alternating sides)."""
+    feet on the apex, moved sideways by the distortion margin, and on the inner corner of
+    the executable distortion region, to alternating sides and always to the same side."""
     from prtv_bench.locomotion.synthetic import equilateral
     from prtv_bench.plan import SupportPolygon
 
@@ -107,7 +114,10 @@ def _test_steps(ratio: float, distortion: float, inward: float) -> list[list]:
     i = min(inward, distortion)
     corner = math.sqrt(d * d - i * i)
     strips = []
-    for side, depth in ((0.0, 0.0), (d, 0.0), (corner, i)):
+    # (sideways, inward, alternate sides): the same side every step makes the elongated
+    # triangles a run of one-sided distortions leaves behind
+    for side, depth, alternate in ((0.0, 0.0, True), (d, 0.0, True), (corner, i, True),
+                                   (d, 0.0, False), (corner, i, False)):
         feet = equilateral((0.0, 0.0), 1.0)
         polygons = [SupportPolygon(feet, 1.0)]
         entry = None
@@ -130,7 +140,7 @@ def _test_steps(ratio: float, distortion: float, inward: float) -> list[list]:
                 if best is None or apex[0] > best[0][0]:
                     best = (apex, e, u, n)
             apex, e, u, n = best
-            sign = 1.0 if k % 2 == 0 else -1.0
+            sign = 1.0 if (k % 2 == 0 or not alternate) else -1.0
             foot = apex + length * (sign * side * u - depth * n)
             feet = np.array([feet[e[0]], feet[e[1]], foot])
             entry = {0, 1}

@@ -1,6 +1,6 @@
 """Hand-built support-polygon strips: test fixtures and benchmark inputs.
 
-The feet follow the planner's rule (PLANNER_NOTES.md): a new foot is the apex of the
+The feet follow the planner's rule (docs/planner.md): a new foot is the apex of the
 isosceles triangle on the edge rolled over, on the far side from the third vertex, with two
 new sides of the next nominal length, optionally moved inside a disc of radius
 ``distortion``·L̂ (the planner's distortion margin). Consecutive polygons share two feet

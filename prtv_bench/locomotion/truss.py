@@ -1,7 +1,7 @@
 """Kinematics of the octahedral Variable Topology Truss (paper Sec. II-B, eqs. 1-3).
 
 Poses are ``(..., 6, 3)`` arrays of node positions (any leading batch shape); node ``i`` of
-the code is node ``i + 1`` of the paper and of ``LOCOMOTION.md``. :func:`to_state` and
+the code is node ``i + 1`` of the paper and of ``docs/locomotion.md``. :func:`to_state` and
 :func:`from_state` convert to and from the state vector of eq. (1),
 x = [x₁…x₆, y₁…y₆, z₁…z₆]; the columns of the Jacobians R (eq. 3) and M (eq. 2) are in that
 order. Every function here is vectorised over the leading batch dimensions.
@@ -62,7 +62,7 @@ _EPS = 1e-12
 
 # ---------------------------------------------------------------------------- poses
 def regular_octahedron(edge: float = 1.0) -> np.ndarray:
-    """The start pose of LOCOMOTION.md: nodes 1-3 on the ground, centroid at the origin."""
+    """The start pose of docs/locomotion.md: nodes 1-3 on the ground, centroid at the origin."""
     s3 = math.sqrt(3.0)
     h = math.sqrt(6.0) / 3.0
     unit = np.array([[-s3 / 3, 0.0, 0.0], [s3 / 6, 0.5, 0.0], [s3 / 6, -0.5, 0.0],

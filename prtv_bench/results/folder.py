@@ -1,6 +1,6 @@
-"""The results folder of FORMATS §5: write it from the recorded rows, read it back.
+"""The results folder of docs/formats.md §5: write it from the recorded rows, read it back.
 
-``runs.parquet`` / ``runs.csv`` hold one row per run in the canonical run order, FORMATS §5
+``runs.parquet`` / ``runs.csv`` hold one row per run in the canonical run order, docs/formats.md §5
 columns first, then the runner's bookkeeping (run id, seed entropy and spawn key, grid
 point, timing), then ``param_<name>`` for every planner parameter used. Every file is
 written atomically (temporary file + rename), so a crash never leaves a half-written one.
@@ -26,7 +26,7 @@ from prtv_bench.runner.store import (
     read_records,
 )
 
-#: FORMATS §5 columns, in this order, first.
+#: docs/formats.md §5 columns, in this order, first.
 FORMAT_COLUMNS = [
     "planner", "workspace", "condition", "seed", "status", "success", "plan_time_s", "steps",
     "iterations", "tree_size", "resets", "backtracks", "n_stopovers", "min_nominal_length",

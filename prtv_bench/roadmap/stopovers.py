@@ -30,7 +30,7 @@ from prtv_bench.search.nominal import calculate_ratio, threshold_distance
 
 def desired_nominal_lengths(d_min: np.ndarray, params: PlannerParams) -> np.ndarray:
     """DesiredNominalLengths, eq. (5): L̂_des = min(α·√3·d_min, L̂_max), clamped below by
-    L̂_min (PLANNER_NOTES: a real truss has a smallest size)."""
+    L̂_min (docs/planner.md: a real truss has a smallest size)."""
     raw = params.alpha * math.sqrt(3.0) * np.asarray(d_min, dtype=float)
     return np.clip(raw, params.min_nominal_length_m, params.max_nominal_length_m)
 

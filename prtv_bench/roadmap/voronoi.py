@@ -1,6 +1,6 @@
 """VoronoiPath (Algorithm 1 line 1): a rough trajectory along the generalized Voronoi diagram.
 
-Following Sec. III-B and PLANNER_NOTES:
+Following Sec. III-B and docs/planner.md:
 
 1. Reference points are spaced (``boundary_spacing_m``) along every obstacle boundary and
    along the *virtual border*: the convex hull of start, goal and the obstacles' bounding box

@@ -1,4 +1,4 @@
-"""Run configs (FORMATS §2): read, validate, resolve.
+"""Run configs (docs/formats.md §2): read, validate, resolve.
 
 A run config is a YAML file::
 
@@ -129,11 +129,11 @@ def _str_or_mapping(v: Any) -> str:
 
 
 class WorkspaceItem(_Strict):
-    """One workspace: a file (``path``) or an inline mapping (``spec``) of FORMATS §1."""
+    """One workspace: a file (``path``) or an inline mapping (``spec``) of docs/formats.md §1."""
 
     path: str | None = Field(None, description="Workspace file, relative to the config file.")
     spec: dict[str, Any] | None = Field(
-        None, description="The workspace itself (FORMATS §1 form), instead of a path.")
+        None, description="The workspace itself (docs/formats.md §1 form), instead of a path.")
     name: str | None = Field(None, description="Name in results (default: the workspace's).")
     conditions: IntsOrRange | None = Field(
         None, description="Generator seeds of a generated workspace: a list, or "
@@ -193,7 +193,7 @@ BackendEntry = Annotated[
 
 
 class RunConfigModel(_Strict):
-    """A prtv-bench run config (FORMATS §2)."""
+    """A prtv-bench run config (docs/formats.md §2)."""
 
     name: str | None = Field(None, description="Config name (default: the file stem).")
     description: str | None = Field(None, description="Free text, kept in meta.json.")

@@ -1,11 +1,11 @@
 """The durable per-run record of a results folder, resume, and safe file writing.
 
-Layout of a results folder (FORMATS §5 plus the runner's own state)::
+Layout of a results folder (docs/formats.md §5 plus the runner's own state)::
 
     OUT/
       runs.jsonl          append-only durable record: a header line, then one line per run
       runs.parquet ...    derived files, rewritten atomically from runs.jsonl
-      plans/              plan files of solved runs (FORMATS §4), one per run
+      plans/              plan files of solved runs (docs/formats.md §4), one per run
       .prtv-bench/        lock file and "last will" records of workers killed by the watchdog
 
 ``runs.jsonl`` is the single source of truth. Only the batch's parent process writes it, one

@@ -27,7 +27,7 @@ def make_foots(feet: np.ndarray, nominal_length: np.ndarray | float) -> tuple[np
     For edge (p₁, p₂) the alternative is the apex of the isosceles triangle on the edge,
     outside the polygon, whose two new sides are L̂ long:
     ``midpoint + √(L̂² − (|p₁p₂|/2)²) · n̂`` with n̂ the unit normal pointing away from the
-    third vertex (PLANNER_NOTES).
+    third vertex (docs/planner.md).
 
     ``feet`` (n, 3, 2), ``nominal_length`` scalar or (n,). Returns ``(alts (n, 3, 2),
     valid (n, 3))``; an edge longer than 2·L̂ has no such apex and is marked invalid.
@@ -94,7 +94,7 @@ def make_polygon(parent_feet: np.ndarray, edge: int, foot: np.ndarray) -> np.nda
 
 def initial_polygon(center: np.ndarray, edge_m: float, toward: np.ndarray) -> np.ndarray:
     """Equilateral polygon of edge ``edge_m`` centred on ``center`` with one vertex pointing
-    toward ``toward`` (PLANNER_NOTES). The pointing vertex is stored last, so edge 0 (the
+    toward ``toward`` (docs/planner.md). The pointing vertex is stored last, so edge 0 (the
     back edge) faces away from the first stopover."""
     center = np.asarray(center, dtype=float)
     d = np.asarray(toward, dtype=float) - center

@@ -270,6 +270,8 @@ class _PolygonSearch:
                 length = float(tree.child_length[parent])
                 if self.step_limits is None:
                     foot = distort_foot(tree.alts[k], obj, p.distortion_margin_ratio * length)
+                elif length < float(tree.length[parent]) * (1 - 1e-12):
+                    foot = tree.alts[k].copy()  # a shrink step: the undistorted apex
                 else:                  # sideways or a little inward, never outward
                     foot = distort_foot(tree.alts[k], obj, p.distortion_margin_ratio * length,
                                         edge_outward_normal(tree.feet[parent], edge),

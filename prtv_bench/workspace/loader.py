@@ -1,4 +1,4 @@
-"""Read and validate workspace files (FORMATS §1) into :class:`~.model.Workspace`.
+"""Read and validate workspace files (docs/formats.md §1) into :class:`~.model.Workspace`.
 
 Entry points:
 

@@ -195,7 +195,7 @@ class Workspace:
 
     # -------------------------------------------------------------- serialisation
     def to_spec(self) -> dict[str, Any]:
-        """The resolved workspace in the explicit form of FORMATS §1 (generated obstacles
+        """The resolved workspace in the explicit form of docs/formats.md §1 (generated obstacles
         written out), so that a plan file can be checked on its own."""
         return {
             "name": self.name,

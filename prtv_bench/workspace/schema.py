@@ -1,4 +1,4 @@
-"""Structure of a workspace file (FORMATS §1) as pydantic v2 models, and its JSON Schema.
+"""Structure of a workspace file (docs/formats.md §1) as pydantic v2 models, and its JSON Schema.
 
 The models check *structure*: which keys exist, their types, finiteness and simple ranges
 (a radius is > 0, a count is >= 1). They are strict: a boolean is not a number, a string is

@@ -1,4 +1,4 @@
-"""`prtv-bench plan` through click's CliRunner (FORMATS §3 and §4)."""
+"""`prtv-bench plan` through click's CliRunner (docs/formats.md §3 and §4)."""
 
 from __future__ import annotations
 

@@ -186,7 +186,7 @@ def test_shipped_default_table_matches_a_fresh_derivation():
 
 def test_keyframe_poses_stay_short_at_touchdown():
     """The touchdown pose of a steady step needs far less than the shape-pull gait's
-    1.5-1.8·L̂ (LOCOMOTION.md measures ~1.22-1.28·L̂ for an ideal pose)."""
+    1.5-1.8·L̂ (docs/locomotion.md measures ~1.22-1.28·L̂ for an ideal pose)."""
     plan = make_plan(strip([1.0] * 4))
     traj = roll(plan.polygons, DEFAULTS)
     assert member_lengths(traj.poses).max() <= 1.35

@@ -1,4 +1,4 @@
-"""LocomotionParams: defaults of LOCOMOTION.md, validation and overrides."""
+"""LocomotionParams: defaults of docs/locomotion.md, validation and overrides."""
 
 from __future__ import annotations
 

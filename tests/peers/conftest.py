@@ -1,6 +1,6 @@
 """Fixtures of the peers / export / report tests.
 
-A tiny results folder (FORMATS §5) is built by hand, so that the export and report tests do
+A tiny results folder (docs/formats.md §5) is built by hand, so that the export and report tests do
 not depend on the runner: 3 instances (ws1 conditions 0 and 1, ws2) x 3 planners x 3 seeds,
 with a timeout, two failures and two errors, a meta.json, table1.csv/md and matplotlib PNGs.
 """

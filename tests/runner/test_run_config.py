@@ -1,4 +1,4 @@
-"""Run config validation (FORMATS §2): what loads, and one clear line for what does not."""
+"""Run config validation (docs/formats.md §2): what loads, and one clear line for what does not."""
 
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""Loading and validating workspace files (FORMATS §1): good files, every bad case, safety."""
+"""Loading and validating workspace files (docs/formats.md §1): good files, every bad case,
+safety."""
 
 from __future__ import annotations
 
