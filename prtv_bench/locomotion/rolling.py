@@ -416,16 +416,21 @@ def roll(polygons: list[SupportPolygon], params: LocomotionParams) -> Trajectory
     return roll_keyframes(polygons, params)
 
 
+def _node_weights(polygons: list[SupportPolygon], params: LocomotionParams) -> np.ndarray:
+    """The x_C weights of ``params``' mass model; refuses a plan without polygons."""
+    if not polygons:
+        raise PlanFileError("the plan holds no support polygons to simulate", field="polygons")
+    return node_weights(params.mass_model, np.array(params.node_masses_kg),
+                        np.array(params.member_masses_kg))
+
+
 def roll_keyframes(polygons: list[SupportPolygon], params: LocomotionParams) -> Trajectory:
     """The keyframe gait of :mod:`.gait`, paced so the fastest member runs at
     ``pace_fraction``·v_max between any two instants."""
     from prtv_bench.locomotion.gait import KeyframeGait
 
-    if not polygons:
-        raise PlanFileError("the plan holds no support polygons to simulate", field="polygons")
     p = params
-    weights = node_weights(p.mass_model, np.array(p.node_masses_kg),
-                           np.array(p.member_masses_kg))
+    weights = _node_weights(polygons, p)
     nodes0, labels = step_labels(polygons)
     out = KeyframeGait(list(polygons), p, weights, labels).run(nodes0)
     poses = np.array(out.poses)
@@ -451,11 +456,8 @@ def roll_keyframes(polygons: list[SupportPolygon], params: LocomotionParams) -> 
 
 def roll_shape_pull(polygons: list[SupportPolygon], params: LocomotionParams) -> Trajectory:
     """Simulate the shape-pull gait along ``polygons``; return every instant."""
-    if not polygons:
-        raise PlanFileError("the plan holds no support polygons to simulate", field="polygons")
     p = params
-    weights = node_weights(p.mass_model, np.array(p.node_masses_kg),
-                           np.array(p.member_masses_kg))
+    weights = _node_weights(polygons, p)
     _, labels = step_labels(polygons)
     roller = _Roller(p, initial_pose(polygons[0]), weights)
     v = p.max_member_speed_m_s

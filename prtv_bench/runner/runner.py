@@ -572,14 +572,21 @@ def execute_run(spec: RunSpec) -> dict[str, Any]:
         rng = spec.rng()
         from prtv_bench.planners import run_planner
 
+        locomotion = _locomotion_params(spec)
+        if getattr(spec.params, "executable_steps", False):
+            # derived once per process (instant for the default robot; a minute or two for
+            # other limits) before the planner's clock starts: it is not planning time
+            from prtv_bench.locomotion.step_limits import step_limits
+
+            step_limits(locomotion, spec.params.distortion_margin_ratio,
+                        spec.params.max_inward_distortion_ratio)
         t0 = time.perf_counter()
         with _Watchdog(spec.time_limit_s + HARD_GRACE_S,
                        spec.time_limit_s + spec.kill_grace_s if spec.self_kill else None,
                        will, spec.will_path):
             plan = run_planner(workspace, spec.planner_base, spec.params, rng,
                                seed=spec.seed, time_limit_s=spec.time_limit_s,
-                               ompl_params=spec.ompl_params,
-                               locomotion=_locomotion_params(spec))
+                               ompl_params=spec.ompl_params, locomotion=locomotion)
     except HardTimeout:
         row.update(status=TIMEOUT, success=False, plan_time_s=time.perf_counter() - t0,
                    reason="hard time limit: the planner did not stop at its deadline")

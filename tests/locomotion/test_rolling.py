@@ -272,7 +272,9 @@ def test_invariants_on_planner_like_strips(seed, ratios, distortion, start):
         polygons = strip(lengths, distortion=distortion, seed=seed)
     except ValueError:  # an apex does not exist for this size change
         assume(False)
-    res = simulate_plan(make_plan(polygons))
+    # the shape-pull gait's invariants on any strip, rollable or not (the keyframe gait's,
+    # on the steps the planner makes, are in test_gait.py)
+    res = simulate_plan(make_plan(polygons), SHAPE_PULL)
     assert res.violations["member_speed"] == 0  # the QP enforces the bound
     assert res.violations["stability"] == 0 and res.violations["stall"] == 0
     assert res.violations["ground"] == 0

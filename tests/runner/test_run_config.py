@@ -264,7 +264,7 @@ def test_ompl_parameters_split_per_planner(tmp_path):
 #: (Changed with executable_steps, which adds planner parameters: runs planned before it
 #: used the paper's literal step rules and are not the same runs.)
 SHIPPED_FINGERPRINTS = {
-    "table1.yaml": "bc84472f2d23752cb513684924d89c54450634cd3ec23bec97be13649da00631",
+    "table1.yaml": "10f548c305bce99b08ad8ed953f4037c1795a34d7c779249b44b27078c1b6060",
     "quick.yaml": "9a97e27d8a6b2cad79e45aaa2c97fa542b7f0f46cbbd0ae468dea92f64448927",
     "sweep_alpha_mixing.yaml":
         "bc97d4728e1ba6632f2cdd0dd341f043b3657032a14081870c1a49316b4b42a5",
@@ -284,14 +284,18 @@ def test_shipped_configs_load():
     assert [w.name for w in quick.workspaces] == ["ws1_random_circles", "ws2_zigzag",
                                                   "ws3_two_passages"]
     t1 = load_run_config(ROOT / "configs" / "table1.yaml")
-    assert [w.name for w in t1.workspaces] == ["ws1_random_circles"]
+    assert [w.name for w in t1.workspaces] == ["ws1_random_circles", "ws2_zigzag",
+                                               "ws3_two_passages"]
     assert t1.workspaces[0].conditions == tuple(range(20)) and len(t1.seeds) == 5
     assert t1.time_limit_s == 1200
     per_planner = {}
     for s in expand_runs(t1):
-        per_planner[s.planner] = per_planner.get(s.planner, 0) + 1
+        if s.workspace == "ws1_random_circles":
+            per_planner[s.planner] = per_planner.get(s.planner, 0) + 1
     assert per_planner == {"prt": 100, "prt-stopover": 100, "prt-v": 100,
-                           "prt-v-noprune": 100}
+                           "prt-v-paper-steps": 100, "prt-v-noprune": 100}
+    assert t1.planner("prt-v-paper-steps").params.executable_steps is False
+    assert t1.planner("prt-v").params.executable_steps is True
     assert t1.planner("prt-v-noprune").params.prune_narrow is False
     assert t1.planner("prt-v").params.prune_narrow is True
     assert t1.planner("prt").params.fixed_nominal_length_m == 0.2
