@@ -75,10 +75,10 @@ def test_executable_limits_narrow_the_band_and_cap_the_size():
 
 
 def test_paper_literal_switch_gives_the_papers_sizes():
+    from plan_checks import SHIPPED_WORKSPACES
+
     from prtv_bench.planners import run_planner
     from prtv_bench.workspace.loader import load_workspace
-
-    from plan_checks import SHIPPED_WORKSPACES
 
     ws = load_workspace(SHIPPED_WORKSPACES / "ws2_zigzag.yaml")
     paper = run_planner(ws, "prt-v", PlannerParams(executable_steps=False),
