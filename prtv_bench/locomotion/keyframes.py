@@ -82,6 +82,8 @@ class Limits:
             min_manipulability=p.min_manipulability * (1 + m),
             min_member_distance_m=p.min_member_distance_ratio * (1 + m) * scale_m,
             com_margin_m=com_margin_ratio * scale_m,
+            # the keyframe height is the gait's choice, not a robot limit: the true limits
+            # (fraction 0) only keep free nodes above the ground
             min_height_m=p.keyframe_min_height_ratio * scale_m if m > 0 else 0.0,
         )
 
