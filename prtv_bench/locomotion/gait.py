@@ -265,10 +265,14 @@ class KeyframeGait:
 
     def _template(self, key: str, frame: _Frame, base: np.ndarray,
                   free: list[int]) -> list[np.ndarray]:
-        """The kept solution of ``key`` in this step's ``frame``: shifted so that x_C sits
-        where it sat in the template's own frame (so its distance to the shared edge, the
-        binding stability margin, carries over), and as it is."""
-        kept = self.templates.get(key)
+        """The last solution of ``key``, placed in this step's ``frame`` (see _place)."""
+        return self._place(self.templates.get(key), frame, base, free)
+
+    def _place(self, kept, frame: _Frame, base: np.ndarray,
+               free: list[int]) -> list[np.ndarray]:
+        """A kept solution in ``frame``: shifted so that x_C sits where it sat in the
+        solution's own frame (so its distance to the shared edge, the binding stability
+        margin, carries over), and as it is."""
         if kept is None:
             return []
         local, com_local = kept
@@ -292,11 +296,7 @@ class KeyframeGait:
     def _cached(self, key: str, shape: tuple, frame: _Frame, base: np.ndarray,
                 free: list[int]) -> list[np.ndarray]:
         """A pose solved earlier in this plan for a step of the same shape."""
-        kept = self.shapes.get((key, shape))
-        if kept is None:
-            return []
-        self.templates[f"cached-{key}"] = kept
-        return self._template(f"cached-{key}", frame, base, free)[:1]
+        return self._place(self.shapes.get((key, shape)), frame, base, free)[:1]
 
     # ----------------------------------------------------------------- the walk
     def run(self, nodes0: np.ndarray) -> GaitOutput:
