@@ -133,6 +133,7 @@ class GaitOutput:
     keyframes_reused: int
     repairs: int
     direct: int = 0
+    arches: int = 0
     #: keyframes whose node shadows could not all be kept inside the hull of the triangles
     #: in use (+ shadow margin): every limit holds, the exact obstacle check decides
     unguarded_steps: list = field(default_factory=list)
@@ -149,6 +150,10 @@ class KeyframeGait:
         self.labels = labels
         self.templates: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self._repair_budget = _REPAIRS_PER_MOVE
+        # steps with a keyframe that misses a true limit: their moves are not repaired (no
+        # via pose can make the step feasible, and searching for one is most of the cost of
+        # rolling a plan of infeasible steps)
+        self._bad_steps: set[int] = set()
         # solved contact poses by step shape, first guesses for later steps of the same
         # shape; kept per plan (not per process), so a plan rolls the same whatever ran
         # before it in the process
@@ -196,6 +201,7 @@ class KeyframeGait:
         if sol.violated == ["shadow"]:  # every limit holds; only the shadow guarantee not
             self.out.unguarded_steps.append({"step": step, "keyframe": name})
         elif not sol.feasible:
+            self._bad_steps.add(step)
             self.out.infeasible_steps.append({"step": step, "keyframe": name,
                                               "constraints": sol.violated})
         return sol.pose
@@ -215,7 +221,15 @@ class KeyframeGait:
         bad = worst < -_TOL
         if depth == 0:
             self._repair_budget = _REPAIRS_PER_MOVE
-        if bad[:-1].any() and depth < p.max_repair_depth and self._repair_budget > 0:
+        if bad[:-1].any() and step not in self._bad_steps:
+            arched = self._arch(poses, p0, p1, problem_args["free"], support_len, true)
+            if arched is not None:
+                self.out.arches += 1
+                self._append(arched, phase, step, ground, support_len, target_len,
+                             last_ground)
+                return
+        if (bad[:-1].any() and depth < p.max_repair_depth and self._repair_budget > 0
+                and step not in self._bad_steps):
             self._repair_budget -= 1
             # split at the worst instant (not always half-way: a dip next to an end pose
             # that sits close to a limit is only cured by a via pose next to it)
@@ -233,6 +247,23 @@ class KeyframeGait:
                        depth + 1, last_ground)
             return
         self._append(poses, phase, step, ground, support_len, target_len, last_ground)
+
+    def _arch(self, poses: np.ndarray, p0: np.ndarray, p1: np.ndarray, free: list[int],
+              support_len: float, true) -> np.ndarray | None:
+        """The move p0 → p1 with its free nodes raised on the way by h·sin(πλ), for the
+        lowest h of ``ARCH_HEIGHTS`` (× L̂) that keeps every limit at every instant; None
+        when none does. A straight move of a node past a fixed one dips the member between
+        them (the distance along a line is convex): at small sizes the minimum member length
+        is half of L̂ and a top node 0.45·L̂ high over a foot breaks it; raising the node
+        mends that without a solved via pose."""
+        lam = np.linspace(0.0, 1.0, len(poses) + 1)[1:]
+        bump = np.zeros((len(poses), N_NODES, 3))
+        bump[:, free, 2] = np.sin(np.pi * lam)[:, None]
+        for h in ARCH_HEIGHTS:
+            arched = poses + h * support_len * bump
+            if true.values(arched)[:-1].min() >= -_TOL:
+                return arched
+        return None
 
     def _samples(self, p0: np.ndarray, p1: np.ndarray, support_len: float) -> np.ndarray:
         """Instants of the straight move p0 → p1 (p0 excluded): no node moves and no
@@ -472,6 +503,8 @@ class _Contacts:
     l_span: float
 
 
+#: heights (× L̂) of the arches tried on a move that dips below a limit (see _arch)
+ARCH_HEIGHTS = (0.05, 0.15, 0.3)
 #: a guess is taken without solving when it meets the limits tightened by this fraction of
 #: the solver's margin
 ACCEPT_FRACTION = 0.5

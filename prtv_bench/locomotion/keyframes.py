@@ -20,7 +20,10 @@ straight-line motion between two keyframes has room before any limit is reached.
 
 :func:`solve_keyframe` first tries the initial guess it is given (a template carried over
 from an earlier step of the same kind, transformed into this step's frame): when it already
-satisfies every tightened bound it is taken as it is (most steps of a plan). Otherwise SLSQP
+satisfies every tightened bound it is taken as it is (most steps of a plan). A guess that a
+small change of the step pushed just past a margin is corrected by a few minimum-norm
+Gauss-Newton steps on the constraints near their bounds (a projection, ~4 evaluations of g
+instead of ~25 for a full solve: the guess is already a solved shape). Otherwise SLSQP
 (scipy) minimises the shape objective Σ(L/L_ref − 1)² + w·‖x − x_guess‖² under ``g ≥ 0``,
 in units of L̂ (poses scale with the nominal length, so one normalised problem serves every
 size). The finite-difference Jacobian is computed for all perturbations in one vectorised
@@ -240,6 +243,39 @@ class KeyframeProblem:
                 + weight * (d * d).sum(-1))
 
 
+def _project(problem: KeyframeProblem, accept: KeyframeProblem, x0: np.ndarray,
+             eye: np.ndarray, iterations: int = 4, reach: float = 0.05,
+             slack: float = 1e-3) -> np.ndarray | None:
+    """A few minimum-norm Gauss-Newton corrections of ``x0`` onto ``problem``'s tightened
+    bounds (the constraints below ``slack``, kept as they become active); the point when it
+    meets ``accept``, else None (the caller then solves). Only for a guess within
+    ``reach`` (units of L̂) of feasibility: a template that a small change of the step
+    pushed just past a margin."""
+    step = eye[0, 0]
+    x = x0
+    active = None
+    for _ in range(iterations):
+        g_all = problem.values(problem.poses(np.vstack([x, x + eye])))
+        g = g_all[0]
+        if not g.min() >= -reach:       # far from feasible, or not finite
+            return None
+        low = g < slack
+        active = low if active is None else (active | low)
+        if not low.any():
+            break
+        jac = ((g_all[1:] - g) / step).T[active]
+        if not np.isfinite(jac).all():
+            return None     # overflowing coordinates: leave the verdict to the full solve
+        try:
+            d, *_ = np.linalg.lstsq(jac, 2 * slack - g[active], rcond=None)
+        except np.linalg.LinAlgError:
+            return None
+        x = x + d
+    if accept.values(accept.poses(x))[0].min() >= -1e-7:
+        return x
+    return None
+
+
 def _most_feasible(problem: KeyframeProblem, x0: np.ndarray, eye: np.ndarray,
                    max_iterations: int, cap: float = 0.02) -> tuple[np.ndarray, float]:
     """Phase 1: maximise the smallest slack t of g (up to ``cap``) from ``x0``; return the
@@ -304,8 +340,9 @@ def solve_keyframe(problem: KeyframeProblem, guesses: list[np.ndarray],
                    weight: float = 0.05, max_iterations: int = 80) -> KeyframeSolution:
     """The first guess that meets every bound of ``accept`` (the limits tightened by half
     the solver's margin, so a template solved at the margin survives small changes of the
-    step), else the SLSQP optimum of ``problem`` from each guess in turn, stopping at the
-    first that meets the true limits.
+    step), else the first guess corrected by a few Gauss-Newton steps (:func:`_project`)
+    when that meets ``accept``, else the SLSQP optimum of ``problem`` from each guess in
+    turn, stopping at the first that meets the true limits.
 
     ``true_problem`` is the same keyframe with untightened limits (for the verdict).
     """
@@ -319,6 +356,12 @@ def solve_keyframe(problem: KeyframeProblem, guesses: list[np.ndarray],
     n = len(xs[0])
     step = 1e-6
     eye = step * np.eye(n)
+    if accept is not None:
+        x = _project(problem, accept, xs[0], eye)
+        if x is not None:
+            pose = problem.poses(x)[0]
+            missed = true_problem.violated(true_problem.values(pose[None])[0])
+            return KeyframeSolution(pose, True, not missed, missed, 0.0)
 
     memo: dict = {}
 

@@ -451,7 +451,8 @@ def roll_keyframes(polygons: list[SupportPolygon], params: LocomotionParams) -> 
         infeasible_steps=out.infeasible_steps,
         gait_stats={"keyframes_solved": out.keyframes_solved,
                     "keyframes_reused": out.keyframes_reused, "repairs": out.repairs,
-                    "direct_lifts": out.direct, "unguarded_keyframes": len(out.unguarded_steps)})
+                    "direct_lifts": out.direct, "arched_moves": out.arches,
+                    "unguarded_keyframes": len(out.unguarded_steps)})
 
 
 def roll_shape_pull(polygons: list[SupportPolygon], params: LocomotionParams) -> Trajectory:

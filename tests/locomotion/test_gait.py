@@ -190,3 +190,68 @@ def test_keyframe_poses_stay_short_at_touchdown():
     plan = make_plan(strip([1.0] * 4))
     traj = roll(plan.polygons, DEFAULTS)
     assert member_lengths(traj.poses).max() <= 1.35
+
+
+# ------------------------------------------------------------------ cheap repairs
+def test_small_truss_rolls_over_its_feet_on_arches_not_solved_via_poses():
+    """At the fixed 0.2 m of PRT the minimum member length is half of L̂: a top node moving
+    straight past a foot dips below it. The gait raises the node on the way (an arch)
+    instead of solving via poses, and the plan rolls cleanly."""
+    polygons = planner_strip([0.2] * 40, [(1.0, 0.4 * (-1) ** k) for k in range(39)],
+                             distortion=0.12)
+    res = simulate_plan(make_plan(polygons))
+    assert res.feasible, res.violations
+    assert res.metrics["shortest_member_m"] >= DEFAULTS.min_member_length_m
+    assert res.metrics["arched_moves"] > 0
+    assert res.metrics["repairs"] <= 2
+
+
+def test_steps_without_an_admissible_pose_are_not_repaired():
+    """A ×1.5 growth has no touchdown pose: the gait names the step and moves on rather
+    than searching for via poses that cannot exist (most of the cost of such plans)."""
+    plan = make_plan(strip([2.2, 2.2, 3.3, 3.3, 3.3]))
+    res = simulate_plan(plan)
+    bad = {s["step"] for s in res.metrics["infeasible_steps"]}
+    assert 1 in bad
+    assert res.metrics["repairs"] <= 2 * len(bad)
+
+
+def test_a_template_pushed_just_past_a_margin_is_projected_back():
+    from prtv_bench.locomotion.keyframes import (
+        KeyframeProblem,
+        Limits,
+        halfplanes,
+        solve_keyframe,
+    )
+    from prtv_bench.locomotion.rolling import _node_weights
+
+    poly = strip([1.0, 1.0])
+    feet = np.asarray(poly[0].feet)
+    base = np.zeros((6, 3))
+    base[:3, :2] = feet
+    weights = _node_weights(poly, DEFAULTS)
+    region = halfplanes(np.vstack([feet, feet.mean(axis=0) + 0.3 * (feet - feet.mean(0))]))
+    support = halfplanes(feet)
+
+    def problem(fraction):
+        return KeyframeProblem(base, [3, 4, 5], weights,
+                               Limits.from_params(DEFAULTS, 1.0, 0.09, fraction), support,
+                               region, 1.0, 1.0)
+
+    tight, true, accept = problem(None), problem(0.0), problem(0.01)
+    guess = base.copy()
+    guess[3:] = [[0.5, 0.3, 0.8], [0.2, 0.6, 0.8], [0.8, 0.6, 0.8]]
+    first = solve_keyframe(tight, [guess], true, accept)
+    assert first.feasible
+    # slide the top nodes toward an edge until x_C is just past its margin
+    toward = 0.5 * (feet[0] + feet[1]) - feet.mean(axis=0)
+    toward /= np.linalg.norm(toward)
+    for shift in np.arange(0.01, 0.5, 0.01):
+        nudged = first.pose.copy()
+        nudged[3:, :2] += shift * toward
+        if accept.values(nudged[None])[0].min() < 0:         # not taken as it is
+            break
+    assert accept.values(nudged[None])[0].min() > -0.05
+    again = solve_keyframe(tight, [nudged], true, accept)
+    assert again.feasible and again.solved
+    assert np.abs(again.pose - nudged).max() < 0.1   # a small correction, not a new pose
