@@ -62,6 +62,29 @@ class PlannerParams(Overridable):
       rules literally.
     - ``max_inward_distortion_ratio``: how far (·L̂) a distorted foot may come toward the
       shared edge with ``executable_steps``.
+
+    Robustness (beyond the paper; ``docs/planner.md``), every planner:
+
+    - ``check_reachability``: on (default), a run whose goal is not connected to the start
+      in the free space for the smallest robot fails at once with reason "goal unreachable"
+      (:mod:`prtv_bench.workspace.reachability`) instead of searching until its time limit.
+    - ``first_segment_restarts``: on (default), a variable-size planner whose first segment
+      exhausts its resets restarts it from smaller sizes (the smallest eq. (5) size along the
+      first segment of the Voronoi path, then L̂_min) and then fails with reason "no way out
+      of the start"; off: the paper's loop (retry until the iteration budget or time limit).
+
+    ``prt-va`` only (:mod:`prtv_bench.search.adaptive`):
+
+    - ``va_step_advance_ratio``: travel along the path per step (·L̂) assumed when limiting
+      how fast the size profile may change.
+    - ``va_guide_spacing_ratio``: largest distance between guide targets (·L̂ of the profile).
+    - ``va_turn_angle_deg`` / ``va_turn_window_m``: a guide at every turn of the Voronoi path
+      sharper than this angle, measured between points this far before and after.
+    - ``va_in_place_steps``: a polygon may roll back over the edge it came in by when that
+      changes its size (size changes where there is no room to move).
+    - ``va_sampling_margin_ratio``: random objective points are drawn in the bounding box of
+      the segment's stretch of the Voronoi path grown by this many L̂ (the largest of the
+      profile there), not over the whole workspace; 0: the whole workspace, as PRT-V.
     """
 
     override_where = "parameters"
@@ -95,6 +118,16 @@ class PlannerParams(Overridable):
     # executable plans
     executable_steps: bool = True
     max_inward_distortion_ratio: float = 0.03
+    # robustness
+    check_reachability: bool = True
+    first_segment_restarts: bool = True
+    # prt-va
+    va_step_advance_ratio: float = 0.5
+    va_guide_spacing_ratio: float = 3.0
+    va_turn_angle_deg: float = 30.0
+    va_turn_window_m: float = 1.0
+    va_in_place_steps: bool = True
+    va_sampling_margin_ratio: float = 4.0
 
     def __post_init__(self) -> None:
         positive = [
@@ -102,13 +135,15 @@ class PlannerParams(Overridable):
             "alpha", "max_nominal_length_m", "min_nominal_length_m",
             "initial_nominal_length_m", "fixed_nominal_length_m", "threshold_margin_k",
             "max_iterations_per_length", "n_step_initial", "max_iterations_min",
-            "max_total_iterations", "max_tree_size",
+            "max_total_iterations", "max_tree_size", "va_step_advance_ratio",
+            "va_guide_spacing_ratio", "va_turn_window_m",
         ]
+        non_negative_va = ["va_sampling_margin_ratio"]
         non_negative = [
             "border_margin_m", "stopover_threshold_min_m", "profile_smoothing_m",
             "distortion_margin_ratio",
             "clearance_margin_ratio", "max_resets", "max_backtracks",
-            "max_inward_distortion_ratio",
+            "max_inward_distortion_ratio", *non_negative_va,
         ]
         self._check_signs(positive, non_negative)
         # lengths far beyond any workspace (MAX_COORD_M) overflow the geometry, and
@@ -122,6 +157,9 @@ class PlannerParams(Overridable):
             if getattr(self, name) < 1.0e-3:
                 raise ConfigError(f"must be >= 0.001 m, got {getattr(self, name)!r}",
                                   field=name)
+        if not 0.0 < self.va_turn_angle_deg < 180.0:
+            raise ConfigError(f"must be in (0, 180) degrees, got {self.va_turn_angle_deg!r}",
+                              field="va_turn_angle_deg")
         if not 0.0 <= self.mixing_factor <= 1.0:
             raise ConfigError(f"must be in [0, 1], got {self.mixing_factor!r}",
                               field="mixing_factor")

@@ -6,7 +6,13 @@ name               stopovers            nominal length
 ``prt``            goal only            fixed (``fixed_nominal_length_m``, 0.2 m)
 ``prt-stopover``   Voronoi stopovers    fixed
 ``prt-v``          Voronoi stopovers    variable: eq. (5) at stopovers, Algorithm 4
+``prt-va``         guides along the     variable: eq. (5) profile along the path,
+                   Voronoi path         rate-limited (beyond the paper,
+                                        :mod:`prtv_bench.search.adaptive`)
 =================  ===================  ==========================================
+
+Before any search the paper planners and ``prt-va`` check that the goal is reachable at all
+(``check_reachability``, :mod:`prtv_bench.workspace.reachability`).
 
 :func:`run_planner` is the one entry point the CLI and the batch runner call. It never raises
 for a run that merely fails: the returned :class:`~prtv_bench.plan.Plan` says ``solved``,
@@ -42,6 +48,7 @@ class PlannerSpec:
     use_stopovers: bool
     variable_size: bool
     description: str
+    adaptive: bool = False
 
 
 PAPER_PLANNERS: dict[str, PlannerSpec] = {
@@ -51,6 +58,13 @@ PAPER_PLANNERS: dict[str, PlannerSpec] = {
     "prt-v": PlannerSpec("prt-v", True, True,
                          "PRT-V: Voronoi stopovers and variable nominal length"),
 }
+#: planners of prtv-bench's own over the same polygon search (not the paper's)
+OWN_PLANNERS: dict[str, PlannerSpec] = {
+    "prt-va": PlannerSpec("prt-va", True, True,
+                          "adaptive PRT-V: size profile and guide targets along the "
+                          "Voronoi path (beyond the paper)", adaptive=True),
+}
+POLYGON_PLANNERS: dict[str, PlannerSpec] = {**PAPER_PLANNERS, **OWN_PLANNERS}
 
 _EXTRA: dict[str, PlannerFunc] = {}
 
@@ -65,7 +79,7 @@ def planner_names() -> list[str]:
     dispatched lazily so worker processes need no registration) and registered extras."""
     from prtv_bench.peers.ompl import OMPL_PLANNERS
 
-    return [*PAPER_PLANNERS, *OMPL_PLANNERS, *_EXTRA]
+    return [*POLYGON_PLANNERS, *OMPL_PLANNERS, *_EXTRA]
 
 
 def run_planner(workspace: Workspace, planner: str, params: PlannerParams,
@@ -88,7 +102,7 @@ def run_planner(workspace: Workspace, planner: str, params: PlannerParams,
     if planner in _EXTRA:
         return _EXTRA[planner](workspace, params, rng, seed=seed, time_limit_s=time_limit_s)
     try:
-        spec = PAPER_PLANNERS[planner]
+        spec = POLYGON_PLANNERS[planner]
     except KeyError:
         raise ConfigError(f"unknown planner {planner!r} (known: {', '.join(planner_names())})",
                           field="planner") from None
@@ -98,8 +112,11 @@ def run_planner(workspace: Workspace, planner: str, params: PlannerParams,
                 status=FAILED, plan_time_s=0.0, workspace_spec=workspace.to_spec(),
                 parameters=params.to_dict(), condition=workspace.condition)
     try:
-        prtv_plan(workspace, spec, params, rng, plan, deadline=deadline,
-                  locomotion=locomotion)
+        if params.check_reachability and not _reachable(workspace, params, plan):
+            pass
+        else:
+            prtv_plan(workspace, spec, params, rng, plan, deadline=deadline,
+                      locomotion=locomotion)
     except PlanningTimeout:
         plan.status, plan.reason, plan.success = TIMEOUT, "time limit exceeded", False
         plan.polygons = []
@@ -109,3 +126,18 @@ def run_planner(workspace: Workspace, planner: str, params: PlannerParams,
     log.info("%s on %s: %s in %.2f s, %d steps", planner, workspace.name, plan.status,
              plan.plan_time_s, plan.steps)
     return plan
+
+
+def _reachable(workspace: Workspace, params: PlannerParams, plan: Plan) -> bool:
+    """The reachability check; marks ``plan`` failed ("goal unreachable") when it fails."""
+    from prtv_bench.workspace.reachability import goal_reachable, reachability_radius_m
+
+    t0 = time.perf_counter()
+    verdict = goal_reachable(workspace, reachability_radius_m(params))
+    plan.stage_times_s["reachability"] = time.perf_counter() - t0
+    if verdict.reachable:
+        return True
+    plan.status, plan.reason = FAILED, "goal unreachable"
+    log.info("%s: goal unreachable (%s, obstacles grown by %.3f m)", workspace.name,
+             verdict.why, verdict.radius_m)
+    return False

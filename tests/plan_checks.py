@@ -238,10 +238,10 @@ def assert_valid_plan(plan: Plan, workspace: Workspace, params: PlannerParams) -
     if plan.planner in ("prt", "prt-stopover"):
         assert all(L == params.fixed_nominal_length_m for L in lengths), \
             f"{plan.planner} lengths not all {params.fixed_nominal_length_m}: {set(lengths)}"
-    if plan.planner == "prt-v":
+    if plan.planner in ("prt-v", "prt-va"):
         assert min(lengths) >= params.min_nominal_length_m - 1e-12
         assert max(lengths) <= params.max_nominal_length_m + 1e-12
-    if plan.planner in ("prt-stopover", "prt-v"):
+    if plan.planner in ("prt-stopover", "prt-v", "prt-va"):
         assert plan.stopovers, f"{plan.planner} has no stopovers"
         assert np.array_equal(np.asarray(plan.stopovers[-1].point, float),
                               np.asarray(workspace.goal, float)), "last stopover is not goal"

@@ -85,10 +85,10 @@ def test_failed_plan_round_trip(tmp_path):
     write_plan(plan, path)
     data = json.loads(path.read_text())
     assert data["success"] is False and data["status"] == "failed"
-    assert data["reason"] == "no roadmap path" and data["polygons"] == []
+    assert data["reason"] == "goal unreachable" and data["polygons"] == []
     back = read_plan(path)
     assert back.success is False and back.status == "failed" and back.polygons == []
-    assert back.reason == "no roadmap path"
+    assert back.reason == "goal unreachable"
 
 
 def test_write_replaces_an_existing_file_and_leaves_no_temporaries(tmp_path, solved_plan):

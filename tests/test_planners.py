@@ -282,7 +282,10 @@ def test_plan_found_after_backtracking_is_valid():
 
 def test_backtrack_limit_is_a_failed_plan():
     ws = load_shipped("ws3_two_passages.yaml")
-    params = dataclasses.replace(P, max_iterations_min=100, **SHORT_SEGMENTS)
+    # the paper's first-segment loop (retry it rather than restart it smaller), so the
+    # search gets past the start and steps back from later segments
+    params = dataclasses.replace(P, max_iterations_min=100, first_segment_restarts=False,
+                                 **SHORT_SEGMENTS)
     plan = plan_with(ws, "prt-v", seed=1, params=params)
     assert plan.status == "failed" and plan.reason == "backtrack limit"
     assert plan.backtracks == params.max_backtracks + 1

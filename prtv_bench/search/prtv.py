@@ -27,6 +27,7 @@ from prtv_bench.roadmap.stopovers import (
     remove_close_points,
 )
 from prtv_bench.roadmap.voronoi import NoRoadmapPath, clearance, resample_path, voronoi_path
+from prtv_bench.search.adaptive import ProfileSchedule, guide_targets, size_profile
 from prtv_bench.search.nominal import SegmentSchedule
 from prtv_bench.search.polygons import (
     CollisionChecker,
@@ -81,6 +82,46 @@ def analyse_workspace(workspace: Workspace, params: PlannerParams, *,
                            l_des_start=float(l_des[0]), roadmap=roadmap)
 
 
+def adaptive_targets(analysis: RoadmapAnalysis, goal: np.ndarray, params: PlannerParams):
+    """``prt-va``: the size profile along the Voronoi path, the guide targets (+ the goal),
+    their desired sizes and each segment's window of path samples (from the previous
+    target's sample to the next target's, a few samples beyond on each side so a polygon
+    that overshoots a bend still finds its place)."""
+    profile = size_profile(analysis.samples, analysis.delta, analysis.d_min, params)
+    guides = guide_targets(profile, params)
+    n = len(profile.samples)
+    idx = [*guides.tolist(), n - 1]
+    targets = np.vstack([profile.samples[guides], goal[None, :]])
+    l_des = profile.length_m[idx].astype(float)
+    pad = 4
+    windows = []
+    prev = 0
+    for k in idx:
+        windows.append((max(prev - pad, 0), min(k + pad, n - 1)))
+        prev = k
+    return profile, targets, l_des, windows
+
+
+def first_segment_sizes(analysis: RoadmapAnalysis | None, target: np.ndarray,
+                        l_init: float, params: PlannerParams) -> list[float]:
+    """Sizes the first segment restarts from (``first_segment_restarts``): the smallest
+    eq. (5) size along the Voronoi path up to the first target, then L̂_min; each smaller
+    than the one before. Reason: the pocket around the start decides how small the truss
+    must be to get out, and shrinking by Algorithm 4's steps inside the pocket may need more
+    room than it has."""
+    sizes = []
+    if analysis is not None and len(analysis.samples):
+        k = int(np.argmin(np.linalg.norm(analysis.samples - target, axis=1)))
+        ahead = desired_nominal_lengths(analysis.d_min[: k + 1], params)
+        sizes.append(float(ahead.min()))
+    sizes.append(params.min_nominal_length_m)
+    out = []
+    for size in sizes:
+        if size < (out[-1] if out else l_init) * (1 - 1e-9):
+            out.append(size)
+    return out
+
+
 def executable_limits(params: PlannerParams, locomotion=None):
     """The gait's step limits for ``params`` (None with ``executable_steps`` off) and the
     parameters with L̂_max capped to what the member limit allows."""
@@ -121,7 +162,17 @@ def prtv_plan(workspace: Workspace, spec, params: PlannerParams, rng: np.random.
     goal = np.asarray(workspace.goal, dtype=float)
     if spec.use_stopovers:
         try:
-            analysis = analyse_workspace(workspace, params, deadline=deadline)
+            try:
+                analysis = analyse_workspace(workspace, params, deadline=deadline)
+            except NoRoadmapPath:
+                if not (getattr(spec, "adaptive", False) and params.prune_narrow):
+                    raise
+                # prt-va: a gap narrower than L̂_min's Voronoi clearance may still let the
+                # smallest truss through (the fixed-size PRT passes such gaps): follow the
+                # unpruned roadmap rather than give up
+                analysis = analyse_workspace(
+                    workspace, dataclasses.replace(params, prune_narrow=False),
+                    deadline=deadline)
         except NoRoadmapPath as err:
             plan.status, plan.reason = FAILED, "no roadmap path"
             log.info("%s: %s", workspace.name, err)
@@ -140,8 +191,17 @@ def prtv_plan(workspace: Workspace, spec, params: PlannerParams, rng: np.random.
         l_des_start = params.fixed_nominal_length_m
     plan.stage_times_s["roadmap"] = time.perf_counter() - t0
 
+    profile = None
+    windows = None
+    if getattr(spec, "adaptive", False):
+        profile, targets, l_des, windows = adaptive_targets(analysis, goal, params)
+        l_des_start = float(profile.length_m[0])
+        plan.stopovers = [Stopover(pt, float(length)) for pt, length in
+                          zip(targets, l_des, strict=True)]
     if spec.variable_size:
         l_init = params.initial_nominal_length_m
+        if profile is not None:
+            l_init = min(l_init, l_des_start)
     else:
         l_init = params.fixed_nominal_length_m
         l_des = np.full(len(targets), params.fixed_nominal_length_m)
@@ -159,11 +219,15 @@ def prtv_plan(workspace: Workspace, spec, params: PlannerParams, rng: np.random.
         plan.reason = ("initial polygon collides" if inside
                        else "initial polygon leaves the bounds")
         return
+    restarts = None          # the paper's loop: retry the first segment until the budgets
+    if spec.variable_size and params.first_segment_restarts:
+        restarts = [(initial_polygon(start, size, targets[0]), size)
+                    for size in first_segment_sizes(plan.roadmap, targets[0], l_init, params)]
     t1 = time.perf_counter()
     search = _PolygonSearch(workspace, spec.variable_size, params, rng, checker, deadline,
-                            limits)
+                            limits, profile=profile, windows=windows)
     try:
-        polygons = search.run(root, l_init, targets, l_des, l_des_start)
+        polygons = search.run(root, l_init, targets, l_des, l_des_start, restarts=restarts)
         plan.status = SOLVED
         plan.polygons = [SupportPolygon(f, float(L)) for f, L in polygons]
     except SearchFailed as err:
@@ -181,8 +245,11 @@ class _PolygonSearch:
 
     def __init__(self, workspace: Workspace, variable_size: bool, params: PlannerParams,
                  rng: np.random.Generator, checker: CollisionChecker,
-                 deadline: float | None, step_limits=None):
+                 deadline: float | None, step_limits=None, *, profile=None,
+                 windows: list[tuple[int, int]] | None = None):
         self.ws = workspace
+        self.profile = profile          # prt-va: the size profile and each segment's
+        self.windows = windows          # window of path samples
         self.step_limits = step_limits
         self.variable = variable_size
         self.p = params
@@ -197,19 +264,34 @@ class _PolygonSearch:
         self.tree_size = 0
 
     def run(self, root: np.ndarray, l_init: float, targets: np.ndarray, l_des: np.ndarray,
-            l_des_start: float) -> list[tuple[np.ndarray, float]]:
+            l_des_start: float, *, restarts: list | None = None
+            ) -> list[tuple[np.ndarray, float]]:
+        """Segments in turn, stepping back on repeated resets. ``restarts``: (root, size)
+        pairs the first segment restarts from, in turn, when it exhausts its resets (None:
+        the paper's loop, retrying until the budgets end it)."""
         # segment_paths[i]: polygons of segment i, its root first (the previous end)
         segment_paths: list[list[tuple[np.ndarray, float]]] = []
         sizes: list[int] = []
+        tried = [l_init]
+        pending = list(restarts) if restarts is not None else None
         i = 0
         while i < len(targets):
             seg_root, seg_len = (root, l_init) if i == 0 else segment_paths[i - 1][-1]
             l_prev = l_des_start if i == 0 else float(l_des[i - 1])
             result = self._segment(seg_root, seg_len, targets[i], float(l_des[i]), l_prev,
-                                   root_entered=i > 0)
+                                   root_entered=i > 0, segment=i)
             if result is None:                    # repeated resets: step back (Sec. III-C)
                 if i == 0:
-                    continue                      # nothing to go back to: keep trying
+                    if pending is None:
+                        continue                  # the paper: nothing to go back to, retry
+                    if not pending:
+                        raise SearchFailed(
+                            "no way out of the start (first segment failed at sizes "
+                            + ", ".join(f"{s:.2f}" for s in tried) + " m)")
+                    root, l_init = pending.pop(0)
+                    tried.append(l_init)
+                    log.debug("first segment: restart at %.3f m", l_init)
+                    continue
                 self.backtracks += 1
                 if self.backtracks > self.p.max_backtracks:
                     raise SearchFailed("backtrack limit")
@@ -234,10 +316,15 @@ class _PolygonSearch:
         return schedule.next_nominal_length
 
     def _segment(self, root: np.ndarray, root_len: float, target: np.ndarray, l_des_i: float,
-                 l_des_prev: float, *, root_entered: bool):
+                 l_des_prev: float, *, root_entered: bool, segment: int = 0):
         """Grow T_i until a polygon covers ``target``; None after too many resets."""
         p = self.p
-        if self.variable:
+        if self.profile is not None:
+            lo, hi = self.windows[segment]
+            schedule = ProfileSchedule(self.profile, lo, hi, p.ratio_band,
+                                       p.min_nominal_length_m, p.max_nominal_length_m,
+                                       self.step_limits)
+        elif self.variable:
             schedule = SegmentSchedule.create(
                 target, l_des_i, l_des_prev, root_len, n_step_initial=p.n_step_initial,
                 ratio_band=p.ratio_band, k=p.threshold_margin_k,
@@ -252,15 +339,26 @@ class _PolygonSearch:
         scale = min(root_len, l_des_i) if self.variable else root_len
         max_iter = int(max(p.max_iterations_min, p.max_iterations_per_length * dist / scale))
         rng, mixing = self.rng, p.mixing_factor
+        low, high = self.low, self.high
+        if self.profile is not None and p.va_sampling_margin_ratio > 0:
+            # prt-va: objective points near this segment's stretch of the Voronoi path
+            lo_i, hi_i = self.windows[segment]
+            window = self.profile.samples[lo_i: hi_i + 1]
+            pad = p.va_sampling_margin_ratio * float(
+                self.profile.length_m[lo_i: hi_i + 1].max())
+            low = np.maximum(window.min(axis=0) - pad, self.low)
+            high = np.minimum(window.max(axis=0) + pad, self.high)
         for _attempt in range(p.max_resets + 1):
-            tree = PolygonTree(root, root_len, next_len, root_entered_by_edge0=root_entered)
+            tree = PolygonTree(root, root_len, next_len, root_entered_by_edge0=root_entered,
+                               back_when_resized=self.profile is not None
+                               and p.va_in_place_steps)
             for it in range(max_iter):
                 self.iterations += 1
                 if it % _DEADLINE_EVERY == 0:
                     self._check_budgets()
                 # lines 6-10: objective point
                 if rng.random() >= mixing:
-                    obj = rng.uniform(self.low, self.high)
+                    obj = rng.uniform(low, high)
                 else:
                     obj = target
                 k = tree.nearest_alternative(obj)          # lines 11-16

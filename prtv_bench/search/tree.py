@@ -22,8 +22,10 @@ class PolygonTree:
     """Polygons (feet, L̂, parent) with their foot alternatives, growable arrays."""
 
     def __init__(self, root_feet: np.ndarray, root_length: float, next_length: NextLength,
-                 *, root_entered_by_edge0: bool, capacity: int = 1024):
+                 *, root_entered_by_edge0: bool, capacity: int = 1024,
+                 back_when_resized: bool = False):
         self._next_length = next_length
+        self._back_when_resized = back_when_resized
         self.feet = np.empty((capacity, 3, 2))
         self.length = np.empty(capacity)
         self.parent = np.empty(capacity, dtype=np.int64)
@@ -52,7 +54,9 @@ class PolygonTree:
     def add(self, feet: np.ndarray, length: float, parent: int, *,
             entered_by_edge0: bool = True) -> int:
         """Add a polygon; its edge 0 is the edge it was entered by and offers no
-        alternative (rolling back over it only recreates the parent)."""
+        alternative (rolling back over it only recreates the parent), unless
+        ``back_when_resized`` and the children's size differs from this polygon's by more
+        than 1 %: rolling back then is a step in place that changes the size (prt-va)."""
         if self.n == len(self.length):
             self._grow()
         i = self.n
@@ -62,7 +66,8 @@ class PolygonTree:
         child_len = self._next_length(float(length), feet.mean(axis=0))
         self.child_length[i] = child_len
         alts, valid = make_foots(feet[None], child_len)
-        if entered_by_edge0:
+        resized = abs(child_len - float(length)) > 0.01 * float(length)
+        if entered_by_edge0 and not (self._back_when_resized and resized):
             valid[0, 0] = False
         self.alts[3 * i: 3 * i + 3] = alts[0]
         self.alt_open[3 * i: 3 * i + 3] = valid[0]

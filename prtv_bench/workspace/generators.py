@@ -36,7 +36,18 @@ Reproducibility contract
     When ``max(1000, 100 · count)`` candidates do not yield ``count`` circles, the ranges
     leave no room outside the keep-out and the file is rejected.
 
-New generator types register in :data:`GENERATORS` and get a model in :mod:`.schema`.
+``family`` (hard worlds built around the file's bounds, start and goal)::
+
+    generate: {type: family, family: slalom, seed: 3}
+
+    The obstacles of the named family of :mod:`.families` (``pocket_start``,
+    ``pocket_goal``, ``slalom``, ``maze``, ``forest``, ``keyhole``, ``pebble``,
+    ``sealed_goal``), drawn from the same stream ``rng`` as above and from nothing else;
+    each family function documents its draws and ranges. A file whose bounds, start and goal
+    leave no room for the family is rejected with the family's reason.
+
+New generator types register in :data:`GENERATORS` (called with the keyword arguments of
+:func:`generate`) and get a model in :mod:`.schema`.
 """
 
 from __future__ import annotations
@@ -46,8 +57,9 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from prtv_bench.errors import WorkspaceError
-from prtv_bench.workspace.model import Circle, Obstacle, Point
-from prtv_bench.workspace.schema import GeneratorSpec, RandomCirclesSpec
+from prtv_bench.workspace import families
+from prtv_bench.workspace.model import Bounds, Circle, Obstacle, Point
+from prtv_bench.workspace.schema import FamilySpec, GeneratorSpec, RandomCirclesSpec
 
 #: smallest and largest block of candidates drawn at once (any block size gives the same
 #: circles: candidates are consumed in order and the rest of a block is dropped)
@@ -100,10 +112,49 @@ def random_circles(spec: RandomCirclesSpec, *, condition: int, avoid: Sequence[P
     return circles
 
 
-GENERATORS: dict[str, Callable[..., list[Circle]]] = {"random_circles": random_circles}
+def family(spec: FamilySpec, *, condition: int, bounds: Bounds, start: Point, goal: Point,
+           field: str = "generate") -> list[Obstacle]:
+    """The obstacles of family ``spec.family`` for ``condition`` (see :mod:`.families`).
+
+    Raises :class:`WorkspaceError` naming ``field`` when the bounds, start and goal leave
+    no room for the family.
+    """
+    site = families.Site(bounds=bounds, start=(float(start[0]), float(start[1])),
+                         goal=(float(goal[0]), float(goal[1])))
+    try:
+        return families.build(spec.family, rng_for(spec.seed, condition), site)
+    except families.FamilyUnfit as err:
+        raise WorkspaceError(f"family {spec.family}: {err}", field=field) from None
+
+
+def _random_circles_entry(spec: RandomCirclesSpec, *, condition: int, avoid: Sequence[Point],
+                          field: str, **_site: object) -> list[Obstacle]:
+    return list(random_circles(spec, condition=condition, avoid=avoid, field=field))
+
+
+def _family_entry(spec: FamilySpec, *, condition: int, avoid: Sequence[Point], field: str,
+                  bounds: Bounds | None = None, start: Point | None = None,
+                  goal: Point | None = None) -> list[Obstacle]:
+    if bounds is None or start is None or goal is None:
+        raise TypeError("a 'family' generator needs the bounds, start and goal of the file")
+    return family(spec, condition=condition, bounds=bounds, start=start, goal=goal,
+                  field=field)
+
+
+#: generator function of each ``type``, called with the keyword arguments of :func:`generate`
+GENERATORS: dict[str, Callable[..., list[Obstacle]]] = {
+    "random_circles": _random_circles_entry,
+    "family": _family_entry,
+}
 
 
 def generate(spec: GeneratorSpec, *, condition: int, avoid: Sequence[Point],
-             field: str = "generate") -> list[Obstacle]:
-    """Obstacles of one ``generate:`` entry for ``condition``."""
-    return list(GENERATORS[spec.type](spec, condition=condition, avoid=avoid, field=field))
+             field: str = "generate", bounds: Bounds | None = None,
+             start: Point | None = None, goal: Point | None = None) -> list[Obstacle]:
+    """Obstacles of one ``generate:`` entry for ``condition``.
+
+    ``avoid`` are the points random circles keep clear of; ``bounds``, ``start`` and
+    ``goal`` (the file's) are needed by generators that build around them (``family``).
+    """
+    return list(GENERATORS[spec.type](spec, condition=condition, avoid=avoid, field=field,
+                                      bounds=bounds, start=start, goal=goal))

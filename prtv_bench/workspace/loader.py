@@ -59,6 +59,7 @@ from prtv_bench.workspace.schema import (
     MAX_SEED,
     CircleSpec,
     PolygonSpec,
+    RandomCirclesSpec,
     RectangleSpec,
     WorkspaceSpec,
     describe_validation_error,
@@ -419,6 +420,9 @@ def _covering(obstacle: Obstacle, p: tuple[float, float]) -> bool:
     return bool(shapely.intersects(obstacle.geometry(), shapely.Point(p)))
 
 
+_KIND = {Circle: "circle", Rectangle: "rectangle", PolygonObstacle: "polygon"}
+
+
 def _describe_obstacle(o: Obstacle) -> str:
     if isinstance(o, Circle):
         return f"circle centre [{o.center[0]:g}, {o.center[1]:g}] radius {o.radius_m:g}"
@@ -468,7 +472,9 @@ def _build(data: Any, *, source: str, condition: Any, default_name: str | None) 
                     field=f"generate[{i}].seed")
             seeds[gen.seed] = i
             where = "generate" if isinstance(data.get("generate"), Mapping) else f"generate[{i}]"
-            for key in ("center_x", "center_y", "radius"):
+            ranges = ("center_x", "center_y", "radius") \
+                if isinstance(gen, RandomCirclesSpec) else ()
+            for key in ranges:
                 lo, hi = getattr(gen, key)
                 if lo > hi:
                     raise WorkspaceError(f"inverted: low {lo:g} > high {hi:g}",
@@ -476,8 +482,9 @@ def _build(data: Any, *, source: str, condition: Any, default_name: str | None) 
         cond = DEFAULT_CONDITION if condition is None else condition
         for i, gen in enumerate(spec.generate):
             where = "generate" if isinstance(data.get("generate"), Mapping) else f"generate[{i}]"
-            made = generate(gen, condition=cond, avoid=[start, goal], field=where)
-            labelled += [(f"{where} circle {k} (condition {cond})", o)
+            made = generate(gen, condition=cond, avoid=[start, goal], field=where,
+                            bounds=bounds, start=start, goal=goal)
+            labelled += [(f"{where} {_KIND[type(o)]} {k} (condition {cond})", o)
                          for k, o in enumerate(made)]
     else:
         cond = None

@@ -111,7 +111,33 @@ class RandomCirclesSpec(_Model):
         description="minimum clearance (m) of every circle from start and goal")] = 1.0
 
 
-GeneratorSpec = Annotated[RandomCirclesSpec, Field(discriminator="type")]
+#: names of the hard-world families (:mod:`prtv_bench.workspace.families`)
+FamilyName = Literal["pocket_start", "pocket_goal", "slalom", "maze", "forest", "keyhole",
+                     "pebble", "sealed_goal"]
+
+
+class FamilySpec(_Model):
+    """A hard world of the named family, built around the file's bounds, start and goal.
+
+    Condition ``c`` draws from ``numpy.random.default_rng(SeedSequence([seed, c]))`` (see
+    :mod:`prtv_bench.workspace.families` for what each family draws). Every family but
+    ``sealed_goal`` keeps the start and goal connected through free space >= 0.35 m wide.
+    """
+
+    type: Literal["family"]
+    family: Annotated[FamilyName, Field(description=(
+        "pocket_start, pocket_goal: start/goal in a walled pocket with one 0.5-0.9 m exit; "
+        "slalom: 3-5 walls with openings at alternating ends; maze: a random perfect maze; "
+        "forest: dense circles >= 0.5 m apart; keyhole: one wall with a 0.35-0.7 m gap; "
+        "pebble: one small circle 0.5-1 m from the start; sealed_goal: goal walled in "
+        "(unreachable)"))]
+    seed: Annotated[StrictInt, Field(ge=0, le=MAX_SEED,
+                                     description="base seed; distinct per generator")]
+
+
+GeneratorSpec = Annotated[RandomCirclesSpec | FamilySpec, Field(discriminator="type")]
+#: the ``type`` tags of generator entries (they belong under ``generate:``)
+GENERATOR_TYPES = ("random_circles", "family")
 
 
 def _as_list(value: Any) -> Any:
@@ -135,7 +161,7 @@ class WorkspaceSpec(_Model):
 #: model of each tagged item, by tag, and of each fixed place in the file
 _TAGGED: dict[str, type[BaseModel]] = {
     "circle": CircleSpec, "rectangle": RectangleSpec, "polygon": PolygonSpec,
-    "random_circles": RandomCirclesSpec,
+    "random_circles": RandomCirclesSpec, "family": FamilySpec,
 }
 _LISTS_OF_TAGGED = ("obstacles", "generate")
 
@@ -285,7 +311,7 @@ def describe_validation_error(err: ValidationError,
         reason = f"unknown type {got_s} (expected one of: {tags})"
         if isinstance(got, str) and got in _TAGGED and path_loc[:1] in (
                 ("obstacles",), ("generate",)):
-            home = "generate" if got == "random_circles" else "obstacles"
+            home = "generate" if got in GENERATOR_TYPES else "obstacles"
             reason += f"; {got!r} belongs under '{home}:'"
     elif etype in ("float_type", "float_parsing"):
         reason = f"must be a number, got {show(value)}"

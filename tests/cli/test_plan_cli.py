@@ -136,7 +136,7 @@ def test_unreachable_goal_exits_0_with_success_false(runner, tmp_path):
     assert result.exit_code == 0, result.output
     data = json.loads(out.read_text())
     assert data["success"] is False
-    assert data["status"] == "failed" and data["reason"] == "no roadmap path"
+    assert data["status"] == "failed" and data["reason"] == "goal unreachable"
     assert data["polygons"] == []
     assert fig.read_bytes()[:8] == PNG_MAGIC
 

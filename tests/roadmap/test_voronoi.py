@@ -83,9 +83,11 @@ def test_sealed_goal_raises_no_roadmap_path_quickly():
 
 @pytest.mark.parametrize("planner", ["prt-v", "prt-stopover"])
 def test_sealed_goal_run_fails_with_no_roadmap_path(planner):
+    """Without the reachability check the roadmap itself finds no way."""
     ws = make_sealed_goal()
     t0 = time.perf_counter()
-    plan = run_planner(ws, planner, P, np.random.default_rng(0), seed=0, time_limit_s=30)
+    params = dataclasses.replace(P, check_reachability=False)
+    plan = run_planner(ws, planner, params, np.random.default_rng(0), seed=0, time_limit_s=30)
     assert time.perf_counter() - t0 < 1.0
     assert plan.status == "failed"
     assert plan.reason == "no roadmap path"
