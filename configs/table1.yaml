@@ -15,7 +15,10 @@
 # - "PRT-V (paper steps)": executable_steps off, i.e. the paper's step rules literally
 #   (outward distortion, ratio band (0.75, 1.25), L_max 2.5 m, triangle footprint);
 # - "PRT-V (prune_narrow off)": the paper's roadmap literally (Voronoi edges narrower than
-#   L_min allows are kept), with the executable step rules.
+#   L_min allows are kept), with the executable step rules;
+# and prtv-bench's own planner beside them:
+# - "PRT-VA (adaptive)": prt-va, the size planned along the whole Voronoi path
+#   (docs/planner.md).
 #
 #   prtv-bench run configs/table1.yaml            # resumable; results/table1/
 #   prtv-bench table results/table1 --format latex
@@ -41,6 +44,8 @@ planners:
     base: prt-v
     label: PRT-V (prune_narrow off)
     parameters: {prune_narrow: false}
+  - name: prt-va
+    label: PRT-VA (adaptive)
 parameters:                        # the paper's values (also the defaults), stated here
   fixed_nominal_length_m: 0.2      # "the fixed nominal length of PRT [...] 0.2 m"
   initial_nominal_length_m: 1.25   # "The initial edge length of VTT is set as 1.25 m"
