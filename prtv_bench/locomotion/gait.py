@@ -40,6 +40,7 @@ in shape that the guess already satisfies every tightened bound and no solve is 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -134,6 +135,7 @@ class GaitOutput:
     repairs: int
     direct: int = 0
     arches: int = 0
+    liftoffs_replaced: int = 0
     #: keyframes whose node shadows could not all be kept inside the hull of the triangles
     #: in use (+ shadow margin): every limit holds, the exact obstacle check decides
     unguarded_steps: list = field(default_factory=list)
@@ -182,6 +184,15 @@ class KeyframeGait:
     def _keyframe(self, name: str, step: int, base: np.ndarray, free: list[int], support,
                   region, scale: float, l_ref: float, com_margin_ratio: float,
                   guesses: list[np.ndarray], weight: float = 0.05) -> np.ndarray:
+        """Solve, count and (when it misses a limit) report one keyframe; its pose."""
+        sol = self._solve(base, free, support, region, scale, l_ref, com_margin_ratio,
+                          guesses, weight)
+        return self._record(sol, name, step)
+
+    def _solve(self, base: np.ndarray, free: list[int], support, region, scale: float,
+               l_ref: float, com_margin_ratio: float, guesses: list[np.ndarray],
+               weight: float):
+        """The KeyframeSolution of one keyframe, not yet counted or reported."""
         margin = self.p.keyframe_margin_fraction
         prob = self._problem(base, free, support, region, scale, l_ref, com_margin_ratio)
         true = self._problem(base, free, support, region, scale, l_ref,
@@ -193,7 +204,10 @@ class KeyframeGait:
             pose = base.copy()
             pose[free] = guess
             poses.append(pose)
-        sol = solve_keyframe(prob, poses, true, accept, weight=weight)
+        return solve_keyframe(prob, poses, true, accept, weight=weight)
+
+    def _record(self, sol, name: str, step: int) -> np.ndarray:
+        """Count ``sol`` and report it when it misses a limit; its pose."""
         if sol.solved:
             self.out.keyframes_solved += 1
         else:
@@ -235,12 +249,17 @@ class KeyframeGait:
             # that sits close to a limit is only cured by a via pose next to it)
             at = int(np.argmin(worst[:-1]))
             mid_guess = poses[at]
+            free = problem_args["free"]
+            # second guess: the same instant with the free nodes raised (what an arch
+            # would do there), for a dip the worst pose itself is too far into
+            raised = mid_guess[free].copy()
+            raised[:, 2] += ARCH_HEIGHTS[1] * support_len
             self.out.repairs += 1
             mid = self._keyframe(f"{_PHASE_NAMES[phase]} mid pose", step, mid_guess,
-                                 problem_args["free"], problem_args["support"],
+                                 free, problem_args["support"],
                                  problem_args["region"], problem_args["scale"], target_len,
                                  problem_args["com_margin"],
-                                 [mid_guess[problem_args["free"]]], weight=2.0)
+                                 [mid_guess[free], raised], weight=2.0)
             self._emit(p0, mid, phase, step, ground, support_len, target_len, problem_args,
                        depth + 1)
             self._emit(mid, p1, phase, step, ground, support_len, target_len, problem_args,
@@ -436,6 +455,8 @@ class KeyframeGait:
                    last_ground=four)
         args_t = {"free": [t1, t2], "support": halfplanes(np.vstack([old.feet, new.feet])),
                   "region": hull, "scale": c.l_span, "com_margin": p.stability_margin_ratio}
+        if not self._clean(c.touch, c.lift, args_t, c.l_new, c.l_span):
+            c = self._closer_liftoff(k, c, args_t)
         self._emit(c.touch, c.lift, TRANSFER, k, four, c.l_new, c.l_span, args_t)
         if nxt is not None:
             # the rear node first rises straight up off its foot (the mirror of a landing),
@@ -464,6 +485,35 @@ class KeyframeGait:
                   "scale": c.l_new, "com_margin": p.liftoff_margin_ratio}
         self._emit(c.lift, stand, LIFT, k, new_ground, c.l_new, c.l_new, args_l)
         return stand, False
+
+    def _clean(self, p0: np.ndarray, p1: np.ndarray, args, support_len: float,
+               target_len: float) -> bool:
+        """Whether the move p0 → p1 keeps every limit at every instant, straight or on an
+        arch (see _arch)."""
+        poses = self._samples(p0, p1, support_len)
+        true = self._problem(p0, args["free"], args["support"], args["region"], support_len,
+                             target_len, self.p.stability_margin_ratio, 0.0)
+        if true.values(poses)[:-1].min() >= -_TOL:
+            return True
+        return self._arch(poses, p0, p1, args["free"], support_len, true) is not None
+
+    def _closer_liftoff(self, k: int, c: _Contacts, args_t) -> _Contacts:
+        """A lift-off pose solved from the touchdown pose itself, taken when the transfer
+        to it is clean and the transfer to the first one is not: a lift-off placed from an
+        earlier step's template can sit on the far side of the top nodes (the transfer
+        then sweeps members through each other, which no via pose mends). The rear and
+        the top nodes of the lift-off pose do not enter the next step's keyframes (only
+        the feet do), so replacing it here changes nothing else."""
+        old, new = self.polys[k], self.polys[k + 1]
+        free = [c.t1, c.t2]
+        sol = self._solve(c.touch, free, self.tri[k + 1], self.hull[k], c.l_span,
+                          math.sqrt(old.nominal_length_m * new.nominal_length_m),
+                          self.p.liftoff_margin_ratio, [c.touch[free]], weight=2.0)
+        if sol.feasible and self._clean(c.touch, sol.pose, args_t, c.l_new, c.l_span):
+            self.out.keyframes_solved += 1
+            self.out.liftoffs_replaced += 1
+            return dataclasses.replace(c, lift=sol.pose)
+        return c
 
     def _direct_ok(self, poses: np.ndarray, free: list[int], k: int, length: float) -> bool:
         """Every instant of a lift-to-hover move keeps every limit, x_C in polygon k+1 and

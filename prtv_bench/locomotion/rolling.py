@@ -452,6 +452,7 @@ def roll_keyframes(polygons: list[SupportPolygon], params: LocomotionParams) -> 
         gait_stats={"keyframes_solved": out.keyframes_solved,
                     "keyframes_reused": out.keyframes_reused, "repairs": out.repairs,
                     "direct_lifts": out.direct, "arched_moves": out.arches,
+                    "liftoffs_replaced": out.liftoffs_replaced,
                     "unguarded_keyframes": len(out.unguarded_steps)})
 
 

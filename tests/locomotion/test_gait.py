@@ -255,3 +255,26 @@ def test_a_template_pushed_just_past_a_margin_is_projected_back():
     again = solve_keyframe(tight, [nudged], true, accept)
     assert again.feasible and again.solved
     assert np.abs(again.pose - nudged).max() < 0.1   # a small correction, not a new pose
+
+
+@pytest.mark.slow
+def test_table1_prt_plan_whose_last_transfer_swept_members_through_each_other_rolls():
+    """PRT on workspace 1, condition 0, seed 3 of configs/table1.yaml (635 polygons): its
+    last lift-off pose, placed from an earlier step's template, sat on the far side of the
+    top nodes, and no via pose mended the transfer to it (node angle, member distance). A
+    lift-off solved from the touchdown pose itself rolls it."""
+    from pathlib import Path
+
+    from prtv_bench.params import PlannerParams
+    from prtv_bench.planners import run_planner
+    from prtv_bench.seeding import run_generator
+    from prtv_bench.workspace.loader import load_workspace
+
+    root = Path(__file__).resolve().parents[2]
+    ws = load_workspace(root / "workspaces" / "ws1_random_circles.yaml", condition=0)
+    rng = run_generator(0, (3788578579, 2863771448, 1, 3, 0))
+    plan = run_planner(ws, "prt", PlannerParams(), rng, seed=3)
+    assert plan.steps == 635
+    res = simulate_plan(plan, workspace=ws)
+    assert res.feasible, (res.violations, res.metrics["infeasible_steps"])
+    assert res.metrics["liftoffs_replaced"] >= 1
