@@ -28,7 +28,7 @@ from pathlib import Path
 def _measure(config, jobs: int, figures: bool) -> dict:
     from joblib.externals import loky
 
-    from prtv_bench.runner.runner import run_batch
+    from prtv_bench.runner.batch import run_batch
 
     loky.get_reusable_executor().shutdown(wait=True, kill_workers=True)
     load = os.getloadavg()[0]

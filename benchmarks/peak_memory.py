@@ -123,7 +123,7 @@ def _tree_rss_mib(root_pid: int) -> float:
 def quick_config(jobs: int) -> dict | None:
     config = ROOT / "configs" / "quick.yaml"
     try:
-        import prtv_bench.runner.runner  # noqa: F401
+        import prtv_bench.runner.batch  # noqa: F401
     except ImportError:
         return None
     if not config.is_file():

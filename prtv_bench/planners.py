@@ -1,4 +1,4 @@
-"""The planners benchmarked by prtv-bench, all over one polygon search.
+"""The planners benchmarked by prtv-bench, and the one registry that names them.
 
 =================  ===================  ==========================================
 name               stopovers            nominal length
@@ -11,13 +11,24 @@ name               stopovers            nominal length
                                         :mod:`prtv_bench.search.adaptive`)
 =================  ===================  ==========================================
 
-Before any search the paper planners and ``prt-va`` check that the goal is reachable at all
-(``check_reachability``, :mod:`prtv_bench.workspace.reachability`).
+Those four plan over one polygon search. Before any search the paper planners and
+``prt-va`` check that the goal is reachable at all (``check_reachability``,
+:mod:`prtv_bench.workspace.reachability`).
 
-:func:`run_planner` is the one entry point the CLI and the batch runner call. It never raises
-for a run that merely fails: the returned :class:`~prtv_bench.plan.Plan` says ``solved``,
-``timeout`` or ``failed`` with a reason. Extra planners (tests, OMPL peers) register
-themselves with :func:`register_planner`.
+The registry
+------------
+Every planner a config or the CLI may name is one :class:`PlannerEntry` of one registry: the
+polygon planners above (kind ``polygon``), the OMPL peers ``ompl-*`` (kind ``peer``,
+:mod:`prtv_bench.peers.ompl`) and planners of plugins (kind ``plugin``, registered with
+:func:`register_planner`). The peers are added on the registry's first use that needs them
+(listing, registering, a name that is no polygon planner), not at import: importing this
+module imports neither :mod:`prtv_bench.peers` nor the optional ``ompl`` bindings, and
+listing the peers imports only the pure-Python peer package. An entry's
+``param_set`` says which parameters a run config may give it (:func:`takes_ompl_params`).
+
+:func:`run_planner` is the one entry point the CLI and the batch runner call. It looks the
+name up once and never raises for a run that merely fails: the returned
+:class:`~prtv_bench.plan.Plan` says ``solved``, ``timeout`` or ``failed`` with a reason.
 """
 
 from __future__ import annotations
@@ -26,6 +37,8 @@ import logging
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
+from typing import Literal
 
 import numpy as np
 
@@ -37,7 +50,14 @@ from prtv_bench.workspace import Workspace
 
 log = logging.getLogger(__name__)
 
+#: ``plan(workspace, params, rng, *, seed, time_limit_s, **options) -> Plan``
 PlannerFunc = Callable[..., Plan]
+#: ``polygon``: over the polygon search; ``peer``: a peer planner (:mod:`prtv_bench.peers`);
+#: ``plugin``: registered with :func:`register_planner`
+PlannerKind = Literal["polygon", "peer", "plugin"]
+#: the parameters a planner takes: ``planner`` (:class:`~prtv_bench.params.PlannerParams`)
+#: or ``ompl`` (PlannerParams and :class:`~prtv_bench.peers.ompl.OmplParams`)
+ParamSet = Literal["planner", "ompl"]
 
 
 @dataclass(frozen=True)
@@ -49,6 +69,22 @@ class PlannerSpec:
     variable_size: bool
     description: str
     adaptive: bool = False
+
+
+@dataclass(frozen=True)
+class PlannerEntry:
+    """One planner of the registry.
+
+    ``plan(workspace, params, rng, *, seed, time_limit_s, **options)`` returns the
+    :class:`~prtv_bench.plan.Plan`; ``options`` are :func:`run_planner`'s keyword options
+    (``ompl_params``, ``locomotion``), of which each planner takes those that apply to it.
+    """
+
+    name: str
+    description: str
+    kind: PlannerKind
+    plan: PlannerFunc
+    param_set: ParamSet = "planner"
 
 
 PAPER_PLANNERS: dict[str, PlannerSpec] = {
@@ -64,51 +100,16 @@ OWN_PLANNERS: dict[str, PlannerSpec] = {
                           "adaptive PRT-V: size profile and guide targets along the "
                           "Voronoi path (beyond the paper)", adaptive=True),
 }
-POLYGON_PLANNERS: dict[str, PlannerSpec] = {**PAPER_PLANNERS, **OWN_PLANNERS}
-
-_EXTRA: dict[str, PlannerFunc] = {}
 
 
-def register_planner(name: str, func: PlannerFunc) -> None:
-    """Register an extra planner ``func(workspace, params, rng, *, seed, time_limit_s)``."""
-    _EXTRA[name] = func
-
-
-def planner_names() -> list[str]:
-    """Every planner name a config may use: the paper's, the OMPL peers (optional extra,
-    dispatched lazily so worker processes need no registration) and registered extras."""
-    from prtv_bench.peers.ompl import OMPL_PLANNERS
-
-    return [*POLYGON_PLANNERS, *OMPL_PLANNERS, *_EXTRA]
-
-
-def run_planner(workspace: Workspace, planner: str, params: PlannerParams,
-                rng: np.random.Generator, *, seed: int | None = None,
-                time_limit_s: float | None = None, ompl_params=None,
-                locomotion=None) -> Plan:
-    """Plan from ``workspace.start`` to ``workspace.goal`` with the named planner.
-
-    ``time_limit_s`` is a cooperative deadline checked in every stage (roadmap, search);
-    past it the plan comes back with status ``timeout``. ``ompl_params``
-    (:class:`prtv_bench.peers.ompl.OmplParams`) configures the ``ompl-*`` peers;
-    ``locomotion`` (:class:`prtv_bench.locomotion.params.LocomotionParams`) the robot whose
-    limits ``executable_steps`` plans for.
-    """
-    if planner.startswith("ompl-"):
-        from prtv_bench.peers.ompl import plan_ompl
-
-        return plan_ompl(workspace, planner, params, rng, seed=seed,
-                         time_limit_s=time_limit_s, ompl_params=ompl_params)
-    if planner in _EXTRA:
-        return _EXTRA[planner](workspace, params, rng, seed=seed, time_limit_s=time_limit_s)
-    try:
-        spec = POLYGON_PLANNERS[planner]
-    except KeyError:
-        raise ConfigError(f"unknown planner {planner!r} (known: {', '.join(planner_names())})",
-                          field="planner") from None
+def _plan_polygon(spec: PlannerSpec, workspace: Workspace, params: PlannerParams,
+                  rng: np.random.Generator, *, seed: int | None = None,
+                  time_limit_s: float | None = None, locomotion=None, **_options) -> Plan:
+    """A polygon planner's run: reachability check, then :func:`prtv_plan` under the
+    deadline; ``locomotion`` is the robot whose limits ``executable_steps`` plans for."""
     t0 = time.perf_counter()
     deadline = None if time_limit_s is None else t0 + float(time_limit_s)
-    plan = Plan(planner=planner, workspace=workspace.name, seed=seed, success=False,
+    plan = Plan(planner=spec.name, workspace=workspace.name, seed=seed, success=False,
                 status=FAILED, plan_time_s=0.0, workspace_spec=workspace.to_spec(),
                 parameters=params.to_dict(), condition=workspace.condition)
     try:
@@ -123,7 +124,7 @@ def run_planner(workspace: Workspace, planner: str, params: PlannerParams,
     plan.plan_time_s = time.perf_counter() - t0
     if plan.status == SOLVED:
         plan.success = True
-    log.info("%s on %s: %s in %.2f s, %d steps", planner, workspace.name, plan.status,
+    log.info("%s on %s: %s in %.2f s, %d steps", spec.name, workspace.name, plan.status,
              plan.plan_time_s, plan.steps)
     return plan
 
@@ -141,3 +142,98 @@ def _reachable(workspace: Workspace, params: PlannerParams, plan: Plan) -> bool:
     log.info("%s: goal unreachable (%s, obstacles grown by %.3f m)", workspace.name,
              verdict.why, verdict.radius_m)
     return False
+
+
+class _PluginPlanner:
+    """A plugin's ``func(workspace, params, rng, *, seed, time_limit_s)`` as an entry's
+    ``plan`` (it takes none of the options)."""
+
+    def __init__(self, func: PlannerFunc):
+        self.func = func
+
+    def __call__(self, workspace: Workspace, params: PlannerParams, rng: np.random.Generator,
+                 *, seed: int | None = None, time_limit_s: float | None = None,
+                 **_options) -> Plan:
+        return self.func(workspace, params, rng, seed=seed, time_limit_s=time_limit_s)
+
+    def __repr__(self) -> str:
+        return f"_PluginPlanner({self.func!r})"
+
+
+# ---------------------------------------------------------------------------- the registry
+_REGISTRY: dict[str, PlannerEntry] = {
+    spec.name: PlannerEntry(spec.name, spec.description, "polygon", partial(_plan_polygon, spec))
+    for spec in (*PAPER_PLANNERS.values(), *OWN_PLANNERS.values())
+}
+#: the registry under its former name (tests/peers/test_ompl_params.py compares it)
+_EXTRA = _REGISTRY
+_peers_added = False
+
+
+def _registry() -> dict[str, PlannerEntry]:
+    """The registry, the OMPL peers added on first use (before any plugin registers)."""
+    global _peers_added
+    if not _peers_added:
+        # the pure-Python peer package; the OMPL bindings only load when a peer plans
+        from prtv_bench.peers.ompl import planner_entries
+
+        for entry in planner_entries():
+            _REGISTRY.setdefault(entry.name, entry)
+        _peers_added = True
+    return _REGISTRY
+
+
+def _lookup(name: str) -> PlannerEntry | None:
+    """The entry called ``name`` or None; a polygon planner's run does not load the peers."""
+    entry = _REGISTRY.get(name)
+    return entry if entry is not None else _registry().get(name)
+
+
+def register_entry(entry: PlannerEntry) -> None:
+    """Add ``entry`` to the registry (replacing an entry of the same name)."""
+    _registry()[entry.name] = entry
+
+
+def register_planner(name: str, func: PlannerFunc, *, description: str = "") -> None:
+    """Register a plugin planner ``func(workspace, params, rng, *, seed, time_limit_s)``."""
+    register_entry(PlannerEntry(name, description, "plugin", _PluginPlanner(func)))
+
+
+def planner_names(kind: PlannerKind | None = None) -> list[str]:
+    """Every planner name a config may use (of one ``kind`` if given): the polygon
+    planners, the OMPL peers (listed whether or not the optional ``ompl`` package is
+    installed) and the registered plugins, in that order."""
+    return [name for name, entry in _registry().items() if kind is None or entry.kind == kind]
+
+
+def planner_entry(name: str) -> PlannerEntry:
+    """The entry called ``name``; :class:`ConfigError` naming the known ones otherwise."""
+    entry = _lookup(name)
+    if entry is None:
+        raise ConfigError(f"unknown planner {name!r} (known: {', '.join(planner_names())})",
+                          field="planner")
+    return entry
+
+
+def takes_ompl_params(name: str) -> bool:
+    """Whether the planner ``name`` takes the OMPL parameters (``param_set`` ``ompl``: the
+    OMPL peers); False for an unknown name."""
+    entry = _lookup(name)
+    return entry is not None and entry.param_set == "ompl"
+
+
+def run_planner(workspace: Workspace, planner: str, params: PlannerParams,
+                rng: np.random.Generator, *, seed: int | None = None,
+                time_limit_s: float | None = None, ompl_params=None,
+                locomotion=None) -> Plan:
+    """Plan from ``workspace.start`` to ``workspace.goal`` with the named planner.
+
+    ``time_limit_s`` is a cooperative deadline checked in every stage (roadmap, search);
+    past it the plan comes back with status ``timeout``. ``ompl_params``
+    (:class:`prtv_bench.peers.ompl.OmplParams`) configures the OMPL peers;
+    ``locomotion`` (:class:`prtv_bench.locomotion.params.LocomotionParams`) the robot whose
+    limits ``executable_steps`` plans for. An unknown name is a :class:`ConfigError`.
+    """
+    entry = planner_entry(planner)
+    return entry.plan(workspace, params, rng, seed=seed, time_limit_s=time_limit_s,
+                      ompl_params=ompl_params, locomotion=locomotion)

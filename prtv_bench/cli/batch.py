@@ -77,9 +77,9 @@ def _run(config_file: str | None, *, jobs, out, time_limit, force, no_figures, q
          backend=None, scheduler=None, grid: dict | None = None,
          require_grid: bool = False) -> None:
     from prtv_bench.results.tables import format_summary, summarize
+    from prtv_bench.runner.batch import run_batch
     from prtv_bench.runner.config import load_run_config
     from prtv_bench.runner.progress import Progress
-    from prtv_bench.runner.runner import run_batch
 
     config = load_run_config(config_file)
     config = config.with_overrides(time_limit_s=time_limit, jobs=jobs, out=out, grid=grid,

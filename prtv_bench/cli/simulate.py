@@ -94,7 +94,8 @@ def _refuse_disk_robot_plan(plan, plan_file: str) -> None:
     except (OSError, ValueError):
         pass
     disk = isinstance(robot, dict) and robot.get("model") == "disk"
-    if disk or str(plan.planner).startswith("ompl-"):
+    from prtv_bench.planners import takes_ompl_params
+    if disk or takes_ompl_params(str(plan.planner)):
         raise PlanFileError(f"a disk-robot plan of the OMPL peer {plan.planner!r} (waypoints, "
                             "no support polygons): only PRT / PRT-V plans can be simulated",
                             file=plan_file)

@@ -1,8 +1,24 @@
-"""The batch runner: run configs (:mod:`.config`), expansion and parallel execution
-(:mod:`.runner`), the durable per-run record and resume (:mod:`.store`)."""
+"""The batch runner: run configs (:mod:`.config`), runs and their expansion (:mod:`.runs`),
+time limits (:mod:`.watchdog`), what a worker runs (:mod:`.worker`), the local process pool
+(:mod:`.pool`) and the Dask cluster (:mod:`.dask_backend`), the batch (:mod:`.batch`), and
+the durable per-run record and resume (:mod:`.store`)."""
 
+from prtv_bench.runner.batch import BatchResult, run_batch
 from prtv_bench.runner.config import RunConfig, config_json_schema, load_run_config
-from prtv_bench.runner.runner import BatchResult, RunSpec, expand_runs, run_batch
+from prtv_bench.runner.pool import run_isolated
+from prtv_bench.runner.runs import (
+    TIMING_COLUMNS,
+    RunSpec,
+    execution_order,
+    expand_runs,
+    make_run_id,
+)
+from prtv_bench.runner.store import safe_filename
+from prtv_bench.runner.watchdog import HardTimeout
+from prtv_bench.runner.worker import FILES_KEY, execute_run, write_returned_files
+from prtv_bench.seeding import spawn_key_for
 
-__all__ = ["BatchResult", "RunConfig", "RunSpec", "config_json_schema", "expand_runs",
-           "load_run_config", "run_batch"]
+__all__ = ["FILES_KEY", "TIMING_COLUMNS", "BatchResult", "HardTimeout", "RunConfig",
+           "RunSpec", "config_json_schema", "execute_run", "execution_order", "expand_runs",
+           "load_run_config", "make_run_id", "run_batch", "run_isolated", "safe_filename",
+           "spawn_key_for", "write_returned_files"]

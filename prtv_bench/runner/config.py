@@ -46,7 +46,7 @@ OMPL peers (planners whose base starts with ``ompl-``)
     planner, or an OMPL name in a config without any ``ompl-*`` planner, is a ConfigError.
     OMPL plans (a disk robot: waypoints, no support polygons) are never simulated.
 
-Backend (where the runs execute; see :mod:`prtv_bench.runner.runner`)
+Backend (where the runs execute; see :mod:`prtv_bench.runner.batch`)
     ``backend: local`` (default: joblib's loky process pool on this machine) or
     ``backend: {name: dask, scheduler: tcp://HOST:8786, connect_timeout_s: 30}`` (an existing
     Dask distributed cluster). The command line's ``--backend`` / ``--scheduler`` override it;
@@ -87,7 +87,7 @@ from pydantic import (
 
 from prtv_bench.errors import ConfigError, InputError
 from prtv_bench.params import PlannerParams
-from prtv_bench.peers.ompl import OMPL_PREFIX, OmplParams
+from prtv_bench.peers.ompl import OmplParams
 from prtv_bench.runner.plugins import load_plugins, resolve_plugins
 from prtv_bench.workspace.schema import describe_common_error, show
 
@@ -247,7 +247,9 @@ class WorkspaceRef:
 
 def is_ompl_planner(base: str) -> bool:
     """Whether the planner ``base`` is an OMPL peer (a disk robot, :mod:`prtv_bench.peers`)."""
-    return base.startswith(OMPL_PREFIX)
+    from prtv_bench.planners import takes_ompl_params
+
+    return takes_ompl_params(base)
 
 
 @dataclass(frozen=True)

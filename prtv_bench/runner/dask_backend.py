@@ -68,6 +68,8 @@ from prtv_bench import __version__
 from prtv_bench.errors import ConfigError, PrtvBenchError
 from prtv_bench.runner.config import Backend
 from prtv_bench.runner.progress import Progress
+from prtv_bench.runner.runs import error_row, utc_now
+from prtv_bench.runner.worker import execute_run, write_returned_files
 
 log = logging.getLogger(__name__)
 
@@ -215,8 +217,6 @@ class DaskExecutor:
     def run(self, pending: list[Any]) -> None:
         from distributed import wait
 
-        from prtv_bench.runner.runner import execute_run
-
         queue = deque(pending)
         inflight: dict[Any, tuple[Any, float]] = {}
         try:
@@ -242,8 +242,6 @@ class DaskExecutor:
     def _finish(self, fut: Any, spec: Any) -> None:
         from distributed import KilledWorker
 
-        from prtv_bench.runner.runner import _error_row, write_returned_files
-
         status = fut.status
         if status == "finished":
             try:
@@ -257,8 +255,8 @@ class DaskExecutor:
         if status == "error":
             err = fut.exception()
             if isinstance(err, KilledWorker):
-                self.record(_error_row(spec, "worker process died while running this run "
-                                       f"(Dask: {_one_line(err)})", reason="worker died"))
+                self.record(error_row(spec, "worker process died while running this run "
+                                      f"(Dask: {_one_line(err)})", reason="worker died"))
                 return
             raise BackendLost(f"run {spec.run_id} failed on the Dask cluster: "
                               f"{_one_line(err)}")
@@ -267,7 +265,6 @@ class DaskExecutor:
 
     def _abandon_overdue(self, inflight: dict[Any, tuple[Any, float]]) -> None:
         from prtv_bench.plan import TIMEOUT
-        from prtv_bench.runner.runner import _now
 
         now = time.monotonic()
         for fut, (spec, started) in list(inflight.items()):
@@ -277,7 +274,7 @@ class DaskExecutor:
             with contextlib.suppress(Exception):
                 self.client.cancel([fut], force=True)
             row = spec.base_row()
-            row.update(status=TIMEOUT, success=False, worker_pid=None, finished_at=_now(),
+            row.update(status=TIMEOUT, success=False, worker_pid=None, finished_at=utc_now(),
                        reason=f"abandoned by the batch after {spec.max_duration_s():g} s "
                        "(still running on its Dask worker)")
             self.record(row)

@@ -63,3 +63,13 @@ def record_lines(out: Path) -> list[dict[str, Any]]:
 
 def cli_command() -> list[str]:
     return [sys.executable, "-m", "prtv_bench"]
+
+
+def like_a_terminal() -> None:
+    """``preexec_fn`` for a batch that a test stops with SIGINT: the default Ctrl-C
+    disposition, as in a terminal. A test process started in the background of a
+    non-interactive shell (``cmd &``, as CI scripts and job runners do) inherits SIGINT
+    *ignored*, and Python then never raises KeyboardInterrupt: the batch would run on."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from .batch_testkit import ROOT, cli_command, record_lines, write_config
+from .batch_testkit import ROOT, cli_command, like_a_terminal, record_lines, write_config
 
 N_RUNS = 3 * 6  # open + dots c0, c1; seeds 0..5
 
@@ -67,7 +67,7 @@ def test_sigkill_then_resume_records_every_run_once(tmp_path):
 def test_ctrl_c_keeps_finished_runs_and_says_how_to_resume(tmp_path):
     cfg = write_config(tmp_path, planners=["fake-slow"], seeds=list(range(6)))
     out = tmp_path / "out"
-    proc = _start(cfg, out, start_new_session=True)
+    proc = _start(cfg, out, start_new_session=True, preexec_fn=like_a_terminal)
     _wait_for_records(out, 3, proc)
     os.killpg(proc.pid, signal.SIGINT)         # what a terminal's Ctrl-C does
     _stdout, stderr = proc.communicate(timeout=30)

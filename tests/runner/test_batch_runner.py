@@ -9,8 +9,8 @@ import pandas as pd
 import pytest
 
 from prtv_bench.errors import ConfigError
+from prtv_bench.runner import TIMING_COLUMNS, run_batch
 from prtv_bench.runner.config import load_run_config
-from prtv_bench.runner.runner import TIMING_COLUMNS, run_batch
 
 from .batch_testkit import ROOT, record_lines, write_config
 
@@ -206,7 +206,7 @@ def test_locomotion_columns_of_simulated_runs(tmp_path):
 
 
 def test_execution_order_is_round_robin_over_groups(tmp_path):
-    from prtv_bench.runner.runner import execution_order, expand_runs
+    from prtv_bench.runner import execution_order, expand_runs
 
     cfg = load_run_config(write_config(tmp_path, planners=["fake", "fake-slow"],
                                        seeds=[0, 1]))

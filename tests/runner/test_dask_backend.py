@@ -17,11 +17,11 @@ from click.testing import CliRunner
 
 from prtv_bench.cli import cli
 from prtv_bench.errors import ConfigError
-from prtv_bench.runner import runner as runner_module
+from prtv_bench.runner import TIMING_COLUMNS, run_batch
+from prtv_bench.runner import runs as runner_module
 from prtv_bench.runner.config import load_run_config
-from prtv_bench.runner.runner import TIMING_COLUMNS, run_batch
 
-from .batch_testkit import ROOT, cli_command, record_lines, write_config
+from .batch_testkit import ROOT, cli_command, like_a_terminal, record_lines, write_config
 
 distributed = pytest.importorskip("distributed")
 
@@ -179,7 +179,7 @@ def test_ctrl_c_on_dask_keeps_finished_runs_and_resumes(tmp_path, scheduler):
     cmd = [*cli_command(), "run", str(cfg), "--out", str(out), "--scheduler", scheduler,
            "--no-figures", "-q"]
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, start_new_session=True)
+                            text=True, start_new_session=True, preexec_fn=like_a_terminal)
     end = time.monotonic() + 60
     while not ((out / "runs.jsonl").exists() and len(record_lines(out)) >= 3):
         assert proc.poll() is None and time.monotonic() < end, proc.communicate()

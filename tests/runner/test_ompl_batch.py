@@ -12,8 +12,8 @@ from click.testing import CliRunner
 
 from prtv_bench.cli import cli
 from prtv_bench.errors import ConfigError
+from prtv_bench.runner import expand_runs, run_batch
 from prtv_bench.runner.config import load_run_config
-from prtv_bench.runner.runner import expand_runs, run_batch
 
 from .batch_testkit import ROOT, write_config
 

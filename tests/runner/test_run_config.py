@@ -11,8 +11,8 @@ from click.testing import CliRunner
 
 from prtv_bench.cli import cli
 from prtv_bench.errors import ConfigError, WorkspaceError
+from prtv_bench.runner import expand_runs
 from prtv_bench.runner.config import config_json_schema, load_run_config
-from prtv_bench.runner.runner import expand_runs
 
 from .batch_testkit import ROOT, config_dict, write_config, write_workspaces
 
@@ -262,12 +262,14 @@ def test_ompl_parameters_split_per_planner(tmp_path):
 #: its fingerprint: changing these (by changing how configs are fingerprinted) makes every
 #: existing results/<config> folder refuse to resume. Change them only on purpose.
 #: (Changed with executable_steps, which adds planner parameters: runs planned before it
-#: used the paper's literal step rules and are not the same runs.)
+#: used the paper's literal step rules and are not the same runs; again with the
+#: robustness switches and the prt-va parameters, and table1.yaml gained prt-va.)
 SHIPPED_FINGERPRINTS = {
-    "table1.yaml": "10f548c305bce99b08ad8ed953f4037c1795a34d7c779249b44b27078c1b6060",
-    "quick.yaml": "9a97e27d8a6b2cad79e45aaa2c97fa542b7f0f46cbbd0ae468dea92f64448927",
+    "table1.yaml": "246faa99ec6b83b532fb3f68311b4fb1b8d6da08512f60193b1f1ae6a1368e16",
+    "quick.yaml": "15a78f49aab6c715f65694a0df710558cf2f47d11c309d3108e07ef9f5624ce7",
+    "hard.yaml": "5686d01d2d818a68653a89547ae1930a10751e684b0c91dabe459460be30dd83",
     "sweep_alpha_mixing.yaml":
-        "bc97d4728e1ba6632f2cdd0dd341f043b3657032a14081870c1a49316b4b42a5",
+        "0ebb4d8ce0135dc76126c706a102e7bac84ef7268d20ab801a2860ec82dc10c0",
 }
 
 
@@ -293,10 +295,13 @@ def test_shipped_configs_load():
         if s.workspace == "ws1_random_circles":
             per_planner[s.planner] = per_planner.get(s.planner, 0) + 1
     assert per_planner == {"prt": 100, "prt-stopover": 100, "prt-v": 100,
-                           "prt-v-paper-steps": 100, "prt-v-noprune": 100}
+                           "prt-v-paper-steps": 100, "prt-v-noprune": 100, "prt-va": 100}
     assert t1.planner("prt-v-paper-steps").params.executable_steps is False
     assert t1.planner("prt-v").params.executable_steps is True
     assert t1.planner("prt-v-noprune").params.prune_narrow is False
+    hard = load_run_config(ROOT / "configs" / "hard.yaml")
+    assert len(hard.workspaces) == 8 and all(len(w.conditions) == 12 for w in hard.workspaces)
+    assert [p.base for p in hard.planners] == ["prt", "prt-stopover", "prt-v", "prt-va"]
     assert t1.planner("prt-v").params.prune_narrow is True
     assert t1.planner("prt").params.fixed_nominal_length_m == 0.2
     sweep = load_run_config(ROOT / "configs" / "sweep_alpha_mixing.yaml")
