@@ -14,8 +14,9 @@
 #   sealed_goal    the goal inside a closed ring of walls (unreachable: a correct planner
 #                  fails, at once, with reason "goal unreachable")
 #
-# 8 families x 12 instances x 4 planners = 384 runs, a 60 s limit each. Plans are not
-# rolled here (Table I measures locomotion); add `simulate: true` to roll them too.
+# 8 families x 12 instances x 4 planners = 384 runs, a 30 s limit each (the fixed-size
+# planners time out in slaloms and mazes: a longer limit mostly costs wall time). Plans
+# are not rolled here (Table I measures locomotion); add `simulate: true` to roll them.
 #
 #   prtv-bench run configs/hard.yaml        # results/hard/
 name: hard
@@ -36,7 +37,7 @@ planners:
   - {name: prt-va, label: PRT-VA (adaptive)}
 seeds: [0]
 root_seed: 0
-time_limit_s: 60
+time_limit_s: 30
 jobs: auto
 out: results/hard
 simulate: false

@@ -82,6 +82,9 @@ class PlannerParams(Overridable):
       sharper than this angle, measured between points this far before and after.
     - ``va_in_place_steps``: a polygon may roll back over the edge it came in by when that
       changes its size (size changes where there is no room to move).
+    - ``va_max_step_ratio``: largest size change per step prt-va plans (×, and ÷ for
+      shrinking), within the ratio band; below the gait's ×1.15 growth limit, which holds
+      for canonical steps only.
     - ``va_sampling_margin_ratio``: random objective points are drawn in the bounding box of
       the segment's stretch of the Voronoi path grown by this many L̂ (the largest of the
       profile there), not over the whole workspace; 0: the whole workspace, as PRT-V.
@@ -128,6 +131,7 @@ class PlannerParams(Overridable):
     va_turn_window_m: float = 1.0
     va_in_place_steps: bool = True
     va_sampling_margin_ratio: float = 4.0
+    va_max_step_ratio: float = 1.1
 
     def __post_init__(self) -> None:
         positive = [
@@ -157,6 +161,9 @@ class PlannerParams(Overridable):
             if getattr(self, name) < 1.0e-3:
                 raise ConfigError(f"must be >= 0.001 m, got {getattr(self, name)!r}",
                                   field=name)
+        if not self.va_max_step_ratio > 1.0:
+            raise ConfigError(f"must be > 1, got {self.va_max_step_ratio!r}",
+                              field="va_max_step_ratio")
         if not 0.0 < self.va_turn_angle_deg < 180.0:
             raise ConfigError(f"must be in (0, 180) degrees, got {self.va_turn_angle_deg!r}",
                               field="va_turn_angle_deg")

@@ -42,10 +42,10 @@ from typing import Literal
 
 import numpy as np
 
-from prtv_bench.errors import ConfigError, PlanningTimeout
+from prtv_bench.errors import ConfigError
 from prtv_bench.params import PlannerParams
-from prtv_bench.plan import FAILED, SOLVED, TIMEOUT, Plan
-from prtv_bench.search.prtv import prtv_plan
+from prtv_bench.plan import FAILED, SOLVED, Plan
+from prtv_bench.search.prtv import SearchResult, prtv_plan
 from prtv_bench.workspace import Workspace
 
 log = logging.getLogger(__name__)
@@ -109,36 +109,45 @@ def _plan_polygon(spec: PlannerSpec, workspace: Workspace, params: PlannerParams
     deadline; ``locomotion`` is the robot whose limits ``executable_steps`` plans for."""
     t0 = time.perf_counter()
     deadline = None if time_limit_s is None else t0 + float(time_limit_s)
-    plan = Plan(planner=spec.name, workspace=workspace.name, seed=seed, success=False,
-                status=FAILED, plan_time_s=0.0, workspace_spec=workspace.to_spec(),
-                parameters=params.to_dict(), condition=workspace.condition)
-    try:
-        if params.check_reachability and not _reachable(workspace, params, plan):
-            pass
-        else:
-            prtv_plan(workspace, spec, params, rng, plan, deadline=deadline,
-                      locomotion=locomotion)
-    except PlanningTimeout:
-        plan.status, plan.reason, plan.success = TIMEOUT, "time limit exceeded", False
-        plan.polygons = []
-    plan.plan_time_s = time.perf_counter() - t0
-    if plan.status == SOLVED:
-        plan.success = True
+    stage_times: dict[str, float] = {}
+    if params.check_reachability and not _reachable(workspace, params, stage_times):
+        result = SearchResult(FAILED, "goal unreachable")
+    else:
+        result = prtv_plan(workspace, spec, params, rng, deadline=deadline,
+                           locomotion=locomotion)
+    plan_time_s = time.perf_counter() - t0
+    plan = _plan_of(result, spec, workspace, params, seed, plan_time_s,
+                    {**stage_times, **result.stage_times_s})
     log.info("%s on %s: %s in %.2f s, %d steps", spec.name, workspace.name, plan.status,
              plan.plan_time_s, plan.steps)
     return plan
 
 
-def _reachable(workspace: Workspace, params: PlannerParams, plan: Plan) -> bool:
-    """The reachability check; marks ``plan`` failed ("goal unreachable") when it fails."""
+def _plan_of(result: SearchResult, spec: PlannerSpec, workspace: Workspace,
+             params: PlannerParams, seed: int | None, plan_time_s: float,
+             stage_times_s: dict[str, float]) -> Plan:
+    """The :class:`Plan` of a polygon planner's run; ``success`` is a solved search."""
+    return Plan(planner=spec.name, workspace=workspace.name, seed=seed,
+                success=result.status == SOLVED, status=result.status,
+                plan_time_s=plan_time_s, workspace_spec=workspace.to_spec(),
+                parameters=params.to_dict(), condition=workspace.condition,
+                reason=result.reason, voronoi_path=result.voronoi_path,
+                stopovers=list(result.stopovers), polygons=list(result.polygons),
+                iterations=result.iterations, tree_size=result.tree_size,
+                resets=result.resets, backtracks=result.backtracks,
+                stage_times_s=stage_times_s, roadmap=result.roadmap)
+
+
+def _reachable(workspace: Workspace, params: PlannerParams,
+               stage_times: dict[str, float]) -> bool:
+    """The reachability check (its time in ``stage_times``)."""
     from prtv_bench.workspace.reachability import goal_reachable, reachability_radius_m
 
     t0 = time.perf_counter()
     verdict = goal_reachable(workspace, reachability_radius_m(params))
-    plan.stage_times_s["reachability"] = time.perf_counter() - t0
+    stage_times["reachability"] = time.perf_counter() - t0
     if verdict.reachable:
         return True
-    plan.status, plan.reason = FAILED, "goal unreachable"
     log.info("%s: goal unreachable (%s, obstacles grown by %.3f m)", workspace.name,
              verdict.why, verdict.radius_m)
     return False

@@ -42,9 +42,9 @@ def cli(verbose: int) -> None:
 
 
 def _register() -> None:
-    from prtv_bench.cli import batch, peers, plan, simulate
+    from prtv_bench.cli import batch, export, plan, report, simulate
 
-    for module in (plan, simulate, batch, peers):
+    for module in (plan, simulate, batch, export, report):
         for command in module.COMMANDS:
             cli.add_command(command)
 

@@ -76,6 +76,7 @@ def _resume_hint(out_dir: Path) -> str:
 def _run(config_file: str | None, *, jobs, out, time_limit, force, no_figures, quiet,
          backend=None, scheduler=None, grid: dict | None = None,
          require_grid: bool = False) -> None:
+    from prtv_bench.results.layout import CSV_FILE
     from prtv_bench.results.tables import format_summary, summarize
     from prtv_bench.runner.batch import run_batch
     from prtv_bench.runner.config import load_run_config
@@ -119,7 +120,7 @@ def _run(config_file: str | None, *, jobs, out, time_limit, force, no_figures, q
         click.echo(f"done in {result.wall_time_s:.1f} s ({done}): {summary}", err=True)
         if counts.get("error"):
             click.echo(f"warning: {counts['error']} run(s) ended in an error; see the error "
-                       f"column of {out_dir / 'runs.csv'}", err=True)
+                       f"column of {out_dir / CSV_FILE}", err=True)
         summary_df = summarize(_frame(result.rows))
         click.echo(format_summary(summary_df, "markdown", time_limit_s=config.time_limit_s,
                                   locomotion=config.locomotion), nl=False)
@@ -190,11 +191,10 @@ def table_command(results, formats, output):
         if f not in FORMATS:
             raise ConfigError(f"unknown format {f!r} (known: {', '.join(FORMATS)})",
                               field="--format")
-    df, meta = load_results(results)
-    summary = summarize(df)
-    locomotion = (meta.get("config") or {}).get("locomotion")
-    text = "\n".join(format_summary(summary, f, time_limit_s=meta.get("time_limit_s"),
-                                    locomotion=locomotion) for f in fmts)
+    res = load_results(results)
+    summary = summarize(res.runs)
+    text = "\n".join(format_summary(summary, f, time_limit_s=res.time_limit_s,
+                                    locomotion=res.locomotion) for f in fmts)
     if output:
         from prtv_bench.fileio import atomic_write_text
 
@@ -226,8 +226,7 @@ def check_command(results, min_success, max_mean_time, max_mean_steps, quiet):
     if not reqs:
         raise ConfigError("give at least one bar (--min-success, --max-mean-time or "
                           "--max-mean-steps)", field="check")
-    df, _meta = load_results(results)
-    outcomes = check_results(df, reqs)
+    outcomes = check_results(load_results(results).runs, reqs)
     failed = [o for o in outcomes if not o.ok]
     for o in outcomes:
         if o.ok and not quiet:

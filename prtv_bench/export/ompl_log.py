@@ -61,17 +61,17 @@ import pandas as pd
 from prtv_bench import __version__
 from prtv_bench.errors import ConfigError
 from prtv_bench.export import (
-    Results,
     as_bool,
     as_float,
     as_int,
     condition_of,
     failure_reason,
     is_missing,
-    load_results,
     parameter_columns,
     write_output,
 )
+from prtv_bench.results.folder import Results, load_results
+from prtv_bench.results.meta import Meta
 
 EXPERIMENT_MODES = ("condition", "workspace", "all")
 
@@ -340,8 +340,8 @@ def _experiment_properties(res: Results, rows: pd.DataFrame) -> list[tuple[str, 
     return [(k, t, v.replace(" = ", " ")) for k, t, v in props]
 
 
-def _hostname(meta: dict[str, Any]) -> str:
-    machine = meta.get("machine")
+def _hostname(meta: Meta) -> str:
+    machine = meta.machine
     if isinstance(machine, dict):
         for key in ("hostname", "host", "node"):
             if machine.get(key):
@@ -353,6 +353,7 @@ def _hostname(meta: dict[str, Any]) -> str:
 
 
 def _date(res: Results) -> str:
+    # started is what prtv-bench writes; the others are keys of foreign folders
     for key in ("started", "created", "start_time", "date", "finished"):
         value = res.meta.get(key)
         if value:
@@ -368,7 +369,7 @@ def _date(res: Results) -> str:
 def _time_limit(res: Results, rows: pd.DataFrame) -> float | None:
     for source in (res.config, res.meta):
         for key in ("time_limit_s", "time_limit"):
-            value = as_float(source.get(key)) if isinstance(source, dict) else None
+            value = as_float(source.get(key))
             if value is not None:
                 return value
     for col in ("time_limit_s", "time_limit"):
@@ -393,8 +394,8 @@ def _setup_text(res: Results, name: str, rows: pd.DataFrame,
     return "\n".join(lines)
 
 
-def _machine_text(meta: dict[str, Any]) -> str:
-    machine = meta.get("machine")
+def _machine_text(meta: Meta) -> str:
+    machine = meta.machine
     if isinstance(machine, dict) and machine:
         return json.dumps(machine, indent=1, sort_keys=True, default=str)
     return f"{platform.platform()} {platform.machine()} {platform.processor()}".strip()

@@ -46,6 +46,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from prtv_bench.locomotion.guesses import (
+    EdgeFrame,
+    balanced_guess,
+    compact_stand_guess,
+    shape_key,
+)
 from prtv_bench.locomotion.keyframes import (
     KeyframeProblem,
     Limits,
@@ -53,70 +59,9 @@ from prtv_bench.locomotion.keyframes import (
     solve_keyframe,
 )
 from prtv_bench.locomotion.params import LocomotionParams
+from prtv_bench.locomotion.trajectory import LANDING, LIFT, MOVING, PHASES, START, TRANSFER
 from prtv_bench.locomotion.truss import ANTIPODE, MEMBERS, N_NODES
 from prtv_bench.plan import SupportPolygon
-
-START, MOVING, LANDING, TRANSFER, LIFT = range(5)
-
-
-@dataclass
-class _Frame:
-    """The frame of a shared edge: origin at its midpoint, u along a→b, n toward the new
-    foot, lengths divided by ``scale``."""
-
-    origin: np.ndarray
-    u: np.ndarray
-    n: np.ndarray
-    scale: float
-
-    @classmethod
-    def of_edge(cls, pa: np.ndarray, pb: np.ndarray, toward: np.ndarray,
-                scale: float) -> _Frame:
-        u = (pb - pa) / max(float(np.linalg.norm(pb - pa)), 1e-300)
-        n = np.array([-u[1], u[0]])
-        mid = 0.5 * (pa + pb)
-        if (toward - mid) @ n < 0:
-            n = -n
-        return cls(mid, u, n, float(scale))
-
-    def to_local(self, points: np.ndarray) -> np.ndarray:
-        pts = np.asarray(points, dtype=float)
-        d = pts[:, :2] - self.origin
-        return np.column_stack([d @ self.u, d @ self.n, pts[:, 2]]) / self.scale
-
-    def to_world(self, local: np.ndarray) -> np.ndarray:
-        q = np.asarray(local, dtype=float) * self.scale
-        xy = self.origin + q[:, :1] * self.u + q[:, 1:2] * self.n
-        return np.column_stack([xy, q[:, 2]])
-
-
-def balanced_guess(pose: np.ndarray, free: tuple[int, int], weights: np.ndarray,
-                   com_target: np.ndarray, spread: np.ndarray, height: float) -> np.ndarray:
-    """Positions of the two free nodes that put x_C exactly on ``com_target``: their
-    weighted midpoint is solved from eq. (2), and they sit ±``spread`` about it at
-    ``height``."""
-    i, j = free
-    others = [n for n in range(N_NODES) if n not in free]
-    rest = weights[others] @ pose[others, :2]
-    wi, wj = weights[i], weights[j]
-    mid = (com_target - rest - wi * spread - wj * (-spread)) / (wi + wj)
-    out = np.zeros((2, 3))
-    out[0, :2], out[1, :2] = mid + spread, mid - spread
-    out[:, 2] = height
-    return out
-
-
-def compact_stand_guess(feet: np.ndarray, ground: list[int], shrink: float = 0.45,
-                        height: float = 0.6, scale: float = 1.0) -> dict[int, np.ndarray]:
-    """Top-node guesses over a support triangle: each antipode above the point reflection of
-    its foot through the centroid scaled by ``shrink``, at ``height``·scale."""
-    feet = np.asarray(feet, dtype=float)
-    centre = feet.mean(axis=0)
-    out = {}
-    for foot, node in zip(feet, ground, strict=True):
-        xy = centre + shrink * (centre - foot)
-        out[int(ANTIPODE[node])] = np.array([xy[0], xy[1], height * scale])
-    return out
 
 
 @dataclass
@@ -255,7 +200,7 @@ class KeyframeGait:
             raised = mid_guess[free].copy()
             raised[:, 2] += ARCH_HEIGHTS[1] * support_len
             self.out.repairs += 1
-            mid = self._keyframe(f"{_PHASE_NAMES[phase]} mid pose", step, mid_guess,
+            mid = self._keyframe(f"{PHASES[phase]} mid pose", step, mid_guess,
                                  free, problem_args["support"],
                                  problem_args["region"], problem_args["scale"], target_len,
                                  problem_args["com_margin"],
@@ -313,12 +258,12 @@ class KeyframeGait:
             self.out.support.append(support_len)
             self.out.target.append(target_len)
 
-    def _template(self, key: str, frame: _Frame, base: np.ndarray,
+    def _template(self, key: str, frame: EdgeFrame, base: np.ndarray,
                   free: list[int]) -> list[np.ndarray]:
         """The last solution of ``key``, placed in this step's ``frame`` (see _place)."""
         return self._place(self.templates.get(key), frame, base, free)
 
-    def _place(self, kept, frame: _Frame, base: np.ndarray,
+    def _place(self, kept, frame: EdgeFrame, base: np.ndarray,
                free: list[int]) -> list[np.ndarray]:
         """A kept solution in ``frame``: shifted so that x_C sits where it sat in the
         solution's own frame (so its distance to the shared edge, the binding stability
@@ -335,7 +280,7 @@ class KeyframeGait:
         moved[:, :2] += shift
         return [moved, guess]
 
-    def _keep(self, key: str, frame: _Frame, pose: np.ndarray, free: list[int],
+    def _keep(self, key: str, frame: EdgeFrame, pose: np.ndarray, free: list[int],
               shape: tuple | None = None) -> None:
         com = self.w @ pose[:, :2]
         com_local = frame.to_local(np.array([[com[0], com[1], 0.0]]))[0, :2]
@@ -343,7 +288,7 @@ class KeyframeGait:
         if shape is not None:
             self.shapes[(key, shape)] = self.templates[key]
 
-    def _cached(self, key: str, shape: tuple, frame: _Frame, base: np.ndarray,
+    def _cached(self, key: str, shape: tuple, frame: EdgeFrame, base: np.ndarray,
                 free: list[int]) -> list[np.ndarray]:
         """A pose solved earlier in this plan for a step of the same shape."""
         return self._place(self.shapes.get((key, shape)), frame, base, free)[:1]
@@ -402,7 +347,7 @@ class KeyframeGait:
         if _cross(pb - pa, lab.new_foot - pa) < 0:  # a right-handed edge frame: mirrored
             a, b, pa, pb = b, a, pb, pa             # steps share their templates
         t1, t2 = int(ANTIPODE[a]), int(ANTIPODE[b])
-        frame = _Frame.of_edge(pa, pb, lab.new_foot, l_span)
+        frame = EdgeFrame.of_edge(pa, pb, lab.new_foot, l_span)
         hull = self.hull[k]
         base = ground_pose.copy()
         base[f] = np.array([lab.new_foot[0], lab.new_foot[1], 0.0])
@@ -411,7 +356,7 @@ class KeyframeGait:
         inward = np.asarray(old.feet, dtype=float).mean(axis=0) - 0.5 * (pa + pb)
         inward /= max(float(np.linalg.norm(inward)), 1e-300)
         target = 0.5 * (pa + pb) + inward * (p.touchdown_margin_ratio + 0.04) * l_old
-        shape = _shape_key(frame, base[[r, f], :2], pa, l_old, l_new)
+        shape = shape_key(frame, base[[r, f], :2], pa, l_old, l_new)
         guesses = (self._cached("touchdown", shape, frame, base, [t1, t2])
                    + self._template("touchdown", frame, base, [t1, t2])
                    + [balanced_guess(base, (t1, t2), self.w, target, spread, 0.45 * l_old)])
@@ -564,27 +509,9 @@ _REPAIRS_PER_MOVE = 12
 #: slack tolerance (units of L̂): a node exactly on a hull vertex is inside
 _TOL = 1e-7
 
-_PHASE_NAMES = ("start", "moving", "landing", "transfer", "lift")
-
-
 def _lengths(pose: np.ndarray) -> np.ndarray:
     v = pose[MEMBERS[:, 1]] - pose[MEMBERS[:, 0]]
     return np.sqrt((v * v).sum(-1))
-
-
-#: resolution of the shape key, in units of L̂
-_SHAPE_STEP = 0.02
-
-
-def _shape_key(frame: _Frame, rear_and_foot: np.ndarray, pa: np.ndarray, l_old: float,
-               l_new: float) -> tuple:
-    """Quantised step geometry in the edge frame: rear foot, new foot, edge half-length and
-    the two sizes (all over the frame's scale)."""
-    pts = np.column_stack([rear_and_foot, np.zeros(2)])
-    local = frame.to_local(pts)[:, :2].ravel()
-    half = float(np.linalg.norm(pa - frame.origin)) / frame.scale
-    values = np.append(local, [half, l_old / frame.scale, l_new / frame.scale])
-    return tuple(np.round(values / _SHAPE_STEP).astype(int).tolist())
 
 
 def _inside_interval(p: np.ndarray, q: np.ndarray, region) -> tuple[np.ndarray, np.ndarray]:

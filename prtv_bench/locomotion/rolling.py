@@ -58,7 +58,7 @@ Choices and their reasons:
   the nine other member lengths determine the pose (the octahedron is isostatic), so heights
   follow from pulling the members toward L̂; only the lift target uses √6/3·L̂_{k+1}.
 - Constraints are not enforced by the motion (apart from the member speed): they are checked
-  at every instant by :mod:`.report`, and a violated one is recorded, not avoided.
+  at every instant by :mod:`.checks`, and a violated one is recorded, not avoided.
 """
 
 from __future__ import annotations
@@ -66,14 +66,23 @@ from __future__ import annotations
 import logging
 import math
 import time
-from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from dataclasses import dataclass
 
 import numpy as np
 
 from prtv_bench.errors import PlanFileError, SimulationError
+from prtv_bench.locomotion.checks import LocomotionResult, evaluate
 from prtv_bench.locomotion.params import LocomotionParams
 from prtv_bench.locomotion.qp import equality_pinv, solve_step
+from prtv_bench.locomotion.trajectory import (
+    LANDING,
+    LIFT,
+    MOVING,
+    PHASES,
+    START,
+    TRANSFER,
+    Trajectory,
+)
 from prtv_bench.locomotion.truss import (
     ANTIPODE,
     MEMBERS,
@@ -84,14 +93,7 @@ from prtv_bench.locomotion.truss import (
 from prtv_bench.plan import Plan, SupportPolygon
 from prtv_bench.workspace.model import Workspace
 
-if TYPE_CHECKING:  # pragma: no cover
-    from prtv_bench.locomotion.report import LocomotionResult
-
 log = logging.getLogger(__name__)
-
-#: Phase codes of the recorded instants.
-PHASES = ("start", "moving", "landing", "transfer", "lift")
-START, MOVING, LANDING, TRANSFER, LIFT = range(len(PHASES))
 
 _MA = MEMBERS[:, 0]
 _MB = MEMBERS[:, 1]
@@ -107,29 +109,6 @@ class StepLabels:
     rear: int
     front: int
     new_foot: np.ndarray  # planned (x, y) of the front node
-
-
-@dataclass
-class Trajectory:
-    """Every simulated instant (what :mod:`.report` checks)."""
-
-    time_s: np.ndarray            # (T,)
-    poses: np.ndarray             # (T, 6, 3)
-    phase: np.ndarray             # (T,) codes of PHASES
-    step: np.ndarray              # (T,) polygon step k (rolling k → k+1; last: final phase)
-    ground: np.ndarray            # (T, 6) bool, the nodes in contact
-    support_length_m: np.ndarray  # (T,) L̂ of the support polygon (scales the ratio limits)
-    target_length_m: np.ndarray   # (T,) L̂ that Δx_des pulls toward
-    weights: np.ndarray           # (6,) node weights of x_C
-    landings: int
-    landing_errors_m: np.ndarray  # (landings,) distance to the planned foot before the snap
-    stalls: list[tuple[int, int, float, int]] = field(default_factory=list)
-    # (step, phase, time, time steps) of phases forced to end after max_phase_steps
-    qp_iterations: int = 0
-    #: keyframe gait: the plan steps with no admissible pose ({step, keyframe, constraints})
-    infeasible_steps: list[dict] = field(default_factory=list)
-    #: keyframe gait: keyframes solved / taken from a template, mid-move repairs
-    gait_stats: dict[str, int] = field(default_factory=dict)
 
 
 def step_labels(polygons: list[SupportPolygon]) -> tuple[np.ndarray, list[StepLabels]]:
@@ -566,8 +545,6 @@ def simulate_plan(plan: Plan, params: LocomotionParams | None = None,
     bad ``workspace_spec`` and :class:`SimulationError` when the simulation breaks down
     numerically. An infeasible plan is not an error: see ``result.feasible``.
     """
-    from prtv_bench.locomotion.report import evaluate
-
     params = params or LocomotionParams()
     if record_every < 1:
         raise ValueError("record_every must be >= 1")

@@ -197,7 +197,7 @@ _STRETCH_TOL = 0.02
 def _rolls(steps: list[list], params: LocomotionParams, stretch: float) -> bool:
     """True when every step rolls with the member limit at ``stretch``·L̂ (L̂ = 1 before
     the step), the tightening of the keyframe margin included."""
-    from prtv_bench.locomotion.report import evaluate
+    from prtv_bench.locomotion.checks import evaluate
     from prtv_bench.locomotion.rolling import roll
 
     trial = dataclasses.replace(params, gait="keyframe", max_member_length_m=stretch / (

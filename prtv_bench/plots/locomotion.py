@@ -28,8 +28,8 @@ from matplotlib.collections import LineCollection, PolyCollection  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Line3DCollection, Poly3DCollection  # noqa: E402
 
-from prtv_bench.locomotion.report import LocomotionResult  # noqa: E402
-from prtv_bench.locomotion.rolling import PHASES  # noqa: E402
+from prtv_bench.locomotion.checks import LocomotionResult  # noqa: E402
+from prtv_bench.locomotion.trajectory import PHASES  # noqa: E402
 from prtv_bench.locomotion.truss import MEMBERS  # noqa: E402
 
 _BOTTOM = "tab:blue"

@@ -25,8 +25,8 @@ from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from prtv_bench.fileio import atomic_output  # noqa: E402
+from prtv_bench.results.store import FIGURES_DIR, path_inside  # noqa: E402
 from prtv_bench.results.tables import grid_values, summarize  # noqa: E402
-from prtv_bench.runner.store import FIGURES_DIR, path_inside  # noqa: E402
 
 
 def _axes(axes: Any, n: int, *, ncols: int | None = None, size=(4.2, 3.4)) -> list[Axes]:

@@ -2,10 +2,11 @@
 
 Sections (each an ``<section id=...>``, linked from the page's navigation bar):
 
-- ``config``: the resolved config of ``meta.json``, package version, seeds, machine;
+- ``config``: the resolved config of ``meta.json`` (:class:`~prtv_bench.results.meta.Meta`),
+  package version, status, seeds, time stamps, machine;
 - ``table1``: Table I (``table1.csv`` as the runner wrote it, else computed from the runs)
-  and a per-planner summary computed from the runs (success, median / mean time, steps,
-  path length);
+  and a per-planner summary computed from the runs with Table I's statistics (success,
+  median / mean time, steps, path length: :func:`~prtv_bench.results.tables.run_stats`);
 - ``peers``: PRT-V beside OMPL RRT-Connect on the same (workspace, condition, seed) runs:
   median plan time of each and their ratio (only when both planners are in the folder);
 - ``figures``: every PNG of ``figures/`` except the sweep's, embedded as data URIs;
@@ -32,16 +33,17 @@ import pandas as pd
 
 from prtv_bench import __version__
 from prtv_bench.export import (
-    Results,
     as_bool,
     as_float,
     condition_of,
     failure_reason,
     is_missing,
-    load_results,
     parameter_columns,
     write_output,
 )
+from prtv_bench.results.folder import Results, load_results
+from prtv_bench.results.layout import FIGURES_DIR, META_FILE, TABLE_CSV_FILE, TABLE_MD_FILE
+from prtv_bench.results.tables import run_stats
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 #: at most this many failed runs are listed one by one (all are counted)
@@ -123,22 +125,20 @@ def compare_planners(runs: pd.DataFrame, a: str = "prt-v", b: str = "ompl-rrtcon
 
 
 def planner_summary(runs: pd.DataFrame) -> pd.DataFrame:
-    """Per planner: runs, solved, success ratio, plan time median / mean (std), steps and
-    path length over solved runs."""
+    """Per planner (over all its workspaces and grid points): runs, solved, success ratio,
+    plan time median / mean (std), steps mean (std) and median path length, with Table I's
+    definitions (:func:`prtv_bench.results.tables.run_stats`: solved = status ``solved``;
+    times, steps and path length over the solved runs)."""
     out = []
     for planner in dict.fromkeys(runs["planner"]):
-        g = runs[runs["planner"] == planner]
-        ok = g["success"].map(lambda v: bool(as_bool(v)))
-        t = pd.to_numeric(g["plan_time_s"], errors="coerce")
-        steps = pd.to_numeric(g.loc[ok, "steps"], errors="coerce")
-        length = pd.to_numeric(g.loc[ok, "path_length_m"], errors="coerce")
+        s = run_stats(runs[runs["planner"] == planner])
         out.append({
-            "planner": planner, "runs": len(g), "solved": int(ok.sum()),
-            "success": f"{ok.mean():.0%}" if len(g) else "",
-            "median time (s)": _fmt(t.median()),
-            "time mean (std) (s)": f"{_fmt(t.mean())} ({_fmt(t.std())})",
-            "steps mean (std)": f"{_fmt(steps.mean(), 1)} ({_fmt(steps.std(), 1)})",
-            "median path length (m)": _fmt(length.median(), 2),
+            "planner": planner, "runs": s["runs"], "solved": s["solved"],
+            "success": f"{s['success_ratio']:.0%}" if s["runs"] else "",
+            "median time (s)": _fmt(s["time_median_s"]),
+            "time mean (std) (s)": f"{_fmt(s['time_mean_s'])} ({_fmt(s['time_std_s'])})",
+            "steps mean (std)": f"{_fmt(s['steps_mean'], 1)} ({_fmt(s['steps_std'], 1)})",
+            "median path length (m)": _fmt(s["path_length_median_m"], 2),
         })
     return pd.DataFrame(out)
 
@@ -187,60 +187,60 @@ planners {_e(planners)}; workspaces {_e(workspaces)}.</p>
 
 def _config_section(res: Results) -> str:
     meta = res.meta
-    if not meta:
-        body = '<p class="note">No meta.json in this folder.</p>'
+    if not res.has_meta:
+        body = f'<p class="note">No {META_FILE} in this folder.</p>'
     else:
-        facts = []
-        for key, label in (("version", "package version"), ("package_version",
-                                                           "package version"),
-                           ("seeds", "seeds"), ("fingerprint", "config fingerprint"),
-                           ("created", "created"), ("started", "started"),
-                           ("finished", "finished")):
-            if key in meta:
-                facts.append((label, meta[key]))
+        facts = [(label, value) for label, value in (
+            ("package version", meta.prtv_bench_version), ("status", meta.status),
+            ("seeds", meta.seeds), ("config fingerprint", meta.fingerprint),
+            ("started", meta.started), ("updated", meta.updated),
+            ("runs recorded", meta.runs_recorded), ("runs expected", meta.runs_expected),
+            ("wall time (s)", meta.wall_time_s)) if value not in (None, "", [], {})]
         cfg = res.config
-        for key in ("time_limit_s", "jobs", "seeds", "output"):
+        for key in ("time_limit_s", "jobs", "seeds", "out"):
             if key in cfg:
                 facts.append((f"config {key}", cfg[key]))
         rows = "".join(f'<tr><th class="t">{_e(k)}</th><td class="t">{_e(_short(v))}</td></tr>'
                        for k, v in facts)
         body = (f"<table>{rows}</table>" if rows else "")
         body += ("<h3>Resolved config</h3><pre>"
-                 + _e(json.dumps(cfg if cfg else meta, indent=2, sort_keys=True, default=str))
+                 + _e(json.dumps(cfg if cfg else meta.to_dict(), indent=2, sort_keys=True,
+                                 default=str))
                  + "</pre>")
-        machine = meta.get("machine")
-        if machine:
+        if meta.machine:
             body += ("<h3>Machine</h3><pre>"
-                     + _e(json.dumps(machine, indent=2, sort_keys=True, default=str))
+                     + _e(json.dumps(meta.machine, indent=2, sort_keys=True, default=str))
                      + "</pre>")
     return _section("config", "Config", body)
 
 
 def _table1_section(res: Results) -> str:
-    table_csv = res.folder / "table1.csv"
-    table_md = res.folder / "table1.md"
+    table_csv = res.folder / TABLE_CSV_FILE
+    table_md = res.folder / TABLE_MD_FILE
     body = ""
     if table_csv.is_file():
         try:
             table = pd.read_csv(table_csv)
-            body += "<h3>Table I (table1.csv)</h3>" + _table_html(table)
+            body += f"<h3>Table I ({TABLE_CSV_FILE})</h3>" + _table_html(table)
         except (OSError, ValueError, pd.errors.ParserError) as err:
-            body += f'<p class="bad">table1.csv unreadable: {_e(str(err))}</p>'
+            body += f'<p class="bad">{TABLE_CSV_FILE} unreadable: {_e(str(err))}</p>'
     elif table_md.is_file():
-        body += "<h3>Table I (table1.md)</h3><pre>" + _e(table_md.read_text("utf-8")) + "</pre>"
+        body += (f"<h3>Table I ({TABLE_MD_FILE})</h3><pre>" + _e(table_md.read_text("utf-8"))
+                 + "</pre>")
     else:
-        body += '<p class="note">No table1.csv in this folder; the summary below is computed ' \
-                "from the runs.</p>"
+        body += (f'<p class="note">No {TABLE_CSV_FILE} in this folder; the summary below is '
+                 "computed from the runs.</p>")
     body += "<h3>Summary by planner (computed from the runs)</h3>"
     body += _table_html(planner_summary(res.runs)) if len(res.runs) else \
         '<p class="note">No runs recorded.</p>'
     body += ('<p class="note">Steps are support polygons for prt / prt-stopover / prt-v and '
-             "waypoints of the disk robot's path for ompl-* planners; steps and path length "
-             "over solved runs, times over all runs.</p>")
+             "waypoints of the disk robot's path for ompl-* planners. As in Table I, a run "
+             "is solved when its status is solved, and times, steps and path length are over "
+             "the solved runs.</p>")
     if "locomotion_feasible" in res.runs and res.runs["locomotion_feasible"].notna().any():
         from prtv_bench.results.tables import locomotion_note
 
-        body += f'<p class="note">{_e(locomotion_note(res.config.get("locomotion")))}</p>'
+        body += f'<p class="note">{_e(locomotion_note(res.locomotion))}</p>'
     return _section("table1", "Table I", body)
 
 
@@ -288,7 +288,7 @@ def _disk_radius_text(runs: pd.DataFrame) -> str:
 def _figures_section(figures: list[Path], folder: Path) -> str:
     if not figures:
         return _section("figures", "Figures",
-                        '<p class="note">No figures in this folder (figures/*.png).</p>')
+                        f'<p class="note">No figures in this folder ({FIGURES_DIR}/*.png).</p>')
     return _section("figures", "Figures", "".join(_figure(f, folder) for f in figures))
 
 
@@ -298,7 +298,7 @@ def _sweep_section(res: Results, figures: list[Path]) -> str:
     if grid:
         body += "<h3>Grid</h3><pre>" + _e(json.dumps(grid, indent=2, default=str)) + "</pre>"
     body += "".join(_figure(f, res.folder) for f in figures) if figures else \
-        '<p class="note">No sweep heat maps in figures/.</p>'
+        f'<p class="note">No sweep heat maps in {FIGURES_DIR}/.</p>'
     return _section("sweep", "Sweep heat maps", body)
 
 

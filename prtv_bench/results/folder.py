@@ -11,44 +11,30 @@ from __future__ import annotations
 import json
 import math
 import os
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
 
 from prtv_bench.errors import ConfigError
-from prtv_bench.results.tables import format_summary, is_sweep, summarize
-from prtv_bench.runner.store import (
+from prtv_bench.results.layout import (
+    CSV_FILE,
+    EXTRA_COLUMNS,
+    FIGURES_DIR,
+    FLOAT_COLUMNS,
+    FORMAT_COLUMNS,
+    INT_COLUMNS,
+    PARQUET_FILE,
     RECORDS_FILE,
-    atomic_output,
-    atomic_write_text,
-    json_default,
-    read_records,
+    REQUIRED_COLUMNS,
+    STR_COLUMNS,
+    TABLE_CSV_FILE,
+    TABLE_MD_FILE,
 )
-
-#: docs/formats.md §5 columns, in this order, first.
-FORMAT_COLUMNS = [
-    "planner", "workspace", "condition", "seed", "status", "success", "plan_time_s", "steps",
-    "iterations", "tree_size", "resets", "backtracks", "n_stopovers", "min_nominal_length",
-    "max_nominal_length", "path_length_m", "locomotion_time_s", "locomotion_feasible",
-    "error",
-]
-EXTRA_COLUMNS = [
-    "reason", "planner_label", "planner_base", "grid_point", "run_id", "run_index",
-    "time_limit_s", "seed_entropy", "spawn_key", "locomotion_violations",
-    "locomotion_landings", "locomotion_violated", "locomotion_member_travel_m",
-    "locomotion_time_per_m", "locomotion_error", "plan_file", "wall_time_s",
-    "simulate_time_s", "worker_pid", "finished_at",
-]
-INT_COLUMNS = ["condition", "seed", "steps", "iterations", "tree_size", "resets", "backtracks",
-               "n_stopovers", "run_index", "locomotion_violations", "locomotion_landings",
-               "worker_pid"]
-FLOAT_COLUMNS = ["plan_time_s", "min_nominal_length", "max_nominal_length", "path_length_m",
-                 "locomotion_time_s", "locomotion_member_travel_m", "locomotion_time_per_m",
-                 "time_limit_s", "wall_time_s", "simulate_time_s"]
-STR_COLUMNS = ["planner", "workspace", "status", "error", "reason", "planner_label",
-               "planner_base", "grid_point", "run_id", "spawn_key", "locomotion_error",
-               "locomotion_violated", "plan_file", "finished_at"]
+from prtv_bench.results.meta import Meta, read_meta, write_meta
+from prtv_bench.results.store import atomic_output, atomic_write_text, read_records
+from prtv_bench.results.tables import format_summary, is_sweep, summarize
 
 
 def rows_to_frame(rows: list[dict[str, Any]]) -> pd.DataFrame:
@@ -92,27 +78,27 @@ def _missing(v: Any) -> bool:
 
 
 def write_results_folder(out_dir: str | os.PathLike[str], rows: list[dict[str, Any]],
-                         meta: dict[str, Any], *, figures: bool = True) -> pd.DataFrame:
-    """Write runs.parquet, runs.csv, table1.csv, table1.md, meta.json and figures/."""
+                         meta: Meta, *, figures: bool = True) -> pd.DataFrame:
+    """Write runs.parquet, runs.csv, table1.csv, table1.md, figures/ and meta.json (with
+    ``figures`` set to what was drawn)."""
     out = Path(out_dir)
     df = rows_to_frame(rows)
-    with atomic_output(out / "runs.parquet") as tmp:
+    with atomic_output(out / PARQUET_FILE) as tmp:
         df.to_parquet(tmp, index=False)
-    atomic_write_text(out / "runs.csv", df.to_csv(index=False, lineterminator="\n"))
+    atomic_write_text(out / CSV_FILE, df.to_csv(index=False, lineterminator="\n"))
     summary = summarize(df)
-    limit = meta.get("time_limit_s")
-    atomic_write_text(out / "table1.csv", format_summary(summary, "csv"))
-    locomotion = (meta.get("config") or {}).get("locomotion")
-    atomic_write_text(out / "table1.md", format_summary(summary, "markdown",
-                                                        time_limit_s=limit,
-                                                        locomotion=locomotion))
+    atomic_write_text(out / TABLE_CSV_FILE, format_summary(summary, "csv"))
+    atomic_write_text(out / TABLE_MD_FILE, format_summary(
+        summary, "markdown", time_limit_s=meta.time_limit_s,
+        locomotion=meta.config.get("locomotion")))
     if figures and len(df):
+        import dataclasses
+
         from prtv_bench.plots.results import write_figures
 
-        meta = dict(meta)
-        meta["figures"] = [_relative(p, out) for p in write_figures(out, df, summary, meta)]
-    atomic_write_text(out / "meta.json", json.dumps(meta, indent=1, default=json_default)
-                      + "\n")
+        meta = dataclasses.replace(meta)
+        meta.figures = [_relative(p, out) for p in write_figures(out, df, summary, meta)]
+    write_meta(out, meta)
     return df
 
 
@@ -125,38 +111,103 @@ def _relative(path: str | os.PathLike[str], folder: Path) -> str:
         return str(path)
 
 
-def load_results(path: str | os.PathLike[str]) -> tuple[pd.DataFrame, dict[str, Any]]:
-    """The runs of a results folder (runs.parquet, else runs.csv, else the durable
-    runs.jsonl of a batch that was interrupted) and its meta.json (or {})."""
+@dataclass
+class Results:
+    """One results folder as every reader sees it: its runs (one row per run, every §5
+    column present), its ``meta.json`` (:class:`Meta`; all defaults when absent) and the
+    file the runs were read from."""
+
+    folder: Path
+    runs: pd.DataFrame
+    meta: Meta = field(default_factory=Meta)
+    source: str = ""
+    has_meta: bool = False
+
+    @property
+    def figures(self) -> list[Path]:
+        folder = self.folder / FIGURES_DIR
+        return sorted(folder.rglob("*.png")) if folder.is_dir() else []
+
+    @property
+    def config(self) -> dict[str, Any]:
+        return self.meta.config
+
+    @property
+    def time_limit_s(self) -> float | None:
+        return self.meta.time_limit_s
+
+    @property
+    def locomotion(self) -> dict[str, Any] | None:
+        """The config's ``locomotion:`` overrides (the limits Table I's note names)."""
+        return self.config.get("locomotion")
+
+
+def load_results(path: str | os.PathLike[str], *, allow_empty: bool = True) -> Results:
+    """Read the results folder ``path``: the runs from runs.jsonl (the durable record), else
+    runs.parquet, else runs.csv, and meta.json. ConfigError (naming the folder or the
+    file) when it is not a results folder, a column the runs need is missing, ``meta.json``
+    is unreadable, or (``allow_empty=False``) it holds no runs."""
     folder = Path(path)
+    where = str(path)
+    if not folder.exists():
+        raise ConfigError("not a results folder (no such directory)", file=where)
     if not folder.is_dir():
-        raise ConfigError("not a results folder (no such directory)", file=str(path))
-    meta: dict[str, Any] = {}
-    if (folder / "meta.json").is_file():
+        raise ConfigError("not a results folder (it is a file)", file=where)
+    runs, source = _read_runs(folder, where)
+    missing = [c for c in REQUIRED_COLUMNS if c not in runs.columns]
+    if missing:
+        raise ConfigError(f"missing column(s) {', '.join(missing)} (docs/formats.md §5)",
+                          file=str(folder / source))
+    if not allow_empty and runs.empty:
+        raise ConfigError(f"{source} holds no runs", file=where)
+    meta = read_meta(folder)
+    return Results(folder=folder, runs=normalise_runs(runs), meta=meta or Meta(),
+                   source=source, has_meta=meta is not None)
+
+
+def _read_runs(folder: Path, where: str) -> tuple[pd.DataFrame, str]:
+    problems: list[str] = []
+    if (folder / RECORDS_FILE).is_file():
         try:
-            meta = json.loads((folder / "meta.json").read_text(encoding="utf-8"))
-        except ValueError:
-            meta = {}
-    try:
-        if (folder / RECORDS_FILE).is_file():
             _, rows = read_records(folder)
-            df = rows_to_frame(rows)
-        elif (folder / "runs.parquet").is_file():
-            df = pd.read_parquet(folder / "runs.parquet")
-        elif (folder / "runs.csv").is_file():
-            df = pd.read_csv(folder / "runs.csv", keep_default_na=True)
+            return rows_to_frame(rows), RECORDS_FILE
+        except Exception as err:  # noqa: BLE001 - any reader failure: fall back, then report
+            problems.append(f"{RECORDS_FILE} unreadable ({type(err).__name__})")
+    if (folder / PARQUET_FILE).is_file():
+        try:
+            return pd.read_parquet(folder / PARQUET_FILE), PARQUET_FILE
+        except Exception as err:  # noqa: BLE001
+            problems.append(f"{PARQUET_FILE} unreadable ({type(err).__name__})")
+    if (folder / CSV_FILE).is_file():
+        try:
+            df = pd.read_csv(folder / CSV_FILE, keep_default_na=True)
+        except Exception as err:  # noqa: BLE001
+            problems.append(f"{CSV_FILE} unreadable ({type(err).__name__}: {err})")
+        else:
             for c in STR_COLUMNS:
                 if c in df:
-                    df[c] = df[c].fillna("").astype(str)
-        else:
-            raise ConfigError("not a results folder (no runs.jsonl, runs.parquet or "
-                              "runs.csv)", file=str(path))
-    except (OSError, ValueError) as err:
-        raise ConfigError(f"cannot read the runs: {err}", file=str(path)) from None
-    for col in ("planner", "workspace", "status", "plan_time_s", "steps"):
-        if col not in df:
-            raise ConfigError(f"the runs table has no column {col!r}", file=str(path))
-    return df, meta
+                    df[c] = df[c].astype(object).where(df[c].notna(), "").astype(str)
+            return df, CSV_FILE
+    if problems:
+        raise ConfigError("; ".join(problems), file=where)
+    raise ConfigError(f"not a results folder (no {RECORDS_FILE}, {PARQUET_FILE} or "
+                      f"{CSV_FILE})", file=where)
 
 
-__all__ = ["load_results", "rows_to_frame", "write_results_folder", "is_sweep"]
+def normalise_runs(runs: pd.DataFrame) -> pd.DataFrame:
+    """A copy with every §5 column present (missing ones all-NA; ``success`` from the
+    status when absent), ``status`` lower-case text, ``planner`` / ``workspace`` text."""
+    df = runs.copy()
+    for col in FORMAT_COLUMNS:
+        if col not in df.columns:
+            df[col] = pd.NA
+    for col in ("planner", "workspace", "status"):
+        df[col] = df[col].astype("string").fillna("")
+    df["status"] = df["status"].str.strip().str.lower()
+    if df["success"].isna().all():  # a runner that only wrote the status
+        df["success"] = df["status"] == "solved"
+    return df.reset_index(drop=True)
+
+
+__all__ = ["Results", "load_results", "normalise_runs", "rows_to_frame",
+           "write_results_folder", "is_sweep"]

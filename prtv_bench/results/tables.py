@@ -9,6 +9,7 @@ Definitions (the paper leaves them implicit):
 - *running time* and *total steps*: mean (sample std, ddof 1) over the **solved** runs; a
   failed run has no trajectory, and its time is only the censoring limit. The median
   running time is over the solved runs too; ``time_mean_all_s`` (CSV) is over all runs.
+  The median path length (HTML report) is over the solved runs.
 - *executable success ratio* = runs that are solved **and** locomotion-feasible (the
   keyframe gait rolls the plan with no limit violated) / all runs; it leads Table I, since a
   plan the robot cannot roll is no success to the robot. NaN when the runs were not
@@ -65,7 +66,9 @@ def wilson_interval(k: int, n: int, z: float = Z95) -> tuple[float, float]:
 
 
 # =================================================================== statistics
-def _stats(sub: pd.DataFrame) -> dict[str, Any]:
+def run_stats(sub: pd.DataFrame) -> dict[str, Any]:
+    """The summary statistics of a group of runs (the definitions of the module docstring):
+    the one place that computes them, for Table I, ``check`` and the HTML report."""
     n = len(sub)
     status = sub["status"].astype(str)
     solved_mask = status.eq("solved").to_numpy()
@@ -89,6 +92,7 @@ def _stats(sub: pd.DataFrame) -> dict[str, Any]:
         "time_mean_all_s": _mean(times[np.isfinite(times)]),
         "steps_mean": _mean(s_ok), "steps_std": _std(s_ok),
         "steps_median": float(np.median(s_ok)) if len(s_ok) else math.nan,
+        "path_length_median_m": _median(_column(sub, "path_length_m", solved_mask)),
     }
     out.update(_locomotion_stats(sub, solved_mask))
     return out
@@ -140,6 +144,10 @@ def _mean(x: np.ndarray) -> float:
     return float(np.mean(x)) if len(x) else math.nan
 
 
+def _median(x: np.ndarray) -> float:
+    return float(np.median(x)) if len(x) else math.nan
+
+
 def _std(x: np.ndarray) -> float:
     return float(np.std(x, ddof=1)) if len(x) > 1 else math.nan
 
@@ -178,7 +186,7 @@ def summarize(df: pd.DataFrame, *, sweep: bool | None = None) -> pd.DataFrame:
         else:
             row["grid_point"] = ""
         row["label"] = str(sub["planner_label"].iloc[0])
-        row.update(_stats(sub))
+        row.update({k: v for k, v in run_stats(sub).items() if k in SUMMARY_COLUMNS})
         rows.append(row)
     return pd.DataFrame(rows, columns=SUMMARY_COLUMNS)
 
@@ -509,7 +517,7 @@ def check_results(df: pd.DataFrame, requirements: Sequence[Requirement]) -> list
     out = []
     for req in requirements:
         req, sub = _select(df, req)
-        s = _stats(sub)
+        s = run_stats(sub)
         who = req.planner + (f" on {req.workspace}" if req.workspace else "")
         if req.metric == "success":
             measured = s["success_ratio"]

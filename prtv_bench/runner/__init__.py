@@ -3,6 +3,7 @@ time limits (:mod:`.watchdog`), what a worker runs (:mod:`.worker`), the local p
 (:mod:`.pool`) and the Dask cluster (:mod:`.dask_backend`), the batch (:mod:`.batch`), and
 the durable per-run record and resume (:mod:`.store`)."""
 
+from prtv_bench.results.store import safe_filename
 from prtv_bench.runner.batch import BatchResult, run_batch
 from prtv_bench.runner.config import RunConfig, config_json_schema, load_run_config
 from prtv_bench.runner.pool import run_isolated
@@ -13,7 +14,6 @@ from prtv_bench.runner.runs import (
     expand_runs,
     make_run_id,
 )
-from prtv_bench.runner.store import safe_filename
 from prtv_bench.runner.watchdog import HardTimeout
 from prtv_bench.runner.worker import FILES_KEY, execute_run, write_returned_files
 from prtv_bench.seeding import spawn_key_for

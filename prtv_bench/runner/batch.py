@@ -1,6 +1,7 @@
 """A batch (parent side): :func:`run_batch` expands a config into runs, opens the results
 folder's durable record, runs what is not recorded yet on the config's backend, and
-writes ``meta.json`` (:func:`build_meta`) and the results folder.
+writes ``meta.json`` (:func:`build_meta`: a :class:`~prtv_bench.results.meta.Meta`) and the
+results folder.
 
 Execution (two backends, one recording path)
     ``local`` (default): runs execute in joblib's loky process pool (:mod:`.pool`).
@@ -14,7 +15,7 @@ Execution (two backends, one recording path)
     when a batch uses it.
 
     Either way only the parent writes the durable record
-    (:class:`~prtv_bench.runner.store.ResultStore`), one fsynced line per finished run, as
+    (:class:`~prtv_bench.results.store.ResultStore`), one fsynced line per finished run, as
     it finishes, through the same ``record`` function; so resume works the same, and a batch
     begun on one backend may be resumed on the other (the backend is not part of the
     config's fingerprint).
@@ -36,7 +37,6 @@ Interruption
 from __future__ import annotations
 
 import contextlib
-import json
 import os
 import platform
 import socket
@@ -47,11 +47,12 @@ from pathlib import Path
 from typing import Any
 
 from prtv_bench import __version__
+from prtv_bench.results.meta import Meta, write_meta
+from prtv_bench.results.store import ResultStore
 from prtv_bench.runner.config import RunConfig
 from prtv_bench.runner.pool import LocalExecutor
 from prtv_bench.runner.progress import Progress
 from prtv_bench.runner.runs import RunSpec, execution_order, expand_runs, utc_now
-from prtv_bench.runner.store import ResultStore, atomic_write_text, json_default
 from prtv_bench.runner.watchdog import sigterm_as_interrupt
 
 
@@ -68,7 +69,7 @@ class BatchResult:
     stopped: str = ""                     # why the backend stopped the batch (Dask lost)
     repairs: list[str] = field(default_factory=list)
     wall_time_s: float = 0.0
-    meta: dict[str, Any] = field(default_factory=dict)
+    meta: Meta = field(default_factory=Meta)
 
     @property
     def total(self) -> int:
@@ -102,41 +103,44 @@ def machine_info() -> dict[str, Any]:
 
 def build_meta(config: RunConfig, specs: list[RunSpec], *, jobs: int, status: str,
                started: str, result: BatchResult | None = None,
-               backend: dict[str, Any] | None = None) -> dict[str, Any]:
+               backend: dict[str, Any] | None = None) -> Meta:
     """The content of ``meta.json``: while running (``status="running"``) and, with
     ``result``, at the end of the batch."""
-    meta: dict[str, Any] = {
-        "prtv_bench_version": __version__,
-        "config": config.to_dict(),
-        "fingerprint": config.fingerprint(),
-        "command": sys.argv,
-        "jobs": jobs,
-        "status": status,
-        "started": started,
-        "updated": utc_now(),
-        "runs_expected": len(specs),
-        "seeds": {
+    meta = Meta(
+        prtv_bench_version=__version__,
+        config=config.to_dict(),
+        fingerprint=config.fingerprint(),
+        command=sys.argv,
+        jobs=jobs,
+        status=status,
+        started=started,
+        updated=utc_now(),
+        runs_expected=len(specs),
+        seeds={
             "root_seed": config.root_seed,
             "scheme": "numpy.random.SeedSequence(root_seed, spawn_key=(crc32(planner), "
                       "crc32(workspace), condition+1 or 0, seed, crc32(grid point) or 0))",
             "planner_seeds": list(config.seeds),
         },
-        "grid": [p.id for p in config.grid_points()] if config.sweep else [],
-        "grid_parameters": config.sweep.names if config.sweep else [],
-        "planners": [{"name": p.name, "label": p.label, "base": p.base}
-                     for p in config.planners],
-        "workspaces": [w.name for w in config.workspaces],
-        "time_limit_s": config.time_limit_s,
-        "backend": backend or {"name": "local"},
-        "machine": machine_info(),
-    }
+        grid=[p.id for p in config.grid_points()] if config.sweep else [],
+        grid_parameters=config.sweep.names if config.sweep else [],
+        planners=[{"name": p.name, "label": p.label, "base": p.base}
+                  for p in config.planners],
+        workspaces=[w.name for w in config.workspaces],
+        time_limit_s=config.time_limit_s,
+        backend=backend or {"name": "local"},
+        machine=machine_info(),
+    )
     if result is not None:
-        meta.update(runs_recorded=len(result.rows), runs_this_invocation=result.ran,
-                    status_counts=result.counts(), complete=result.complete,
-                    interrupted=result.interrupted, wall_time_s=result.wall_time_s,
-                    repairs=result.repairs)
+        meta.runs_recorded = len(result.rows)
+        meta.runs_this_invocation = result.ran
+        meta.status_counts = result.counts()
+        meta.complete = result.complete
+        meta.interrupted = result.interrupted
+        meta.wall_time_s = result.wall_time_s
+        meta.repairs = result.repairs
         if result.stopped:
-            meta["stopped"] = result.stopped
+            meta.stopped = result.stopped
     return meta
 
 
@@ -189,10 +193,8 @@ def _run_batch(config: RunConfig, out_dir: Path, *, jobs: int | None, force: boo
         for note in store.repairs:
             progress.message(f"note: {note}")
         result = BatchResult(out_dir=out_dir, specs=specs, rows=[], repairs=list(store.repairs))
-        atomic_write_text(out_dir / "meta.json", json.dumps(
-            build_meta(config, specs, jobs=n_jobs, status="running", started=started,
-                       backend=backend_info),
-            indent=1, default=json_default) + "\n")
+        write_meta(out_dir, build_meta(config, specs, jobs=n_jobs, status="running",
+                                       started=started, backend=backend_info))
         pending = execution_order([s for s in specs if s.run_id not in store.records])
         result.skipped = len(specs) - len(pending)
         known = {s.run_id for s in specs}

@@ -6,7 +6,7 @@ and on every worker, and prtv-bench itself installed (the same version) on every
 Design
     The submitting process (the one that runs ``prtv-bench run``) keeps everything that
     makes a batch durable and resumable: it expands the runs, opens the results folder's
-    :class:`~prtv_bench.runner.store.ResultStore`, and records every finished run through
+    :class:`~prtv_bench.results.store.ResultStore`, and records every finished run through
     the same ``record`` function as the local backend. The cluster only computes: each run
     is one ``Client.submit(execute_run, spec, pure=False)``, the very function the local
     loky workers run, and its row comes back as the task's result. Workers write nothing:

@@ -42,14 +42,14 @@ import numpy as np
 
 from prtv_bench.params import PlannerParams
 from prtv_bench.plan import ERROR
-from prtv_bench.runner.config import NO_GRID, RunConfig
-from prtv_bench.runner.store import (
+from prtv_bench.results.store import (
     FIGURES_DIR,
     PLANS_DIR,
     STATE_DIR,
     path_inside,
     safe_filename,
 )
+from prtv_bench.runner.config import NO_GRID, RunConfig
 from prtv_bench.seeding import spawn_key_for
 
 #: SIGALRM fires this long after a run's limit when the planner ignored its deadline.

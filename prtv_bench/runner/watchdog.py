@@ -34,7 +34,7 @@ import threading
 from collections.abc import Callable, Iterator
 from typing import Any
 
-from prtv_bench.runner.store import atomic_write_text, json_default
+from prtv_bench.results.store import atomic_write_text, json_default
 
 
 class HardTimeout(BaseException):

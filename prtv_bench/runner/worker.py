@@ -40,9 +40,9 @@ from pathlib import Path
 from typing import Any
 
 from prtv_bench.plan import ERROR, SOLVED, TIMEOUT, Plan
+from prtv_bench.results.store import FIGURES_DIR, PLANS_DIR, safe_filename
 from prtv_bench.runner.plugins import load_plugins
 from prtv_bench.runner.runs import HARD_GRACE_S, RunSpec, utc_now
-from prtv_bench.runner.store import FIGURES_DIR, PLANS_DIR, safe_filename
 from prtv_bench.runner.watchdog import HardTimeout, Watchdog
 
 log = logging.getLogger(__name__)

@@ -23,10 +23,10 @@ of :class:`~prtv_bench.params.PlannerParams`:
    the paper's stopovers are not used. Goal-biased samples then pull toward the next bend of
    the corridor, not against its wall.
 3. **Sizes by position** (:class:`ProfileSchedule`): each new polygon takes the profile's size
-   at the nearest path sample of its segment (clamped into the step rules), instead of
-   Algorithm 4's schedule; with ``va_in_place_steps`` a polygon may also roll back over the
-   edge it came in by when that changes its size (a step in place), so a truss with no room
-   to move can still shrink.
+   at the nearest path sample of its segment (clamped into the step rules and within
+   ×``va_max_step_ratio`` per step), instead of Algorithm 4's schedule; with
+   ``va_in_place_steps`` a polygon may also roll back over the edge it came in by when its
+   children shrink (a step in place), so a truss with no room to move can still shrink.
 
 The start size is min(``initial_nominal_length_m``, L̂(0)).
 """
@@ -64,7 +64,7 @@ def size_profile(samples: np.ndarray, delta: np.ndarray, d_min: np.ndarray,
     the second (the profile is lowered, never raised, so every bound of eq. 5 still holds).
     """
     raw = desired_nominal_lengths(d_min, params)
-    lo, hi = params.ratio_band
+    lo, hi = step_band(params)
     a = params.va_step_advance_ratio
     prof = raw.astype(float).copy()
     for i in range(1, len(prof)):                       # growth limit, forward
@@ -76,6 +76,18 @@ def size_profile(samples: np.ndarray, delta: np.ndarray, d_min: np.ndarray,
                       prof[i + 1] * math.exp(math.log(1 / lo) * step / (a * prof[i + 1])))
     return SizeProfile(np.asarray(samples, dtype=float), np.asarray(delta, dtype=float),
                        raw, prof)
+
+
+def step_band(params: PlannerParams) -> tuple[float, float]:
+    """The size ratios per step ``prt-va`` plans with: the ratio band of eq. (6) (already
+    narrowed to what the gait rolls with ``executable_steps``), further within
+    [1/``va_max_step_ratio``, ``va_max_step_ratio``]. Reason: the gait's derived limits
+    (×1.15 growth) are measured on canonical steps; the profile asks for its largest
+    change step after step where the clearance opens, and such runs of limit-sized steps,
+    distorted and turning, were the prt-va plans the gait could not roll."""
+    lo, hi = params.ratio_band
+    cap = params.va_max_step_ratio
+    return max(lo, 1.0 / cap), min(hi, cap)
 
 
 def guide_targets(profile: SizeProfile, params: PlannerParams) -> np.ndarray:
@@ -154,3 +166,6 @@ class ProfileSchedule:
         want = min(max(self.desired(center), self.l_min), self.l_max)
         return clamp_step(l_pre, want, self.ratio_band, self.l_min, self.l_max,
                           self.step_limits)
+
+    def shrinks(self, l_pre: float, l_next: float) -> bool:
+        return l_next < l_pre * (1 - 1e-9)

@@ -14,20 +14,27 @@ from __future__ import annotations
 import dataclasses
 import logging
 import time
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
 
 import numpy as np
 
 from prtv_bench.errors import PlanningTimeout
 from prtv_bench.params import PlannerParams
-from prtv_bench.plan import FAILED, SOLVED, Plan, Stopover, SupportPolygon
+from prtv_bench.plan import FAILED, SOLVED, TIMEOUT, Stopover, SupportPolygon
 from prtv_bench.roadmap.stopovers import (
     desired_nominal_lengths,
     find_stopover_points,
     remove_close_points,
 )
 from prtv_bench.roadmap.voronoi import NoRoadmapPath, clearance, resample_path, voronoi_path
-from prtv_bench.search.adaptive import ProfileSchedule, guide_targets, size_profile
+from prtv_bench.search.adaptive import (
+    ProfileSchedule,
+    guide_targets,
+    size_profile,
+    step_band,
+)
 from prtv_bench.search.nominal import SegmentSchedule
 from prtv_bench.search.polygons import (
     CollisionChecker,
@@ -143,61 +150,84 @@ def executable_limits(params: PlannerParams, locomotion=None):
     return limits, params
 
 
+@dataclass(frozen=True)
+class SearchResult:
+    """What one run of Algorithm 1 found; :mod:`prtv_bench.planners` makes the
+    :class:`~prtv_bench.plan.Plan` of it.
+
+    ``status`` is ``solved``, ``failed`` or ``timeout`` (the deadline passed in the roadmap
+    or the search), ``reason`` why it did not solve. What a stage produced stays on a
+    result that failed or timed out later (the Voronoi path and stopovers, the counters and
+    stage times of the search so far); the polygons are only those of a solved search.
+    """
+
+    status: str
+    reason: str = ""
+    polygons: tuple[SupportPolygon, ...] = ()
+    #: the stopovers the search aimed at (``prt-va``: its guide targets)
+    stopovers: tuple[Stopover, ...] = ()
+    voronoi_path: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    roadmap: RoadmapAnalysis | None = None
+    iterations: int = 0
+    tree_size: int = 0
+    resets: int = 0
+    backtracks: int = 0
+    #: seconds per stage run, in order (``roadmap``, ``search``)
+    stage_times_s: Mapping[str, float] = field(
+        default_factory=lambda: MappingProxyType({}))
+
+
+_TIMED_OUT = "time limit exceeded"
+
+
 def prtv_plan(workspace: Workspace, spec, params: PlannerParams, rng: np.random.Generator,
-              plan: Plan, *, deadline: float | None = None, locomotion=None) -> None:
-    """Fill ``plan`` by running Algorithm 1 with the planner ``spec`` (see planners.py).
+              *, deadline: float | None = None, locomotion=None) -> SearchResult:
+    """Algorithm 1 with the planner ``spec`` (see planners.py), to ``deadline``.
 
     ``locomotion`` (:class:`~prtv_bench.locomotion.params.LocomotionParams`, default the
     documented robot) sets the limits ``executable_steps`` derives its step rules from.
+    Never raises for a run that merely fails or passes its deadline: the result says so.
     """
     t0 = time.perf_counter()
+    times: dict[str, float] = {}
     limits, params = executable_limits(params, locomotion)
     if limits is not None and not spec.variable_size and \
             params.fixed_nominal_length_m > limits.max_nominal_length_m:
-        plan.status = FAILED
-        plan.reason = (f"fixed nominal length {params.fixed_nominal_length_m:g} m is more "
-                       f"than the gait can roll ({limits.max_nominal_length_m:.3f} m)")
-        return
+        return SearchResult(
+            FAILED, f"fixed nominal length {params.fixed_nominal_length_m:g} m is more "
+                    f"than the gait can roll ({limits.max_nominal_length_m:.3f} m)")
     start = np.asarray(workspace.start, dtype=float)
     goal = np.asarray(workspace.goal, dtype=float)
+    analysis = None
     if spec.use_stopovers:
         try:
-            try:
-                analysis = analyse_workspace(workspace, params, deadline=deadline)
-            except NoRoadmapPath:
-                if not (getattr(spec, "adaptive", False) and params.prune_narrow):
-                    raise
-                # prt-va: a gap narrower than L̂_min's Voronoi clearance may still let the
-                # smallest truss through (the fixed-size PRT passes such gaps): follow the
-                # unpruned roadmap rather than give up
-                analysis = analyse_workspace(
-                    workspace, dataclasses.replace(params, prune_narrow=False),
-                    deadline=deadline)
+            analysis = _analyse(workspace, spec, params, deadline)
         except NoRoadmapPath as err:
-            plan.status, plan.reason = FAILED, "no roadmap path"
             log.info("%s: %s", workspace.name, err)
-            plan.stage_times_s["roadmap"] = time.perf_counter() - t0
-            return
-        plan.voronoi_path = analysis.path
-        plan.stopovers = [Stopover(p, float(length)) for p, length in
-                          zip(analysis.stopover_points, analysis.l_des, strict=True)]
-        plan.roadmap = analysis
+            times["roadmap"] = time.perf_counter() - t0
+            return SearchResult(FAILED, "no roadmap path", stage_times_s=_frozen(times))
+        except PlanningTimeout:
+            return SearchResult(TIMEOUT, _TIMED_OUT)
         targets = analysis.stopover_points
         l_des = analysis.l_des
         l_des_start = analysis.l_des_start
+        found = {"voronoi_path": analysis.path, "roadmap": analysis}
     else:
         targets = goal[None, :]
         l_des = np.array([params.fixed_nominal_length_m])
         l_des_start = params.fixed_nominal_length_m
-    plan.stage_times_s["roadmap"] = time.perf_counter() - t0
+        found = {}
+    times["roadmap"] = time.perf_counter() - t0
 
     profile = None
     windows = None
     if getattr(spec, "adaptive", False):
         profile, targets, l_des, windows = adaptive_targets(analysis, goal, params)
         l_des_start = float(profile.length_m[0])
-        plan.stopovers = [Stopover(pt, float(length)) for pt, length in
-                          zip(targets, l_des, strict=True)]
+    if spec.use_stopovers:
+        found["stopovers"] = tuple(Stopover(pt, float(length)) for pt, length in
+                                   zip(targets, l_des, strict=True))
+    found["stage_times_s"] = _frozen(times)
     if spec.variable_size:
         l_init = params.initial_nominal_length_m
         if profile is not None:
@@ -215,29 +245,48 @@ def prtv_plan(workspace: Workspace, spec, params: PlannerParams, rng: np.random.
         root = initial_polygon(start, l_init, targets[0])
     if not checker.free(root, l_init):
         inside = workspace.bounds.contains(root).all()
-        plan.status = FAILED
-        plan.reason = ("initial polygon collides" if inside
-                       else "initial polygon leaves the bounds")
-        return
+        return SearchResult(FAILED, "initial polygon collides" if inside
+                            else "initial polygon leaves the bounds", **found)
     restarts = None          # the paper's loop: retry the first segment until the budgets
     if spec.variable_size and params.first_segment_restarts:
         restarts = [(initial_polygon(start, size, targets[0]), size)
-                    for size in first_segment_sizes(plan.roadmap, targets[0], l_init, params)]
+                    for size in first_segment_sizes(analysis, targets[0], l_init, params)]
     t1 = time.perf_counter()
     search = _PolygonSearch(workspace, spec.variable_size, params, rng, checker, deadline,
                             limits, profile=profile, windows=windows)
+    status, reason, polygons = FAILED, "", ()
     try:
-        polygons = search.run(root, l_init, targets, l_des, l_des_start, restarts=restarts)
-        plan.status = SOLVED
-        plan.polygons = [SupportPolygon(f, float(L)) for f, L in polygons]
+        path = search.run(root, l_init, targets, l_des, l_des_start, restarts=restarts)
+        status, polygons = SOLVED, tuple(SupportPolygon(f, float(L)) for f, L in path)
     except SearchFailed as err:
-        plan.status, plan.reason = FAILED, str(err)
-    finally:
-        plan.iterations = search.iterations
-        plan.resets = search.resets
-        plan.backtracks = search.backtracks
-        plan.tree_size = search.tree_size
-        plan.stage_times_s["search"] = time.perf_counter() - t1
+        reason = str(err)
+    except PlanningTimeout:
+        status, reason = TIMEOUT, _TIMED_OUT
+    times["search"] = time.perf_counter() - t1
+    found["stage_times_s"] = _frozen(times)
+    return SearchResult(status, reason, polygons, iterations=search.iterations,
+                        tree_size=search.tree_size, resets=search.resets,
+                        backtracks=search.backtracks, **found)
+
+
+def _analyse(workspace: Workspace, spec, params: PlannerParams,
+             deadline: float | None) -> RoadmapAnalysis:
+    """:func:`analyse_workspace`; ``prt-va`` with ``prune_narrow`` falls back to the unpruned
+    roadmap when the pruned one has no path."""
+    try:
+        return analyse_workspace(workspace, params, deadline=deadline)
+    except NoRoadmapPath:
+        if not (getattr(spec, "adaptive", False) and params.prune_narrow):
+            raise
+        # prt-va: a gap narrower than L̂_min's Voronoi clearance may still let the
+        # smallest truss through (the fixed-size PRT passes such gaps): follow the
+        # unpruned roadmap rather than give up
+        return analyse_workspace(workspace, dataclasses.replace(params, prune_narrow=False),
+                                 deadline=deadline)
+
+
+def _frozen(times: dict[str, float]) -> Mapping[str, float]:
+    return MappingProxyType(dict(times))
 
 
 class _PolygonSearch:
@@ -321,7 +370,7 @@ class _PolygonSearch:
         p = self.p
         if self.profile is not None:
             lo, hi = self.windows[segment]
-            schedule = ProfileSchedule(self.profile, lo, hi, p.ratio_band,
+            schedule = ProfileSchedule(self.profile, lo, hi, step_band(p),
                                        p.min_nominal_length_m, p.max_nominal_length_m,
                                        self.step_limits)
         elif self.variable:

@@ -55,8 +55,9 @@ class PolygonTree:
             entered_by_edge0: bool = True) -> int:
         """Add a polygon; its edge 0 is the edge it was entered by and offers no
         alternative (rolling back over it only recreates the parent), unless
-        ``back_when_resized`` and the children's size differs from this polygon's by more
-        than 1 %: rolling back then is a step in place that changes the size (prt-va)."""
+        ``back_when_resized`` and the children are more than 1 % smaller than this polygon:
+        rolling back then is a step in place that shrinks the truss (prt-va; growing needs
+        no such step, the truss grows where there is room)."""
         if self.n == len(self.length):
             self._grow()
         i = self.n
@@ -66,8 +67,8 @@ class PolygonTree:
         child_len = self._next_length(float(length), feet.mean(axis=0))
         self.child_length[i] = child_len
         alts, valid = make_foots(feet[None], child_len)
-        resized = abs(child_len - float(length)) > 0.01 * float(length)
-        if entered_by_edge0 and not (self._back_when_resized and resized):
+        shrinks = child_len < 0.99 * float(length)
+        if entered_by_edge0 and not (self._back_when_resized and shrinks):
             valid[0, 0] = False
         self.alts[3 * i: 3 * i + 3] = alts[0]
         self.alt_open[3 * i: 3 * i + 3] = valid[0]

@@ -11,15 +11,15 @@ import pytest
 from click.testing import CliRunner
 
 from prtv_bench.cli import GuardedGroup
-from prtv_bench.cli.peers import COMMANDS
+from prtv_bench.cli.export import COMMANDS
 from prtv_bench.errors import ConfigError
-from prtv_bench.export import load_results
 from prtv_bench.export.ompl_log import (
     OMPL_STATUS_ENUM,
     RUN_PROPERTIES,
     export_ompl_log,
     ompl_status_index,
 )
+from prtv_bench.results.folder import load_results
 
 CLI = GuardedGroup(commands={c.name: c for c in COMMANDS})
 

@@ -11,9 +11,9 @@ import pytest
 from click.testing import CliRunner
 
 from prtv_bench.cli import GuardedGroup
-from prtv_bench.cli.peers import COMMANDS
-from prtv_bench.export import load_results
+from prtv_bench.cli.report import COMMANDS
 from prtv_bench.report.html import compare_planners, write_report
+from prtv_bench.results.folder import load_results
 
 CLI = GuardedGroup(commands={c.name: c for c in COMMANDS})
 

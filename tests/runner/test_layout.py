@@ -25,10 +25,7 @@ UPSTREAM = ("prtv_bench.plots", "prtv_bench.report", "prtv_bench.cli")
 #: a strict xfail, so that it fails (and asks for its entry to go) once the import moves
 KNOWN_UPSTREAM_IMPORTS: dict[str, str] = {}
 #: runner modules longer than MAX_LINES today (same strict-xfail contract)
-KNOWN_LONG = {
-    "config.py": "config.py (run-config schema, loading and validation, ~980 lines) is "
-                 "not split yet",
-}
+KNOWN_LONG: dict[str, str] = {}
 
 
 @dataclass(frozen=True)

@@ -7,14 +7,14 @@ import io
 import pytest
 
 from prtv_bench.errors import ConfigError
-from prtv_bench.runner.progress import Progress
-from prtv_bench.runner.store import (
+from prtv_bench.results.store import (
     ResultStore,
     atomic_write_text,
     path_inside,
     read_records,
     safe_filename,
 )
+from prtv_bench.runner.progress import Progress
 
 
 @pytest.mark.parametrize("name", ["../../x", "..", "", "/etc/passwd", "a/../../b", ".hidden",

@@ -265,11 +265,11 @@ def test_ompl_parameters_split_per_planner(tmp_path):
 #: used the paper's literal step rules and are not the same runs; again with the
 #: robustness switches and the prt-va parameters, and table1.yaml gained prt-va.)
 SHIPPED_FINGERPRINTS = {
-    "table1.yaml": "246faa99ec6b83b532fb3f68311b4fb1b8d6da08512f60193b1f1ae6a1368e16",
-    "quick.yaml": "15a78f49aab6c715f65694a0df710558cf2f47d11c309d3108e07ef9f5624ce7",
-    "hard.yaml": "5686d01d2d818a68653a89547ae1930a10751e684b0c91dabe459460be30dd83",
+    "table1.yaml": "e66d667aab24541d8024ae0d972f74abb4256191300c3a906a0ac5c4422b0649",
+    "quick.yaml": "fcec4a65725055691294d125a810363fa7511ff1d43e8bb74e975f7eb7e02cf3",
+    "hard.yaml": "40d209c10ca635ed412a68554e83afb5e33ca9c91eb55e083c693da1afe3b59a",
     "sweep_alpha_mixing.yaml":
-        "0ebb4d8ce0135dc76126c706a102e7bac84ef7268d20ab801a2860ec82dc10c0",
+        "bb2654807123672aca43b58cb3403a5f4dc056ff6c862763b7d7a47864448e05",
 }
 
 

@@ -1,6 +1,6 @@
 """Constraint checks at every simulated instant, and the result of one simulation.
 
-Every instant of a :class:`~prtv_bench.locomotion.rolling.Trajectory` is checked against the
+Every instant of a :class:`~prtv_bench.locomotion.trajectory.Trajectory` is checked against the
 limits of :class:`~prtv_bench.locomotion.params.LocomotionParams`; each violated constraint
 at each instant is one violation (``violations`` counts instants per constraint), and the
 report lists the first ``max_violation_events`` of them with constraint, step, phase, time,
@@ -21,11 +21,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from prtv_bench.locomotion.params import LocomotionParams
+from prtv_bench.locomotion.trajectory import MOVING, PHASES, Trajectory
 from prtv_bench.locomotion.truss import (
     ANGLE_TRIPLES,
     FACE_ANGLE_MASK,
@@ -35,14 +36,12 @@ from prtv_bench.locomotion.truss import (
     member_label,
     member_lengths,
     node_angles_deg,
+    node_weights,
     obstacle_clearance,
     support_margin,
 )
 from prtv_bench.plan import SupportPolygon
 from prtv_bench.workspace.model import Workspace
-
-if TYPE_CHECKING:  # pragma: no cover
-    from prtv_bench.locomotion.rolling import Trajectory
 
 #: Constraint names, in the order the report lists them.
 CONSTRAINTS = ("member_length", "member_speed", "node_angle", "face_angle", "manipulability",
@@ -75,7 +74,7 @@ class LocomotionSeries:
     """Per-instant quantities (every ``record_every``-th instant, and the last one)."""
 
     time_s: np.ndarray                  # (T,)
-    phase: np.ndarray                   # (T,) codes of rolling.PHASES
+    phase: np.ndarray                   # (T,) codes of trajectory.PHASES
     step: np.ndarray                    # (T,)
     poses: np.ndarray                   # (T, 6, 3) node positions
     ground: np.ndarray                  # (T, 6) nodes in contact
@@ -147,8 +146,6 @@ class LocomotionResult:
 def evaluate(traj: Trajectory, params: LocomotionParams, polygons: list[SupportPolygon],
              workspace: Workspace | None = None, record_every: int = 1) -> LocomotionResult:
     """Check every instant of ``traj``; build the result (series thinned by record_every)."""
-    from prtv_bench.locomotion.rolling import PHASES
-
     p = params
     count = len(traj.time_s)
     poses = traj.poses
@@ -312,8 +309,6 @@ def check_poses(poses: np.ndarray, *, support_length_m: float,
     The same checks as a simulation (speed between consecutive poses); for tests and for
     inspecting a single configuration.
     """
-    from prtv_bench.locomotion.rolling import MOVING, Trajectory
-    from prtv_bench.locomotion.truss import node_weights
 
     p = params or LocomotionParams()
     poses = np.asarray(poses, dtype=float).reshape(-1, 6, 3)

@@ -1,6 +1,6 @@
-"""``prtv-bench export`` (OMPL benchmark logs for Planner Arena) and ``prtv-bench report``
-(one self-contained HTML page). Thin glue over :mod:`prtv_bench.export.ompl_log` and
-:mod:`prtv_bench.report.html`; a bad RESULTS folder is a ConfigError (exit 2)."""
+"""``prtv-bench export``: the runs of a results folder as OMPL benchmark logs (for Planner
+Arena). Thin glue over :mod:`prtv_bench.export.ompl_log`; a bad RESULTS folder is a
+ConfigError (exit 2)."""
 
 from __future__ import annotations
 
@@ -38,19 +38,4 @@ def export_command(results: Path, ompl_log: Path, experiments: str) -> None:
                + " ".join(shlex.quote(str(e.path)) for e in logs))
 
 
-@click.command("report")
-@click.argument("results", type=click.Path(path_type=Path))
-@click.option("--out", "out", type=click.Path(dir_okay=False, path_type=Path), default=None,
-              help="The HTML file to write [default: RESULTS/report.html].")
-def report_command(results: Path, out: Path | None) -> None:
-    """Write one self-contained HTML report of the results folder RESULTS: config,
-    Table I, PRT-V vs OMPL, figures, sweep heat maps, failed runs."""
-    from prtv_bench.export import load_results
-    from prtv_bench.report.html import write_report
-
-    res = load_results(results)  # ConfigError naming RESULTS when it is not a results folder
-    path = write_report(res, out if out is not None else results / "report.html")
-    click.echo(f"wrote {path}")
-
-
-COMMANDS = [export_command, report_command]
+COMMANDS = [export_command]

@@ -1,0 +1,85 @@
+"""The edge frame the keyframe gait keeps its templates in (:mod:`.gait`), the shape key
+that says which steps share a template, and the first guesses keyframes are solved from."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from prtv_bench.locomotion.truss import ANTIPODE, N_NODES
+
+
+@dataclass
+class EdgeFrame:
+    """The frame of a shared edge: origin at its midpoint, u along a→b, n toward the new
+    foot, lengths divided by ``scale``."""
+
+    origin: np.ndarray
+    u: np.ndarray
+    n: np.ndarray
+    scale: float
+
+    @classmethod
+    def of_edge(cls, pa: np.ndarray, pb: np.ndarray, toward: np.ndarray,
+                scale: float) -> EdgeFrame:
+        u = (pb - pa) / max(float(np.linalg.norm(pb - pa)), 1e-300)
+        n = np.array([-u[1], u[0]])
+        mid = 0.5 * (pa + pb)
+        if (toward - mid) @ n < 0:
+            n = -n
+        return cls(mid, u, n, float(scale))
+
+    def to_local(self, points: np.ndarray) -> np.ndarray:
+        pts = np.asarray(points, dtype=float)
+        d = pts[:, :2] - self.origin
+        return np.column_stack([d @ self.u, d @ self.n, pts[:, 2]]) / self.scale
+
+    def to_world(self, local: np.ndarray) -> np.ndarray:
+        q = np.asarray(local, dtype=float) * self.scale
+        xy = self.origin + q[:, :1] * self.u + q[:, 1:2] * self.n
+        return np.column_stack([xy, q[:, 2]])
+
+
+def balanced_guess(pose: np.ndarray, free: tuple[int, int], weights: np.ndarray,
+                   com_target: np.ndarray, spread: np.ndarray, height: float) -> np.ndarray:
+    """Positions of the two free nodes that put x_C exactly on ``com_target``: their
+    weighted midpoint is solved from eq. (2), and they sit ±``spread`` about it at
+    ``height``."""
+    i, j = free
+    others = [n for n in range(N_NODES) if n not in free]
+    rest = weights[others] @ pose[others, :2]
+    wi, wj = weights[i], weights[j]
+    mid = (com_target - rest - wi * spread - wj * (-spread)) / (wi + wj)
+    out = np.zeros((2, 3))
+    out[0, :2], out[1, :2] = mid + spread, mid - spread
+    out[:, 2] = height
+    return out
+
+
+def compact_stand_guess(feet: np.ndarray, ground: list[int], shrink: float = 0.45,
+                        height: float = 0.6, scale: float = 1.0) -> dict[int, np.ndarray]:
+    """Top-node guesses over a support triangle: each antipode above the point reflection of
+    its foot through the centroid scaled by ``shrink``, at ``height``·scale."""
+    feet = np.asarray(feet, dtype=float)
+    centre = feet.mean(axis=0)
+    out = {}
+    for foot, node in zip(feet, ground, strict=True):
+        xy = centre + shrink * (centre - foot)
+        out[int(ANTIPODE[node])] = np.array([xy[0], xy[1], height * scale])
+    return out
+
+
+#: resolution of the shape key, in units of L̂
+_SHAPE_STEP = 0.02
+
+
+def shape_key(frame: EdgeFrame, rear_and_foot: np.ndarray, pa: np.ndarray, l_old: float,
+               l_new: float) -> tuple:
+    """Quantised step geometry in the edge frame: rear foot, new foot, edge half-length and
+    the two sizes (all over the frame's scale)."""
+    pts = np.column_stack([rear_and_foot, np.zeros(2)])
+    local = frame.to_local(pts)[:, :2].ravel()
+    half = float(np.linalg.norm(pa - frame.origin)) / frame.scale
+    values = np.append(local, [half, l_old / frame.scale, l_new / frame.scale])
+    return tuple(np.round(values / _SHAPE_STEP).astype(int).tolist())

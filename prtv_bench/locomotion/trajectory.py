@@ -1,0 +1,36 @@
+"""What a simulation records at every instant: the :class:`Trajectory` a gait produces
+(:mod:`.rolling`, :mod:`.gait`) and :mod:`.checks` checks, and the phase codes of its
+instants."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+#: Phase codes of the recorded instants.
+PHASES = ("start", "moving", "landing", "transfer", "lift")
+START, MOVING, LANDING, TRANSFER, LIFT = range(len(PHASES))
+
+
+@dataclass
+class Trajectory:
+    """Every simulated instant (what :mod:`.checks` checks)."""
+
+    time_s: np.ndarray            # (T,)
+    poses: np.ndarray             # (T, 6, 3)
+    phase: np.ndarray             # (T,) codes of PHASES
+    step: np.ndarray              # (T,) polygon step k (rolling k → k+1; last: final phase)
+    ground: np.ndarray            # (T, 6) bool, the nodes in contact
+    support_length_m: np.ndarray  # (T,) L̂ of the support polygon (scales the ratio limits)
+    target_length_m: np.ndarray   # (T,) L̂ that Δx_des pulls toward
+    weights: np.ndarray           # (6,) node weights of x_C
+    landings: int
+    landing_errors_m: np.ndarray  # (landings,) distance to the planned foot before the snap
+    stalls: list[tuple[int, int, float, int]] = field(default_factory=list)
+    # (step, phase, time, time steps) of phases forced to end after max_phase_steps
+    qp_iterations: int = 0
+    #: keyframe gait: the plan steps with no admissible pose ({step, keyframe, constraints})
+    infeasible_steps: list[dict] = field(default_factory=list)
+    #: keyframe gait: keyframes solved / taken from a template, mid-move repairs
+    gait_stats: dict[str, int] = field(default_factory=dict)

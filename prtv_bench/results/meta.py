@@ -1,0 +1,124 @@
+"""``meta.json`` of a results folder (docs/formats.md §5) as one typed record, shared by its
+writer (:func:`prtv_bench.runner.batch.build_meta`, then
+:func:`prtv_bench.results.folder.write_results_folder`, which adds ``figures``) and every
+reader (:func:`prtv_bench.results.folder.load_results`: Table I, ``check``, the HTML
+report, the OMPL export).
+
+:meth:`Meta.to_dict` gives the JSON object in the file's key order; the keys of the end of a
+batch (``runs_recorded`` ... ``figures``) are left out until set. :meth:`Meta.from_dict`
+reads any folder, also one written before this module or by another tool: missing keys
+take their defaults and unknown keys are kept in :attr:`Meta.extra` (read with
+:meth:`Meta.get`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from prtv_bench.results.layout import META_FILE
+
+#: keys written only at the end of a batch (or when there are figures / a stop reason)
+_OPTIONAL = ("runs_recorded", "runs_this_invocation", "status_counts", "complete",
+             "interrupted", "wall_time_s", "repairs", "stopped", "figures")
+
+
+@dataclass
+class Meta:
+    """The content of ``meta.json``."""
+
+    prtv_bench_version: str = ""
+    config: dict[str, Any] = field(default_factory=dict)    # the resolved run config
+    fingerprint: str = ""
+    command: list[str] = field(default_factory=list)
+    jobs: int | None = None
+    status: str = ""            # running | complete | incomplete | interrupted
+    started: str = ""           # UTC time stamps (runner.runs.utc_now)
+    updated: str = ""
+    runs_expected: int | None = None
+    seeds: dict[str, Any] = field(default_factory=dict)
+    grid: list[str] = field(default_factory=list)
+    grid_parameters: list[str] = field(default_factory=list)
+    planners: list[dict[str, Any]] = field(default_factory=list)
+    workspaces: list[str] = field(default_factory=list)
+    time_limit_s: float | None = None
+    backend: dict[str, Any] = field(default_factory=dict)
+    machine: dict[str, Any] = field(default_factory=dict)
+    # the end of the batch
+    runs_recorded: int | None = None
+    runs_this_invocation: int | None = None
+    status_counts: dict[str, int] | None = None
+    complete: bool | None = None
+    interrupted: bool | None = None
+    wall_time_s: float | None = None
+    repairs: list[str] | None = None
+    stopped: str | None = None
+    figures: list[str] | None = None        # relative to the folder
+    #: keys this version does not know (older or foreign folders)
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @classmethod
+    def field_names(cls) -> list[str]:
+        return [f.name for f in dataclasses.fields(cls) if f.name != "extra"]
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Meta:
+        names = set(cls.field_names())
+        known = {k: v for k, v in data.items() if k in names}
+        if not isinstance(known.get("config", {}), dict):
+            known.pop("config")
+        return cls(**known, extra={k: v for k, v in data.items() if k not in names})
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        for name in self.field_names():
+            value = getattr(self, name)
+            if name in _OPTIONAL and value is None:
+                continue
+            out[name] = value
+        out.update(self.extra)
+        return out
+
+    def get(self, key: str, default: Any = None) -> Any:
+        """A key by its name in the file: a field when set, else an unknown key (a foreign
+        folder's ``created``, ``hostname`` ...), else ``default``."""
+        if key in self.field_names():
+            value = getattr(self, key)
+            if value not in (None, "", [], {}):
+                return value
+        return self.extra.get(key, default)
+
+
+
+
+def write_meta(folder: str | os.PathLike[str], meta: Meta) -> Path:
+    """Write ``folder/meta.json`` atomically; returns its path."""
+    from prtv_bench.results.store import atomic_write_text, json_default
+
+    path = Path(folder) / META_FILE
+    atomic_write_text(path, json.dumps(meta.to_dict(), indent=1, default=json_default) + "\n")
+    return path
+
+
+def read_meta(folder: str | os.PathLike[str]) -> Meta | None:
+    """``folder/meta.json`` as a :class:`Meta`; None when there is none; ConfigError naming
+    the file when it is unreadable or not a JSON object."""
+    from prtv_bench.errors import ConfigError
+
+    path = Path(folder) / META_FILE
+    if not path.is_file():
+        return None
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as err:
+        raise ConfigError(f"unreadable meta.json: {err}", file=str(path)) from None
+    if not isinstance(data, dict):
+        raise ConfigError("meta.json must hold a JSON object", file=str(path))
+    return Meta.from_dict(data)
+
+
+__all__ = ["Meta", "read_meta", "write_meta"]

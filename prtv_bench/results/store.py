@@ -1,0 +1,366 @@
+"""The durable per-run record of a results folder, resume, and safe file writing.
+
+Layout of a results folder (docs/formats.md §5 plus the runner's own state; the names are
+:mod:`prtv_bench.results.layout`'s)::
+
+    OUT/
+      runs.jsonl          append-only durable record: a header line, then one line per run
+      runs.parquet ...    derived files, rewritten atomically from runs.jsonl
+      plans/              plan files of solved runs (docs/formats.md §4), one per run
+      .prtv-bench/        lock file and "last will" records of workers killed by the watchdog
+
+``runs.jsonl`` is the single source of truth. Only the batch's parent process writes it, one
+``os.write`` of a whole line per finished run followed by ``fsync``: a run is either recorded
+completely or not at all. A crash can at worst leave a half-written last line; :meth:`open`
+detects it, cuts it off (the run is then simply re-run) and says so in :attr:`repairs`. A
+line that does not parse, or a second record of an already recorded run, is dropped the same
+way, so that after any crash and resume every run is recorded exactly once.
+
+The header line carries the fingerprint of the config that produced the folder; a folder of a
+different config is refused (:class:`~prtv_bench.errors.ConfigError`) unless ``force``, which
+deletes the files prtv-bench wrote there (and only those).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import fcntl
+import hashlib
+import json
+import math
+import os
+import re
+import shutil
+import tempfile
+from collections.abc import Iterable
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+from prtv_bench.errors import ConfigError
+from prtv_bench.fileio import (  # noqa: F401 - re-exported for callers of the store
+    _fsync_dir,
+    atomic_output,
+    atomic_write_bytes,
+    atomic_write_text,
+)
+from prtv_bench.results.layout import (  # noqa: F401 - re-exported for callers of the store
+    DERIVED_FILES,
+    FIGURES_DIR,
+    META_FILE,
+    PLANS_DIR,
+    RECORD_FORMAT,
+    RECORDS_FILE,
+    STATE_DIR,
+)
+
+_SAFE_CHARS = re.compile(r"[^A-Za-z0-9._-]+|\.{2,}")
+
+
+# ---------------------------------------------------------------------------- file names
+def safe_filename(name: str, *, max_len: int = 80) -> str:
+    """A file name derived from ``name`` that cannot leave its folder.
+
+    Anything but ``[A-Za-z0-9._-]`` becomes ``_``; leading dots and separators are stripped,
+    so ``../../x`` can never climb out. When the name had to change (or is too long) a short
+    hash of the original is appended so that two different names never collide.
+    """
+    cleaned = re.sub(r"_{2,}", "_", _SAFE_CHARS.sub("_", str(name))).strip("._-")
+    if cleaned == str(name) and 0 < len(cleaned) <= max_len:
+        return cleaned
+    digest = hashlib.sha1(str(name).encode("utf-8")).hexdigest()[:8]
+    cleaned = cleaned[: max_len - 9] or "x"
+    return f"{cleaned}-{digest}"
+
+
+def path_inside(folder: str | os.PathLike[str], *dirs: str, name: str,
+                suffix: str = "") -> Path:
+    """``folder/dir/.../name+suffix`` with every derived part sanitised (so that a planner
+    or workspace called ``../../x`` stays inside ``folder``), checked to stay inside."""
+    base = Path(folder).resolve()
+    target = base.joinpath(*(safe_filename(d) for d in dirs),
+                           safe_filename(name, max_len=120) + suffix).resolve()
+    if base not in target.parents:  # pragma: no cover - belt and braces
+        raise ValueError(f"refusing to write outside {base}: {target}")
+    return target
+
+
+def json_default(value: Any) -> Any:
+    """JSON encoder fallback for numpy scalars and arrays."""
+    if hasattr(value, "item") and callable(value.item):
+        try:
+            return value.item()
+        except (TypeError, ValueError):
+            pass
+    if hasattr(value, "tolist"):
+        return value.tolist()
+    if isinstance(value, (set, frozenset, tuple)):
+        return list(value)
+    if isinstance(value, Path):
+        return str(value)
+    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+
+
+def dumps_line(record: dict[str, Any]) -> bytes:
+    """One JSONL line. NaN/inf become null so that every line is strict JSON."""
+    clean = {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+             for k, v in record.items()}
+    return (json.dumps(clean, default=json_default, allow_nan=False,
+                       separators=(",", ":")) + "\n").encode("utf-8")
+
+
+# ---------------------------------------------------------------------------- the store
+def check_writable(out_dir: Path) -> None:
+    """Create ``out_dir`` and prove a file can be written and fsynced there, before any run
+    starts. Raises ConfigError naming the folder."""
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise ConfigError(f"cannot create the output folder: {err.strerror or err}",
+                          file=str(out_dir)) from None
+    if not out_dir.is_dir():
+        raise ConfigError("the output path exists and is not a folder", file=str(out_dir))
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=".write-probe.", dir=out_dir)
+        try:
+            os.write(fd, b"probe")
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+            os.unlink(tmp)
+    except OSError as err:
+        raise ConfigError(f"the output folder cannot be written: {err.strerror or err}",
+                          file=str(out_dir)) from None
+
+
+class ResultStore:
+    """The append-only ``runs.jsonl`` of one results folder.
+
+    Use as a context manager: :meth:`open` (check writability, lock, load, repair) and
+    :meth:`close`. :attr:`records` maps ``run_id`` to the recorded row.
+    """
+
+    def __init__(self, out_dir: str | os.PathLike[str], fingerprint: str, *,
+                 config_name: str = "", force: bool = False):
+        self.out_dir = Path(out_dir)
+        self.fingerprint = fingerprint
+        self.config_name = config_name
+        self.force = force
+        self.records: dict[str, dict[str, Any]] = {}
+        self.repairs: list[str] = []
+        self.resumed = False
+        self._fd: int | None = None
+        self._lock_fd: int | None = None
+
+    # -------------------------------------------------------------- paths
+    @property
+    def records_path(self) -> Path:
+        return self.out_dir / RECORDS_FILE
+
+    @property
+    def state_dir(self) -> Path:
+        return self.out_dir / STATE_DIR
+
+    @property
+    def killed_dir(self) -> Path:
+        """Where a worker's watchdog leaves the row of a run it had to kill."""
+        return self.state_dir / "killed"
+
+    # -------------------------------------------------------------- lifecycle
+    def __enter__(self) -> ResultStore:
+        self.open()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def open(self) -> ResultStore:
+        check_writable(self.out_dir)
+        self.state_dir.mkdir(exist_ok=True)
+        self._lock()
+        try:
+            if self.force:
+                self._clear()
+            self._check_meta()
+            if self.records_path.exists():
+                self._load()
+            if self.records_path.exists() and self.records_path.stat().st_size > 0:
+                self.resumed = True
+            else:
+                self._write_header()
+            self._fd = os.open(self.records_path, os.O_WRONLY | os.O_APPEND)
+            shutil.rmtree(self.killed_dir, ignore_errors=True)
+            self.killed_dir.mkdir(parents=True, exist_ok=True)
+        except BaseException:
+            self.close()
+            raise
+        return self
+
+    def close(self) -> None:
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
+        if self._lock_fd is not None:
+            with contextlib.suppress(OSError):
+                fcntl.flock(self._lock_fd, fcntl.LOCK_UN)
+            os.close(self._lock_fd)
+            self._lock_fd = None
+
+    # -------------------------------------------------------------- recording
+    def append(self, row: dict[str, Any]) -> None:
+        """Record one finished run durably (one write of the whole line, then fsync)."""
+        if self._fd is None:
+            raise RuntimeError("store is not open")
+        run_id = row["run_id"]
+        if run_id in self.records:
+            return  # never twice
+        line = dumps_line({"kind": "run", **row})
+        view = memoryview(line)
+        while view:  # a regular file takes it in one write; loop only for safety
+            written = os.write(self._fd, view)
+            view = view[written:]
+        os.fsync(self._fd)
+        self.records[run_id] = row
+
+    def rows(self) -> list[dict[str, Any]]:
+        return list(self.records.values())
+
+    # -------------------------------------------------------------- internals
+    def _lock(self) -> None:
+        path = self.state_dir / "lock"
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError as err:
+            os.close(fd)
+            if err.errno in (errno.EAGAIN, errno.EACCES):
+                raise ConfigError("another prtv-bench batch is writing to this folder",
+                                  file=str(self.out_dir)) from None
+            raise
+        self._lock_fd = fd
+
+    def _clear(self) -> None:
+        """--force: delete what prtv-bench wrote here, nothing else."""
+        for name in (RECORDS_FILE, *DERIVED_FILES):
+            (self.out_dir / name).unlink(missing_ok=True)
+        for sub, pattern in ((PLANS_DIR, "*.json"), (FIGURES_DIR, "*.png")):
+            folder = self.out_dir / sub
+            if folder.is_dir():
+                for f in folder.glob(pattern):
+                    f.unlink(missing_ok=True)
+                with contextlib.suppress(OSError):
+                    folder.rmdir()
+        shutil.rmtree(self.killed_dir, ignore_errors=True)
+
+    def _refuse(self, other: str, other_name: str) -> None:
+        which = f" ({other_name!r})" if other_name else ""
+        raise ConfigError(
+            f"holds results of a different config{which}: fingerprint {other[:12]}, this "
+            f"config {self.fingerprint[:12]}; use --force to discard them or choose another "
+            "--out folder", file=str(self.out_dir))
+
+    def _check_meta(self) -> None:
+        """A folder with derived files but no runs.jsonl: refuse if meta.json says it came
+        from another config (results copied without their record)."""
+        meta = self.out_dir / META_FILE
+        if self.records_path.exists() or not meta.exists():
+            return
+        try:
+            data = json.loads(meta.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            return
+        other = data.get("fingerprint") if isinstance(data, dict) else None
+        if other and other != self.fingerprint:
+            self._refuse(other, str(data.get("config", {}).get("name", "")))
+
+    def _write_header(self) -> None:
+        header = {"kind": "header", "format": RECORD_FORMAT, "fingerprint": self.fingerprint,
+                  "config_name": self.config_name,
+                  "created": datetime.now(timezone.utc).isoformat(timespec="seconds")}
+        atomic_write_bytes(self.records_path, dumps_line(header))
+
+    def _load(self) -> None:
+        data = self.records_path.read_bytes()
+        lines = data.split(b"\n")
+        tail = lines.pop()  # b"" when the file ends with a newline
+        good: list[bytes] = []
+        header: dict[str, Any] | None = None
+        rewrite = False
+        if tail:
+            self.repairs.append(
+                f"discarded a truncated record at the end of {RECORDS_FILE} "
+                f"({len(tail)} bytes); that run will be re-run")
+        for n, raw in enumerate(lines, start=1):
+            try:
+                rec = json.loads(raw)
+                if not isinstance(rec, dict):
+                    raise ValueError("not an object")
+            except ValueError:
+                self.repairs.append(f"discarded unreadable line {n} of {RECORDS_FILE}")
+                rewrite = True
+                continue
+            kind = rec.pop("kind", "run")
+            if kind == "header":
+                if header is None:
+                    header = rec
+                    good.append(raw)
+                continue
+            run_id = rec.get("run_id")
+            if not isinstance(run_id, str):
+                self.repairs.append(f"discarded line {n} of {RECORDS_FILE}: no run_id")
+                rewrite = True
+                continue
+            if run_id in self.records:
+                self.repairs.append(f"discarded a second record of run {run_id}")
+                rewrite = True
+                continue
+            self.records[run_id] = rec
+            good.append(raw)
+        if header is None:
+            if self.records:
+                raise ConfigError(f"{RECORDS_FILE} has no header line; use --force to start "
+                                  "over", file=str(self.out_dir))
+            # only a (truncated) header was ever written: start afresh
+            self.records_path.unlink()
+            return
+        if header.get("fingerprint") != self.fingerprint:
+            self.records.clear()
+            self._refuse(str(header.get("fingerprint")), str(header.get("config_name", "")))
+        if rewrite:
+            atomic_write_bytes(self.records_path, b"".join(x + b"\n" for x in good))
+        elif tail:
+            with open(self.records_path, "rb+") as fh:
+                fh.truncate(len(data) - len(tail))
+                fh.flush()
+                os.fsync(fh.fileno())
+
+
+def read_records(out_dir: str | os.PathLike[str]) -> tuple[dict[str, Any] | None,
+                                                           list[dict[str, Any]]]:
+    """Read ``runs.jsonl`` without locking or repairing: (header, rows). For ``table`` and
+    ``check`` on a folder whose batch was interrupted before the derived files were written.
+    A truncated last line and duplicates are skipped exactly as :meth:`ResultStore.open`
+    would."""
+    path = Path(out_dir) / RECORDS_FILE
+    header = None
+    rows: dict[str, dict[str, Any]] = {}
+    for raw in _complete_lines(path.read_bytes()):
+        try:
+            rec = json.loads(raw)
+        except ValueError:
+            continue
+        if not isinstance(rec, dict):
+            continue
+        kind = rec.pop("kind", "run")
+        if kind == "header":
+            header = header or rec
+        elif isinstance(rec.get("run_id"), str) and rec["run_id"] not in rows:
+            rows[rec["run_id"]] = rec
+    return header, list(rows.values())
+
+
+def _complete_lines(data: bytes) -> Iterable[bytes]:
+    lines = data.split(b"\n")
+    lines.pop()
+    return lines

@@ -1,0 +1,305 @@
+"""Architecture rules over the import graph of all of ``prtv_bench`` (read with ast, nothing
+imported).
+
+- A *module-level* import runs when its module is imported: at the top level, in a class
+  body, or inside a top-level ``if`` / ``try`` (``if TYPE_CHECKING:`` excluded). Those are
+  the edges of the import graph, and that graph has no cycle.
+- A *lazy* import runs later: inside a function, or under ``if TYPE_CHECKING:`` (a type-only
+  dependency). Lazy imports may close a cycle, but not break layering.
+- The core (``workspace``, ``roadmap``, ``search``, ``locomotion``) imports none of the
+  outer layers (``runner``, ``results``, ``plots``, ``report``, ``export``, ``cli``), lazily
+  or not.
+- No module of ``prtv_bench`` is longer than :data:`MAX_LINES` lines.
+
+An import ``from a.b import c`` depends on ``a.b`` and, when ``a.b.c`` is a module, on
+``a.b.c``; importing a package's module does not count as depending on the package's
+``__init__`` (Python runs it first, but a partly initialised package is no cycle).
+"""
+
+from __future__ import annotations
+
+import ast
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pytest
+
+PACKAGE = Path(__file__).resolve().parents[1] / "prtv_bench"
+ROOT = PACKAGE.name
+CORE = ("workspace", "roadmap", "search", "locomotion")
+OUTER = ("runner", "results", "plots", "report", "export", "cli")
+MAX_LINES = 600
+
+
+@dataclass
+class ImportGraph:
+    """``eager[m]``: modules ``m`` imports at module level; ``lazy[m]``: in functions or
+    under ``if TYPE_CHECKING:``."""
+
+    modules: dict[str, Path]
+    eager: dict[str, set[str]] = field(default_factory=dict)
+    lazy: dict[str, set[str]] = field(default_factory=dict)
+
+
+def module_name(path: Path, package: Path) -> str:
+    parts = list(path.relative_to(package.parent).with_suffix("").parts)
+    if parts[-1] == "__init__":
+        parts.pop()
+    return ".".join(parts)
+
+
+class _Collector(ast.NodeVisitor):
+    """Sorts the imports of one module into module-level and lazy ones."""
+
+    def __init__(self) -> None:
+        self.eager: list[ast.Import | ast.ImportFrom] = []
+        self.lazy: list[ast.Import | ast.ImportFrom] = []
+        self._depth = 0          # functions we are inside
+        self._type_only = 0      # ``if TYPE_CHECKING:`` blocks we are inside
+
+    def _record(self, node: ast.Import | ast.ImportFrom) -> None:
+        (self.lazy if self._depth or self._type_only else self.eager).append(node)
+
+    visit_Import = _record
+    visit_ImportFrom = _record
+
+    def _function(self, node: ast.AST) -> None:
+        self._depth += 1
+        self.generic_visit(node)
+        self._depth -= 1
+
+    visit_FunctionDef = visit_AsyncFunctionDef = visit_Lambda = _function
+
+    def visit_If(self, node: ast.If) -> None:
+        if "TYPE_CHECKING" in ast.unparse(node.test):
+            self._type_only += 1
+            for child in node.body:
+                self.visit(child)
+            self._type_only -= 1
+            for child in node.orelse:
+                self.visit(child)
+        else:
+            self.generic_visit(node)
+
+
+def _targets(node: ast.Import | ast.ImportFrom, module: str, is_package: bool,
+             modules: dict[str, Path]) -> set[str]:
+    """The ``prtv_bench`` modules ``node`` (in ``module``) imports."""
+    if isinstance(node, ast.Import):
+        names = [alias.name for alias in node.names]
+        return {_deepest_module(name, modules) for name in names} - {None}
+    base = node.module or ""
+    if node.level:
+        anchor = module if is_package else module.rpartition(".")[0]
+        for _ in range(node.level - 1):
+            anchor = anchor.rpartition(".")[0]
+        base = f"{anchor}.{base}" if base else anchor
+    out = {_deepest_module(base, modules)}
+    out |= {f"{base}.{alias.name}" for alias in node.names} & modules.keys()
+    return out - {None}
+
+
+def _deepest_module(name: str, modules: dict[str, Path]) -> str | None:
+    parts = name.split(".")
+    for i in range(len(parts), 0, -1):
+        candidate = ".".join(parts[:i])
+        if candidate in modules:
+            return candidate
+    return None
+
+
+def import_graph(package: Path = PACKAGE) -> ImportGraph:
+    modules = {module_name(p, package): p for p in sorted(package.rglob("*.py"))}
+    graph = ImportGraph(modules)
+    for module, path in modules.items():
+        collector = _Collector()
+        collector.visit(ast.parse(path.read_text(encoding="utf-8"), filename=str(path)))
+        is_package = path.name == "__init__.py"
+        for kind, nodes in (("eager", collector.eager), ("lazy", collector.lazy)):
+            deps: set[str] = set()
+            for node in nodes:
+                deps |= _targets(node, module, is_package, modules)
+            getattr(graph, kind)[module] = deps - {module}
+    return graph
+
+
+def import_cycles(edges: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan), each sorted
+    (a module's import of itself is no edge: :func:`import_graph` drops it)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    out: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in sorted(edges.get(v, ())):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                out.append(sorted(component))
+
+    for v in sorted(edges):
+        if v not in index:
+            visit(v)
+    return sorted(out)
+
+
+def _in(module: str, layer: str) -> bool:
+    prefix = f"{ROOT}.{layer}"
+    return module == prefix or module.startswith(prefix + ".")
+
+
+def layering_violations(graph: ImportGraph, importer_layer: str | None = None
+                        ) -> list[tuple[str, str, str]]:
+    """(importer, imported, ``eager``/``lazy``) for every import of an outer layer by a
+    core module (of ``importer_layer`` only, when given)."""
+    out = []
+    for kind in ("eager", "lazy"):
+        for module, deps in getattr(graph, kind).items():
+            layers = CORE if importer_layer is None else (importer_layer,)
+            if not any(_in(module, layer) for layer in layers):
+                continue
+            out += [(module, dep, kind) for dep in sorted(deps)
+                    if any(_in(dep, layer) for layer in OUTER)]
+    return sorted(out)
+
+
+def _within(graph: ImportGraph, layer: str, *, lazy: bool = False) -> dict[str, set[str]]:
+    """The edges among the modules of ``layer`` (lazy imports too, with ``lazy``)."""
+    inside = {m for m in graph.modules if _in(m, layer)}
+    return {m: {d for d in graph.eager[m] | (graph.lazy[m] if lazy else set()) if d in inside}
+            for m in inside}
+
+
+def long_modules(graph: ImportGraph, limit: int = MAX_LINES) -> dict[str, int]:
+    out = {}
+    for module, path in graph.modules.items():
+        lines = len(path.read_text(encoding="utf-8").splitlines())
+        if lines > limit:
+            out[module] = lines
+    return out
+
+
+# ------------------------------------------------------------------------------ the rules
+#: Rule breaches of work under way elsewhere: (rule, offender) → reason. Each is an xfail
+#: (strict: the test fails once the offender is fixed, so the entry is then removed).
+KNOWN: dict[tuple[str, str], str] = {}
+
+
+@pytest.fixture(scope="module")
+def graph() -> ImportGraph:
+    return import_graph()
+
+
+def test_the_graph_sees_the_package(graph):
+    assert f"{ROOT}.planners" in graph.modules and f"{ROOT}.search.prtv" in graph.modules
+    assert f"{ROOT}.search.prtv" in graph.eager[f"{ROOT}.planners"]
+    # planners imports the reachability check and the peers in functions only
+    assert f"{ROOT}.workspace.reachability" in graph.lazy[f"{ROOT}.planners"]
+
+
+def test_no_module_level_import_cycle(graph):
+    cycles = import_cycles(graph.eager)
+    assert cycles == [], f"module-level import cycles: {cycles}"
+
+
+def test_locomotion_has_no_cycle_even_lazily(graph):
+    """The checks and the gaits share the trajectory (:mod:`.locomotion.trajectory`), so no
+    function-level import closes a loop inside the package either (it once did:
+    report ⇄ rolling)."""
+    assert import_cycles(_within(graph, "locomotion", lazy=True)) == []
+
+
+@pytest.mark.parametrize("layer", CORE)
+def test_core_imports_no_outer_layer(graph, layer):
+    violations = layering_violations(graph, layer)
+    assert violations == [], f"{layer}/ imports outer layers: {violations}"
+
+
+@pytest.mark.parametrize("layer", [
+    pytest.param(layer, marks=pytest.mark.xfail(strict=True, reason=KNOWN[("lines", layer)]))
+    if ("lines", layer) in KNOWN else layer
+    for layer in sorted({"(top)", *(p.name for p in PACKAGE.iterdir() if p.is_dir()
+                                      and (p / "__init__.py").exists())})])
+def test_no_module_over_the_line_limit(graph, layer):
+    def of_layer(module: str) -> bool:
+        if layer == "(top)":
+            return graph.modules[module].parent == PACKAGE
+        return _in(module, layer)
+
+    too_long = {m: n for m, n in long_modules(graph).items() if of_layer(m)}
+    assert too_long == {}, f"modules over {MAX_LINES} lines: {too_long}"
+
+
+# ---------------------------------------------------------------- the rules catch breaches
+def _package_copy(tmp_path: Path) -> Path:
+    import shutil
+
+    copy = tmp_path / ROOT
+    shutil.copytree(PACKAGE, copy, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+    return copy
+
+
+def test_a_module_level_cycle_is_caught(tmp_path):
+    copy = _package_copy(tmp_path)
+    target = copy / "roadmap" / "stopovers.py"
+    target.write_text(target.read_text() + "\nfrom prtv_bench.search import prtv  # noqa\n")
+    cycles = import_cycles(import_graph(copy).eager)
+    assert any(f"{ROOT}.roadmap.stopovers" in c and f"{ROOT}.search.prtv" in c
+               for c in cycles), cycles
+
+
+def test_a_lazy_import_closes_no_cycle(tmp_path):
+    copy = _package_copy(tmp_path)
+    target = copy / "roadmap" / "stopovers.py"
+    target.write_text(target.read_text()
+                      + "\n\ndef _late():\n    from prtv_bench.search import prtv  # noqa\n")
+    graph = import_graph(copy)
+    assert f"{ROOT}.search.prtv" in graph.lazy[f"{ROOT}.roadmap.stopovers"]
+    assert import_cycles(graph.eager) == import_cycles(import_graph(PACKAGE).eager)
+
+
+@pytest.mark.parametrize("line", [
+    "from prtv_bench.runner.store import ResultStore  # noqa\n",
+    "\n\ndef _late():\n    from prtv_bench.plots import results  # noqa\n",
+    "\nfrom typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    import prtv_bench.cli  # noqa\n",
+    "\nfrom ..report import html  # noqa\n",
+])
+def test_a_core_import_of_an_outer_layer_is_caught(tmp_path, line):
+    copy = _package_copy(tmp_path)
+    target = copy / "search" / "nominal.py"
+    target.write_text(target.read_text() + line)
+    found = layering_violations(import_graph(copy), "search")
+    assert [v for v in found if v[0] == f"{ROOT}.search.nominal"], found
+
+
+def test_a_long_module_is_caught(tmp_path):
+    copy = _package_copy(tmp_path)
+    target = copy / "roadmap" / "voronoi.py"
+    target.write_text(target.read_text() + "\n" * (MAX_LINES + 1))
+    assert f"{ROOT}.roadmap.voronoi" in long_modules(import_graph(copy))
+
+
+def test_a_lazy_cycle_in_locomotion_is_caught(tmp_path):
+    copy = _package_copy(tmp_path)
+    target = copy / "locomotion" / "checks.py"
+    target.write_text(target.read_text()
+                      + "\n\ndef _late():\n"
+                      "    from prtv_bench.locomotion.rolling import roll  # noqa\n")
+    both = _within(import_graph(copy), "locomotion", lazy=True)
+    assert [f"{ROOT}.locomotion.checks", f"{ROOT}.locomotion.rolling"] in import_cycles(both)
