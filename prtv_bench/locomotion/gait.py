@@ -101,6 +101,8 @@ class KeyframeGait:
         # via pose can make the step feasible, and searching for one is most of the cost of
         # rolling a plan of infeasible steps)
         self._bad_steps: set[int] = set()
+        #: (p0, p1, samples, true problem, g) of the move _clean just checked
+        self._checked: tuple | None = None
         # solved contact poses by step shape, first guesses for later steps of the same
         # shape; kept per plan (not per process), so a plan rolls the same whatever ran
         # before it in the process
@@ -171,11 +173,16 @@ class KeyframeGait:
         """Append the instants of the straight move p0 → p1 (p0 excluded), repairing
         moves that would miss a non-convex limit by going through a solved mid pose."""
         p = self.p
-        poses = self._samples(p0, p1, support_len)
-        true = self._problem(p0, problem_args["free"], problem_args["support"],
-                             problem_args["region"], support_len, target_len,
-                             p.stability_margin_ratio, 0.0)
-        g = true.values(poses)
+        checked = self._checked
+        self._checked = None
+        if checked is not None and checked[0] is p0 and checked[1] is p1:
+            _, _, poses, true, g = checked      # _clean evaluated this very move
+        else:
+            poses = self._samples(p0, p1, support_len)
+            true = self._problem(p0, problem_args["free"], problem_args["support"],
+                                 problem_args["region"], support_len, target_len,
+                                 p.stability_margin_ratio, 0.0)
+            g = true.values(poses)
         worst = g.min(axis=1)
         bad = worst < -_TOL
         if depth == 0:
@@ -438,7 +445,10 @@ class KeyframeGait:
         poses = self._samples(p0, p1, support_len)
         true = self._problem(p0, args["free"], args["support"], args["region"], support_len,
                              target_len, self.p.stability_margin_ratio, 0.0)
-        if true.values(poses)[:-1].min() >= -_TOL:
+        g = true.values(poses)
+        # kept for _emit, which is called next with the same move (not evaluated twice)
+        self._checked = (p0, p1, poses, true, g)
+        if g[:-1].min() >= -_TOL:
             return True
         return self._arch(poses, p0, p1, args["free"], support_len, true) is not None
 
