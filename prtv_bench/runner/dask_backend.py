@@ -77,6 +77,12 @@ INSTALL_HINT = "pip install 'prtv-bench[dask]'"
 #: how often the in-flight cap follows the cluster's thread count (workers come and go)
 CAPACITY_REFRESH_S = 2.0
 POLL_S = 0.5
+#: future states that are not an outcome yet. "lost": the worker holding a finished result
+#: died before this process fetched it (a run that kills its worker can take a neighbour's
+#: result with it); the scheduler recomputes the task, and the run's identity gives the same
+#: row again, so the batch waits for it like any run in flight (the max_duration_s limit
+#: still applies, from the first submission)
+IN_FLIGHT = frozenset({"pending", "lost"})
 
 
 class BackendLost(PrtvBenchError):
@@ -228,7 +234,7 @@ class DaskExecutor:
                     inflight[fut] = (spec, time.monotonic())
                 with contextlib.suppress(Exception):  # TimeoutError, FuturesCancelledError
                     wait(list(inflight), timeout=POLL_S, return_when="FIRST_COMPLETED")
-                for fut in [f for f in inflight if f.status != "pending"]:
+                for fut in [f for f in inflight if f.status not in IN_FLIGHT]:
                     spec, _started = inflight.pop(fut)
                     self._finish(fut, spec)
                 self.progress.tick()

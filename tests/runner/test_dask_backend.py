@@ -194,3 +194,82 @@ def test_ctrl_c_on_dask_keeps_finished_runs_and_resumes(tmp_path, scheduler):
     assert again.returncode == 0, again.stderr
     ids = [r["run_id"] for r in record_lines(out)]
     assert len(ids) == 18 == len(set(ids))
+
+
+class _Future:
+    """A stand-in for a distributed Future whose status follows a script."""
+
+    def __init__(self, statuses, row):
+        self._statuses = list(statuses)
+        self._row = row
+
+    @property
+    def status(self):
+        return self._statuses.pop(0) if len(self._statuses) > 1 else self._statuses[0]
+
+    def result(self):
+        return self._row
+
+
+class _Client:
+    def __init__(self, futures):
+        self.futures = list(futures)
+        self.submitted = 0
+
+    def submit(self, *args, **kwargs):
+        self.submitted += 1
+        return self.futures.pop(0)
+
+    def cancel(self, *args, **kwargs):
+        pass
+
+
+class _Session:
+    def __init__(self, client):
+        self.client = client
+        self.address = "tcp://fake:8786"
+
+    def threads(self):
+        return 2
+
+
+def _spec(tmp_path, planner="fake"):
+    from prtv_bench.runner.runs import expand_runs
+
+    cfg = load_run_config(write_config(tmp_path, planners=[planner], workspaces=["open.yaml"],
+                                       seeds=[0]))
+    return expand_runs(cfg)[0]
+
+
+def test_a_result_lost_with_its_worker_is_waited_for_not_a_lost_backend(tmp_path, monkeypatch):
+    """A finished run whose worker dies before the result is fetched ("lost") is recomputed
+    by the scheduler: the batch waits for it and records it once."""
+    from prtv_bench.runner import dask_backend
+    from prtv_bench.runner.progress import Progress
+
+    monkeypatch.setattr(distributed, "wait", lambda *a, **k: None)
+    spec = _spec(tmp_path)
+    row = spec.base_row() | {"status": "solved"}
+    client = _Client([_Future(["pending", "lost", "lost", "pending", "finished"], row)])
+    recorded = []
+    ex = dask_backend.DaskExecutor(_Session(client), None, recorded.append,
+                                   Progress(quiet=True), tmp_path)
+    ex.run([spec])
+    assert recorded == [row] and client.submitted == 1
+
+
+def test_a_cancelled_run_stops_the_batch_as_a_lost_backend(tmp_path, monkeypatch):
+    """Futures cancelled from outside (the scheduler went away) stop the batch with
+    BackendLost instead of recording every remaining run as an error."""
+    from prtv_bench.runner import dask_backend
+    from prtv_bench.runner.progress import Progress
+
+    monkeypatch.setattr(distributed, "wait", lambda *a, **k: None)
+    spec = _spec(tmp_path)
+    client = _Client([_Future(["pending", "cancelled"], {})])
+    recorded = []
+    ex = dask_backend.DaskExecutor(_Session(client), None, recorded.append,
+                                   Progress(quiet=True), tmp_path)
+    with pytest.raises(dask_backend.BackendLost, match="cancelled on the Dask cluster"):
+        ex.run([spec])
+    assert recorded == []
