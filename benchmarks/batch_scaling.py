@@ -3,7 +3,7 @@
 
     python benchmarks/batch_scaling.py [CONFIG] [--figures] [--repeat N]
 
-Each measurement is a full `run_batch` into a fresh temporary folder (worker start-up,
+Each measurement is a full `run_study` into a fresh temporary folder (worker start-up,
 planning, simulation, the durable record and the results files; figures only with
 --figures, since drawing is serial and the same for both). The loky pool is shut down
 before each measurement so that neither reuses the other's warm workers.
@@ -28,13 +28,13 @@ from pathlib import Path
 def _measure(config, jobs: int, figures: bool) -> dict:
     from joblib.externals import loky
 
-    from prtv_bench.runner.batch import run_batch
+    from prtv_bench.study import run_study
 
     loky.get_reusable_executor().shutdown(wait=True, kill_workers=True)
     load = os.getloadavg()[0]
     with tempfile.TemporaryDirectory(prefix=f"prtv-scaling-j{jobs}-") as tmp:
         t0 = time.perf_counter()
-        result = run_batch(config, out=Path(tmp) / "out", jobs=jobs, figures=figures)
+        result = run_study(config, out=Path(tmp) / "out", jobs=jobs, figures=figures)
         wall = time.perf_counter() - t0
     times = [r["wall_time_s"] for r in result.rows]
     return {"wall": wall, "sum": sum(times), "longest": max(times), "load": load,

@@ -59,3 +59,24 @@ def _fsync_dir(folder: Path) -> None:
             os.fsync(fd)
         finally:
             os.close(fd)
+
+
+def check_output_file(path: str | os.PathLike[str]) -> Path:
+    """Prove ``path`` can be written before any long work: its folder exists (or can be
+    made) and takes a file, and ``path`` is not a folder. Raises
+    :class:`~prtv_bench.errors.InputError` naming the path (exit code 2 on the command
+    line); the probe file is removed again."""
+    from prtv_bench.errors import InputError
+
+    target = Path(path)
+    if target.is_dir():
+        raise InputError("is a folder, not a file", file=str(path))
+    folder = target.parent if str(target.parent) else Path(".")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".write-probe.", dir=folder)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as err:
+        raise InputError(f"cannot write here: {err.strerror or err}", file=str(path)) from None
+    return target

@@ -242,7 +242,13 @@ def run_planner(workspace: Workspace, planner: str, params: PlannerParams,
     (:class:`prtv_bench.peers.ompl.OmplParams`) configures the OMPL peers;
     ``locomotion`` (:class:`prtv_bench.locomotion.params.LocomotionParams`) the robot whose
     limits ``executable_steps`` plans for. An unknown name is a :class:`ConfigError`.
+
+    This is where a run's ``success`` is decided, once, for every entry of the registry
+    (paper planners, OMPL peers, plugins): a plan succeeds exactly when its status is
+    ``solved``; a plugin that says otherwise is corrected here, not by each reader.
     """
     entry = planner_entry(planner)
-    return entry.plan(workspace, params, rng, seed=seed, time_limit_s=time_limit_s,
+    plan = entry.plan(workspace, params, rng, seed=seed, time_limit_s=time_limit_s,
                       ompl_params=ompl_params, locomotion=locomotion)
+    plan.success = bool(plan.success) and plan.status == SOLVED
+    return plan

@@ -9,6 +9,8 @@ imported).
 - The core (``workspace``, ``roadmap``, ``search``, ``locomotion``) imports none of the
   outer layers (``runner``, ``results``, ``plots``, ``report``, ``export``, ``cli``), lazily
   or not.
+- The runner only runs: ``runner`` imports none of ``plots``, ``report``, ``cli`` or
+  ``study`` (the layer that writes the results folder after a batch), lazily or not.
 - No module of ``prtv_bench`` is longer than :data:`MAX_LINES` lines.
 
 An import ``from a.b import c`` depends on ``a.b`` and, when ``a.b.c`` is a module, on
@@ -28,6 +30,8 @@ PACKAGE = Path(__file__).resolve().parents[1] / "prtv_bench"
 ROOT = PACKAGE.name
 CORE = ("workspace", "roadmap", "search", "locomotion")
 OUTER = ("runner", "results", "plots", "report", "export", "cli")
+#: what the runner must not import: it records runs; drawing and printing happen above it
+ABOVE_RUNNER = ("plots", "report", "cli", "study")
 MAX_LINES = 600
 
 
@@ -179,6 +183,18 @@ def layering_violations(graph: ImportGraph, importer_layer: str | None = None
     return sorted(out)
 
 
+def runner_violations(graph: ImportGraph) -> list[tuple[str, str, str]]:
+    """(importer, imported, ``eager``/``lazy``) for every import of a layer above the runner
+    (:data:`ABOVE_RUNNER`) by a module of ``runner``."""
+    out = []
+    for kind in ("eager", "lazy"):
+        for module, deps in getattr(graph, kind).items():
+            if _in(module, "runner"):
+                out += [(module, dep, kind) for dep in sorted(deps)
+                        if any(_in(dep, layer) for layer in ABOVE_RUNNER)]
+    return sorted(out)
+
+
 def _within(graph: ImportGraph, layer: str, *, lazy: bool = False) -> dict[str, set[str]]:
     """The edges among the modules of ``layer`` (lazy imports too, with ``lazy``)."""
     inside = {m for m in graph.modules if _in(m, layer)}
@@ -229,6 +245,23 @@ def test_locomotion_has_no_cycle_even_lazily(graph):
 def test_core_imports_no_outer_layer(graph, layer):
     violations = layering_violations(graph, layer)
     assert violations == [], f"{layer}/ imports outer layers: {violations}"
+
+
+def test_the_runner_draws_and_prints_nothing(graph):
+    assert runner_violations(graph) == []
+
+
+@pytest.mark.parametrize("line", [
+    "\n\ndef _late():\n    from prtv_bench.plots import results  # noqa\n",
+    "\nfrom prtv_bench.cli.progress import Progress  # noqa\n",
+    "\n\ndef _late():\n    from prtv_bench import study  # noqa\n",
+])
+def test_a_runner_import_of_plots_or_cli_is_caught(tmp_path, line):
+    copy = _package_copy(tmp_path)
+    target = copy / "runner" / "worker.py"
+    target.write_text(target.read_text() + line)
+    assert [v for v in runner_violations(import_graph(copy))
+            if v[0] == f"{ROOT}.runner.worker"]
 
 
 @pytest.mark.parametrize("layer", [

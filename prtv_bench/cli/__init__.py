@@ -13,11 +13,8 @@ import sys
 import click
 
 from prtv_bench import __version__
+from prtv_bench.cli.exit_codes import EXIT_BAD_INPUT
 from prtv_bench.errors import InputError
-
-EXIT_OK = 0
-EXIT_CHECK_FAILED = 1
-EXIT_BAD_INPUT = 2
 
 
 class GuardedGroup(click.Group):
@@ -42,9 +39,9 @@ def cli(verbose: int) -> None:
 
 
 def _register() -> None:
-    from prtv_bench.cli import batch, export, plan, report, simulate
+    from prtv_bench.cli import batch, export, plan, report, show, simulate
 
-    for module in (plan, simulate, batch, export, report):
+    for module in (plan, simulate, batch, export, report, show):
         for command in module.COMMANDS:
             cli.add_command(command)
 

@@ -10,10 +10,8 @@ from pathlib import Path
 
 import click
 
+from prtv_bench.cli.exit_codes import EXIT_CHECK_FAILED, EXIT_INTERRUPTED
 from prtv_bench.errors import ConfigError
-
-EXIT_CHECK_FAILED = 1
-EXIT_INTERRUPTED = 130
 
 
 def _batch_options(func):
@@ -35,7 +33,17 @@ def _batch_options(func):
                      "DASK_SCHEDULER_ADDRESS). With dask, --jobs caps the runs in flight "
                      "(default: all the cluster's worker threads)."),
         click.option("--force", is_flag=True,
-                     help="Discard results of another config in the folder and start over."),
+                     help="Discard every result recorded in the folder and start over."),
+        click.option("--rerun", "rerun", multiple=True, metavar="failed|timeout|error|stale",
+                     help="Run these recorded runs again (comma list or repeated): by status, "
+                     "or stale (recorded under other parameters, workspace, seed, robot "
+                     "or time limit; without it a batch with stale runs is refused)."),
+        click.option("--only", "only", default=None, metavar="planner=NAME,workspace=NAME",
+                     help="Run only these planners / workspaces (a key may repeat); the "
+                     "other runs are neither run nor discarded."),
+        click.option("--dry-run", is_flag=True,
+                     help="Print the run matrix (per planner and workspace: runs, "
+                     "recorded, stale, to run) and exit without running anything."),
         click.option("--no-figures", is_flag=True, help="Skip the figures/ folder."),
         click.option("-q", "--quiet", is_flag=True, help="No progress bar, no table."),
     ]
@@ -75,12 +83,12 @@ def _resume_hint(out_dir: Path) -> str:
 
 def _run(config_file: str | None, *, jobs, out, time_limit, force, no_figures, quiet,
          backend=None, scheduler=None, grid: dict | None = None,
-         require_grid: bool = False) -> None:
+         require_grid: bool = False, rerun=(), only=None, dry_run=False) -> None:
+    from prtv_bench.cli.progress import Progress
     from prtv_bench.results.layout import CSV_FILE
     from prtv_bench.results.tables import format_summary, summarize
-    from prtv_bench.runner.batch import run_batch
     from prtv_bench.runner.config import load_run_config
-    from prtv_bench.runner.progress import Progress
+    from prtv_bench.study import run_study
 
     config = load_run_config(config_file)
     config = config.with_overrides(time_limit_s=time_limit, jobs=jobs, out=out, grid=grid,
@@ -88,6 +96,19 @@ def _run(config_file: str | None, *, jobs, out, time_limit, force, no_figures, q
     if require_grid and not config.sweep:
         raise ConfigError("no sweep grid: add `sweep: {grid: {alpha: [...], ...}}` to the "
                           "config or give --grid NAME=V1,V2,...", file=config.source)
+    from prtv_bench.runner.runs import expand_runs
+    from prtv_bench.runner.triage import parse_only, parse_rerun
+
+    rerun_set = parse_rerun(rerun)
+    only_sets = parse_only(only, expand_runs(config)) if only else None
+    if dry_run:
+        from prtv_bench.runner.batch import dry_run as plan_batch
+
+        out_dir = config.out_dir()
+        sorted_runs = plan_batch(config, out=out_dir, rerun=rerun_set, only=only_sets,
+                                 force=force)
+        click.echo(_matrix(config.name, out_dir, sorted_runs), nl=False)
+        return
     if config.backend.name == "dask" and not config.backend.scheduler:
         import dataclasses
 
@@ -103,8 +124,8 @@ def _run(config_file: str | None, *, jobs, out, time_limit, force, no_figures, q
                                          if config.jobs else ""))
         click.echo(f"{config.name}: {config.n_runs()} runs, {where}, "
                    f"time limit {config.time_limit_s:g} s -> {out_dir}", err=True)
-    result = run_batch(config, out=out_dir, force=force, progress=progress,
-                       figures=not no_figures)
+    result = run_study(config, out=out_dir, force=force, progress=progress,
+                       figures=not no_figures, rerun=rerun_set, only=only_sets)
     if result.stopped:
         click.echo(f"error: {result.stopped}", err=True)
     if result.interrupted:
@@ -118,12 +139,64 @@ def _run(config_file: str | None, *, jobs, out, time_limit, force, no_figures, q
         done = f"{result.ran} run now" + (f", {result.skipped} already recorded"
                                           if result.skipped else "")
         click.echo(f"done in {result.wall_time_s:.1f} s ({done}): {summary}", err=True)
+        for line in _unsolved_lines(result.rows):
+            click.echo(line, err=True)
         if counts.get("error"):
             click.echo(f"warning: {counts['error']} run(s) ended in an error; see the error "
                        f"column of {out_dir / CSV_FILE}", err=True)
         summary_df = summarize(_frame(result.rows))
         click.echo(format_summary(summary_df, "markdown", time_limit_s=config.time_limit_s,
                                   locomotion=config.locomotion), nl=False)
+
+
+#: how many unsolved runs the end-of-run summary names per status
+NAMED_RUNS = 3
+
+
+def _unsolved_lines(rows) -> list[str]:
+    """``"timeout (2): prt|ws3|c0|s1 (time limit), ..."``: the runs that did not solve,
+    by status, a few named with their reason (``prtv-bench show`` tells the rest)."""
+    lines = []
+    for status in ("timeout", "failed", "error"):
+        runs = [r for r in rows if r.get("status") == status]
+        if not runs:
+            continue
+        named = ", ".join(f"{r['run_id']} ({(r.get('reason') or r.get('error') or '?')[:60]})"
+                          for r in runs[:NAMED_RUNS])
+        more = f" and {len(runs) - NAMED_RUNS} more" if len(runs) > NAMED_RUNS else ""
+        lines.append(f"{status} ({len(runs)}): {named}{more}")
+    return lines
+
+
+def _matrix(name: str, out_dir: Path, sorted_runs) -> str:
+    """The ``--dry-run`` table: per planner and workspace, how many runs the config has,
+    how many are recorded and valid, stale, left out by --only, and would run now."""
+    columns = ("runs", "recorded", "stale", "not selected", "to run")
+    cells: dict[tuple[str, str], list[int]] = {}
+
+    def add(specs, column: int) -> None:
+        for spec in specs:
+            cells.setdefault((spec.planner, spec.workspace), [0] * len(columns))
+            cells[(spec.planner, spec.workspace)][column] += 1
+
+    add(sorted_runs.valid + sorted_runs.rerun + [s for s, _ in sorted_runs.stale]
+        + sorted_runs.new + sorted_runs.excluded, 0)
+    add(sorted_runs.valid + sorted_runs.rerun, 1)
+    add([s for s, _ in sorted_runs.stale], 2)
+    add(sorted_runs.excluded, 3)
+    add(sorted_runs.pending, 4)
+    lines = [f"{name} -> {out_dir} (dry run: nothing is run)", "",
+             "| planner | workspace | " + " | ".join(columns) + " |",
+             "|:--|:--|" + "--:|" * len(columns)]
+    total = [0] * len(columns)
+    for (planner, ws), c in sorted(cells.items()):
+        lines.append(f"| {planner} | {ws} | " + " | ".join(map(str, c)) + " |")
+        total = [a + b for a, b in zip(total, c, strict=True)]
+    lines.append("| **all** | | " + " | ".join(map(str, total)) + " |")
+    if sorted_runs.stale and not sorted_runs.rerun_stale:
+        lines += ["", f"note: {sorted_runs.stale_summary()}; run refuses to start until "
+                  "--rerun stale is given"]
+    return "\n".join(lines) + "\n"
 
 
 def _frame(rows):
@@ -136,8 +209,8 @@ def _frame(rows):
 @click.argument("config_file", metavar="[CONFIG]", required=False,
                 type=click.Path(dir_okay=False))
 @_batch_options
-def run_command(config_file, jobs, out, time_limit, backend, scheduler, force, no_figures,
-                quiet):
+def run_command(config_file, jobs, out, time_limit, backend, scheduler, force, rerun, only,
+                dry_run, no_figures, quiet):
     """Run every (planner, workspace, condition, seed) of CONFIG in parallel.
 
     Without CONFIG the packaged quick config runs (all three planners, a few conditions
@@ -148,9 +221,15 @@ def run_command(config_file, jobs, out, time_limit, backend, scheduler, force, n
     folder resumes (runs already recorded are skipped), also after a crash or Ctrl-C,
     and also on the other backend (--backend dask --scheduler ADDRESS runs the batch on
     an existing Dask cluster; this process still writes every result).
+
+    A study grows: add seeds, conditions, planners or workspaces to CONFIG and run it
+    on the same folder, and only the new runs run. Runs recorded under other parameters,
+    another workspace, seed, robot or time limit are stale: run says how many and why,
+    and runs them again with --rerun stale.
     """
     _run(config_file, jobs=jobs, out=out, time_limit=time_limit, force=force,
-         no_figures=no_figures, quiet=quiet, backend=backend, scheduler=scheduler)
+         no_figures=no_figures, quiet=quiet, backend=backend, scheduler=scheduler,
+         rerun=rerun, only=only, dry_run=dry_run)
 
 
 @click.command("sweep")
@@ -161,7 +240,7 @@ def run_command(config_file, jobs, out, time_limit, backend, scheduler, force, n
               "config's grid), e.g. --grid alpha=0.3,0.5 --grid mixing_factor=0.1,0.3.")
 @_batch_options
 def sweep_command(config_file, grid, jobs, out, time_limit, backend, scheduler, force,
-                  no_figures, quiet):
+                  rerun, only, dry_run, no_figures, quiet):
     """Run CONFIG over a grid of planner parameter values (its sweep: section or --grid).
 
     One table row per grid point and planner; heat maps of success ratio, mean time and
@@ -169,7 +248,8 @@ def sweep_command(config_file, grid, jobs, out, time_limit, backend, scheduler, 
     """
     _run(config_file, jobs=jobs, out=out, time_limit=time_limit, force=force,
          no_figures=no_figures, quiet=quiet, backend=backend, scheduler=scheduler,
-         grid=_parse_grid(grid) or None, require_grid=True)
+         grid=_parse_grid(grid) or None, require_grid=True, rerun=rerun, only=only,
+         dry_run=dry_run)
 
 
 @click.command("table")

@@ -24,7 +24,7 @@ from prtv_bench.results.layout import META_FILE
 
 #: keys written only at the end of a batch (or when there are figures / a stop reason)
 _OPTIONAL = ("runs_recorded", "runs_this_invocation", "status_counts", "complete",
-             "interrupted", "wall_time_s", "repairs", "stopped", "figures")
+             "interrupted", "wall_time_s", "repairs", "stopped", "figures", "history")
 
 
 @dataclass
@@ -58,6 +58,10 @@ class Meta:
     repairs: list[str] | None = None
     stopped: str | None = None
     figures: list[str] | None = None        # relative to the folder
+    #: every batch run on this folder, oldest first (``started``, ``command``, ``source``
+    #: of its config, ``fingerprint``): ``config`` and ``command`` above are the last one's,
+    #: and a resumed or grown study keeps where it came from
+    history: list[dict[str, Any]] | None = None
     #: keys this version does not know (older or foreign folders)
     extra: dict[str, Any] = field(default_factory=dict)
 
@@ -95,6 +99,12 @@ class Meta:
 
 
 
+def history_entry(meta: Meta) -> dict[str, Any]:
+    """The :attr:`Meta.history` item of the batch ``meta`` describes."""
+    return {"started": meta.started, "command": list(meta.command),
+            "source": meta.config.get("source", ""), "fingerprint": meta.fingerprint}
+
+
 def write_meta(folder: str | os.PathLike[str], meta: Meta) -> Path:
     """Write ``folder/meta.json`` atomically; returns its path."""
     from prtv_bench.results.store import atomic_write_text, json_default
@@ -121,4 +131,4 @@ def read_meta(folder: str | os.PathLike[str]) -> Meta | None:
     return Meta.from_dict(data)
 
 
-__all__ = ["Meta", "read_meta", "write_meta"]
+__all__ = ["Meta", "history_entry", "read_meta", "write_meta"]

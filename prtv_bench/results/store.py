@@ -16,9 +16,15 @@ detects it, cuts it off (the run is then simply re-run) and says so in :attr:`re
 line that does not parse, or a second record of an already recorded run, is dropped the same
 way, so that after any crash and resume every run is recorded exactly once.
 
-The header line carries the fingerprint of the config that produced the folder; a folder of a
-different config is refused (:class:`~prtv_bench.errors.ConfigError`) unless ``force``, which
-deletes the files prtv-bench wrote there (and only those).
+A run asked for again (``run --rerun``: stale, failed or timed-out runs) is recorded as a
+new line with ``"supersedes"`` (the status it replaces); it replaces the earlier record of
+that run when the file is read, and the earlier line stays in the file (the history of the
+folder; nothing recorded is ever rewritten).
+
+The header line carries the fingerprint of the config that first wrote the folder
+(:attr:`ResultStore.header`). A folder grows: which recorded runs are still valid for a
+config is decided run by run (:mod:`prtv_bench.runner.triage`), not by that fingerprint.
+``force`` deletes the files prtv-bench wrote there (and only those).
 """
 
 from __future__ import annotations
@@ -54,6 +60,9 @@ from prtv_bench.results.layout import (  # noqa: F401 - re-exported for callers 
     RECORDS_FILE,
     STATE_DIR,
 )
+
+#: the key of a record that replaces an earlier record of its run (``run --rerun``)
+SUPERSEDES = "supersedes"
 
 _SAFE_CHARS = re.compile(r"[^A-Za-z0-9._-]+|\.{2,}")
 
@@ -148,6 +157,8 @@ class ResultStore:
         self.config_name = config_name
         self.force = force
         self.records: dict[str, dict[str, Any]] = {}
+        #: the header line of runs.jsonl (its ``fingerprint``: the config that created it)
+        self.header: dict[str, Any] = {}
         self.repairs: list[str] = []
         self.resumed = False
         self._fd: int | None = None
@@ -208,13 +219,17 @@ class ResultStore:
             self._lock_fd = None
 
     # -------------------------------------------------------------- recording
-    def append(self, row: dict[str, Any]) -> None:
-        """Record one finished run durably (one write of the whole line, then fsync)."""
+    def append(self, row: dict[str, Any], *, supersede: bool = False) -> None:
+        """Record one finished run durably (one write of the whole line, then fsync).
+        A run already recorded is not recorded again, unless ``supersede`` (a re-run asked
+        for: the line carries ``supersedes``, the status of the record it replaces)."""
         if self._fd is None:
             raise RuntimeError("store is not open")
         run_id = row["run_id"]
         if run_id in self.records:
-            return  # never twice
+            if not supersede:
+                return  # never twice
+            row = {**row, SUPERSEDES: str(self.records[run_id].get("status", ""))}
         line = dumps_line({"kind": "run", **row})
         view = memoryview(line)
         while view:  # a regular file takes it in one write; loop only for safety
@@ -279,6 +294,7 @@ class ResultStore:
                   "config_name": self.config_name,
                   "created": datetime.now(timezone.utc).isoformat(timespec="seconds")}
         atomic_write_bytes(self.records_path, dumps_line(header))
+        self.header = header
 
     def _load(self) -> None:
         data = self.records_path.read_bytes()
@@ -311,7 +327,7 @@ class ResultStore:
                 self.repairs.append(f"discarded line {n} of {RECORDS_FILE}: no run_id")
                 rewrite = True
                 continue
-            if run_id in self.records:
+            if run_id in self.records and SUPERSEDES not in rec:
                 self.repairs.append(f"discarded a second record of run {run_id}")
                 rewrite = True
                 continue
@@ -324,9 +340,7 @@ class ResultStore:
             # only a (truncated) header was ever written: start afresh
             self.records_path.unlink()
             return
-        if header.get("fingerprint") != self.fingerprint:
-            self.records.clear()
-            self._refuse(str(header.get("fingerprint")), str(header.get("config_name", "")))
+        self.header = header
         if rewrite:
             atomic_write_bytes(self.records_path, b"".join(x + b"\n" for x in good))
         elif tail:
@@ -355,7 +369,8 @@ def read_records(out_dir: str | os.PathLike[str]) -> tuple[dict[str, Any] | None
         kind = rec.pop("kind", "run")
         if kind == "header":
             header = header or rec
-        elif isinstance(rec.get("run_id"), str) and rec["run_id"] not in rows:
+        elif isinstance(rec.get("run_id"), str) and (rec["run_id"] not in rows
+                                                     or SUPERSEDES in rec):
             rows[rec["run_id"]] = rec
     return header, list(rows.values())
 

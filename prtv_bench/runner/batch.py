@@ -1,7 +1,8 @@
-"""A batch (parent side): :func:`run_batch` expands a config into runs, opens the results
-folder's durable record, runs what is not recorded yet on the config's backend, and
-writes ``meta.json`` (:func:`build_meta`: a :class:`~prtv_bench.results.meta.Meta`) and the
-results folder.
+"""A batch (parent side): :func:`execute_batch` expands a config into runs, opens the
+results folder's durable record, runs what is not recorded yet on the config's backend, and
+keeps ``meta.json`` (:func:`build_meta`: a :class:`~prtv_bench.results.meta.Meta`) up to
+date. It only runs: the tables and figures of the results folder are written afterwards,
+from the records and the saved plan files, by :func:`prtv_bench.study.run_study`.
 
 Execution (two backends, one recording path)
     ``local`` (default): runs execute in joblib's loky process pool (:mod:`.pool`).
@@ -9,9 +10,9 @@ Execution (two backends, one recording path)
     ``dask``: runs execute on an existing Dask distributed cluster
     (:mod:`prtv_bench.runner.dask_backend`: ``distributed.Client.submit`` of the same
     :func:`~prtv_bench.runner.worker.execute_run`, at most as many in flight as the cluster
-    has worker threads, read back as they complete). Workers write nothing: plan files and
-    the designated pictures come back inside the run's result and the parent writes them
-    (so workers need no access to the results folder). The Dask backend is imported only
+    has worker threads, read back as they complete). Workers write nothing: plan files
+    come back inside the run's result and the parent writes them (so workers need no
+    access to the results folder). The Dask backend is imported only
     when a batch uses it.
 
     Either way only the parent writes the durable record
@@ -42,23 +43,27 @@ import platform
 import socket
 import sys
 import time
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from prtv_bench import __version__
-from prtv_bench.results.meta import Meta, write_meta
+from prtv_bench.errors import ConfigError
+from prtv_bench.results.layout import RECORDS_FILE
+from prtv_bench.results.meta import Meta, history_entry, read_meta, write_meta
 from prtv_bench.results.store import ResultStore
 from prtv_bench.runner.config import RunConfig
+from prtv_bench.runner.events import NoProgress, ProgressSink
 from prtv_bench.runner.pool import LocalExecutor
-from prtv_bench.runner.progress import Progress
 from prtv_bench.runner.runs import RunSpec, execution_order, expand_runs, utc_now
+from prtv_bench.runner.triage import Triage, triage
 from prtv_bench.runner.watchdog import sigterm_as_interrupt
 
 
 @dataclass
 class BatchResult:
-    """What :func:`run_batch` returns: the recorded rows and how the batch ended."""
+    """What :func:`execute_batch` returns: the recorded rows and how the batch ended."""
 
     out_dir: Path
     specs: list[RunSpec]
@@ -70,6 +75,7 @@ class BatchResult:
     repairs: list[str] = field(default_factory=list)
     wall_time_s: float = 0.0
     meta: Meta = field(default_factory=Meta)
+    triage: Triage | None = None          # how the runs were sorted (valid, new, stale...)
 
     @property
     def total(self) -> int:
@@ -103,9 +109,11 @@ def machine_info() -> dict[str, Any]:
 
 def build_meta(config: RunConfig, specs: list[RunSpec], *, jobs: int, status: str,
                started: str, result: BatchResult | None = None,
-               backend: dict[str, Any] | None = None) -> Meta:
+               backend: dict[str, Any] | None = None,
+               history: list[dict[str, Any]] | None = None) -> Meta:
     """The content of ``meta.json``: while running (``status="running"``) and, with
-    ``result``, at the end of the batch."""
+    ``result``, at the end of the batch. ``history``: the earlier batches on the folder
+    (this one is appended)."""
     meta = Meta(
         prtv_bench_version=__version__,
         config=config.to_dict(),
@@ -131,6 +139,7 @@ def build_meta(config: RunConfig, specs: list[RunSpec], *, jobs: int, status: st
         backend=backend or {"name": "local"},
         machine=machine_info(),
     )
+    meta.history = [*(history or []), history_entry(meta)]
     if result is not None:
         meta.runs_recorded = len(result.rows)
         meta.runs_this_invocation = result.ran
@@ -144,21 +153,27 @@ def build_meta(config: RunConfig, specs: list[RunSpec], *, jobs: int, status: st
     return meta
 
 
-def run_batch(config: RunConfig, *, out: str | os.PathLike[str] | None = None,
-              jobs: int | None = None, force: bool = False, progress: Progress | None = None,
-              figures: bool = True, write_folder: bool = True) -> BatchResult:
-    """Run (or resume) every run of ``config`` into the results folder ``out``, on the
-    config's backend (``config.backend``: local, or a Dask cluster).
+def execute_batch(config: RunConfig, *, out: str | os.PathLike[str] | None = None,
+                  jobs: int | None = None, force: bool = False,
+                  progress: ProgressSink | None = None, rerun: Iterable[str] = (),
+                  only: Mapping[str, set[str]] | None = None) -> BatchResult:
+    """Run (or resume, or grow) every run of ``config`` into the results folder ``out``, on
+    the config's backend (``config.backend``: local, or a Dask cluster); every finished run
+    is recorded as it finishes, and ``progress`` (:class:`~.events.ProgressSink`) hears of
+    it. Recorded runs that are still valid are kept (:mod:`.triage`); ``rerun`` names the
+    recorded runs to run again (``failed``, ``timeout``, ``error``, ``stale``) and ``only``
+    selects the planners / workspaces to run (:func:`.triage.triage`).
 
     Raises :class:`~prtv_bench.errors.ConfigError` before any run for an output folder that
-    cannot be written, is locked by another batch or holds another config's results, and
-    for a Dask scheduler that cannot be reached or whose workers cannot run prtv-bench.
+    cannot be written or is locked by another batch, for stale recorded runs unless
+    ``rerun`` has ``stale`` (saying how many and why), and for a Dask scheduler that
+    cannot be reached or whose workers cannot run prtv-bench.
     Returns with ``interrupted`` set after Ctrl-C/SIGTERM, or with ``stopped`` too when
     the Dask cluster failed mid-batch (every finished run recorded either way).
     """
     t_start = time.perf_counter()
     out_dir = Path(out) if out is not None else config.out_dir()
-    progress = progress or Progress(quiet=True)
+    progress = progress if progress is not None else NoProgress()
     remote = config.backend.name == "dask"
     session = None
     if remote:
@@ -167,17 +182,16 @@ def run_batch(config: RunConfig, *, out: str | os.PathLike[str] | None = None,
         session = DaskSession.connect(config.backend, plugins=config.plugins)
     try:
         return _run_batch(config, out_dir, jobs=jobs, force=force, progress=progress,
-                          figures=figures, write_folder=write_folder, session=session,
-                          t_start=t_start)
+                          session=session, t_start=t_start, rerun=set(rerun), only=only)
     finally:
         if session is not None:
             session.close()
 
 
 def _run_batch(config: RunConfig, out_dir: Path, *, jobs: int | None, force: bool,
-               progress: Progress, figures: bool, write_folder: bool, session: Any,
-               t_start: float) -> BatchResult:
-    specs = expand_runs(config, out_dir, figures=figures, remote=session is not None)
+               progress: ProgressSink, session: Any, t_start: float, rerun: set[str],
+               only: Mapping[str, set[str]] | None) -> BatchResult:
+    specs = expand_runs(config, out_dir, remote=session is not None)
     if session is None:
         n_jobs = int(jobs) if jobs else config.resolved_jobs()
         backend_info: dict[str, Any] = {"name": "local"}
@@ -192,18 +206,32 @@ def _run_batch(config: RunConfig, out_dir: Path, *, jobs: int | None, force: boo
     with store:
         for note in store.repairs:
             progress.message(f"note: {note}")
-        result = BatchResult(out_dir=out_dir, specs=specs, rows=[], repairs=list(store.repairs))
+        sorted_runs = triage(specs, store.records, rerun=rerun, only=only,
+                             legacy_valid=store.header.get("fingerprint")
+                             == config.fingerprint())
+        if sorted_runs.stale and not sorted_runs.rerun_stale:
+            raise ConfigError(
+                f"{sorted_runs.stale_summary()}: {sorted_runs.stale_examples()}; run them "
+                "again with --rerun stale, or choose another --out folder",
+                file=str(out_dir))
+        result = BatchResult(out_dir=out_dir, specs=specs, rows=[], repairs=list(store.repairs),
+                             triage=sorted_runs)
+        history = _earlier_batches(out_dir)
         write_meta(out_dir, build_meta(config, specs, jobs=n_jobs, status="running",
-                                       started=started, backend=backend_info))
-        pending = execution_order([s for s in specs if s.run_id not in store.records])
-        result.skipped = len(specs) - len(pending)
-        known = {s.run_id for s in specs}
-        progress.start(len(specs), [r for k, r in store.records.items() if k in known])
+                                       started=started, backend=backend_info,
+                                       history=history))
+        pending = execution_order(sorted_runs.pending)
+        replacing = sorted_runs.replacing
+        result.skipped = len(sorted_runs.valid)
+        progress.start(len(sorted_runs.valid) + len(pending),
+                       [store.records[s.run_id] for s in sorted_runs.valid])
 
         def record(row: dict[str, Any]) -> None:
-            if row["run_id"] in store.records:
+            run_id = row["run_id"]
+            if run_id in store.records and run_id not in replacing:
                 return
-            store.append(row)
+            store.append(row, supersede=run_id in replacing)
+            replacing.discard(run_id)
             result.ran += 1
             progress.update(row)
 
@@ -227,20 +255,65 @@ def _run_batch(config: RunConfig, out_dir: Path, *, jobs: int | None, force: boo
             result.stopped = str(err)
         finally:
             progress.close()
-        result.rows = [store.records[s.run_id] for s in specs if s.run_id in store.records]
+        result.rows = current_rows(specs, store.records, sorted_runs)
         result.wall_time_s = time.perf_counter() - t_start
         status = "interrupted" if result.interrupted else (
             "complete" if result.complete else "incomplete")
         result.meta = build_meta(config, specs, jobs=n_jobs, status=status, started=started,
-                                 result=result, backend=backend_info)
-        if write_folder:
-            from prtv_bench.results.folder import write_results_folder
-
-            try:
-                write_results_folder(out_dir, result.rows, result.meta, figures=figures)
-            except KeyboardInterrupt:
-                result.interrupted = True
+                                 result=result, backend=backend_info, history=history)
+        write_meta(out_dir, result.meta)
     return result
 
 
-__all__ = ["BatchResult", "build_meta", "machine_info", "run_batch"]
+def _earlier_batches(out_dir: Path) -> list[dict[str, Any]]:
+    """The history of the folder's meta.json (one entry made from an older meta.json
+    without one; none from an unreadable one: the record, not meta.json, is the truth)."""
+    try:
+        old = read_meta(out_dir)
+    except ConfigError:
+        return []
+    if old is None:
+        return []
+    if old.history:
+        return [h for h in old.history if isinstance(h, dict)]
+    return [history_entry(old)] if old.started else []
+
+
+def current_rows(specs: list[RunSpec], records: Mapping[str, dict[str, Any]],
+                 sorted_runs: Triage) -> list[dict[str, Any]]:
+    """The recorded rows that are results of this config, in canonical order: stale rows
+    not run again are left out; the display label and run index come from the config
+    (they are not part of a run's identity), the record on disk is left as it is."""
+    stale = {s.run_id for s, _ in sorted_runs.stale} - {
+        s.run_id for s in sorted_runs.pending}
+    rows = []
+    for spec in specs:
+        row = records.get(spec.run_id)
+        if row is None or spec.run_id in stale:
+            continue
+        rows.append({**row, "planner_label": spec.planner_label, "run_index": spec.index})
+    return rows
+
+
+def dry_run(config: RunConfig, *, out: str | os.PathLike[str] | None = None,
+            rerun: Iterable[str] = (), only: Mapping[str, set[str]] | None = None,
+            force: bool = False) -> Triage:
+    """What :func:`execute_batch` would do, without running, locking or writing anything:
+    the runs sorted against the folder's records (none when it has none, or ``force``)."""
+    from prtv_bench.results.store import read_records
+
+    out_dir = Path(out) if out is not None else config.out_dir()
+    specs = expand_runs(config, out_dir)
+    header, rows = (None, [])
+    if not force and (out_dir / RECORDS_FILE).is_file():
+        try:
+            header, rows = read_records(out_dir)
+        except OSError as err:
+            raise ConfigError(f"cannot read {RECORDS_FILE}: {err.strerror or err}",
+                              file=str(out_dir)) from None
+    return triage(specs, {r["run_id"]: r for r in rows}, rerun=rerun, only=only,
+                  legacy_valid=(header or {}).get("fingerprint") == config.fingerprint())
+
+
+__all__ = ["BatchResult", "build_meta", "current_rows", "dry_run", "execute_batch",
+           "machine_info"]

@@ -67,7 +67,7 @@ from typing import Any
 from prtv_bench import __version__
 from prtv_bench.errors import ConfigError, PrtvBenchError
 from prtv_bench.runner.config import Backend
-from prtv_bench.runner.progress import Progress
+from prtv_bench.runner.events import ProgressSink
 from prtv_bench.runner.runs import error_row, utc_now
 from prtv_bench.runner.worker import execute_run, write_returned_files
 
@@ -198,7 +198,7 @@ class DaskExecutor:
     runner's: it writes the durable record; this class only writes the returned files."""
 
     def __init__(self, session: DaskSession, jobs: int | None,
-                 record: Callable[[dict[str, Any]], None], progress: Progress,
+                 record: Callable[[dict[str, Any]], None], progress: ProgressSink,
                  out_dir: Any):
         self.session = session
         self.client = session.client

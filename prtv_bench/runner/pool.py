@@ -37,7 +37,7 @@ from pathlib import Path
 from typing import Any
 
 from prtv_bench.plan import TIMEOUT
-from prtv_bench.runner.progress import Progress
+from prtv_bench.runner.events import ProgressSink
 from prtv_bench.runner.runs import RunSpec, error_row, utc_now
 from prtv_bench.runner.worker import describe_error, execute_run, isolated_main, worker_init
 
@@ -139,7 +139,7 @@ class LocalExecutor:
     """The batch loop over joblib's loky pool (see the module docstring)."""
 
     def __init__(self, jobs: int, record: Callable[[dict[str, Any]], None],
-                 progress: Progress):
+                 progress: ProgressSink):
         self.jobs = max(1, int(jobs))
         self.record = record
         self.progress = progress

@@ -31,6 +31,8 @@ Time budget
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 import os
 from dataclasses import dataclass, field
@@ -43,7 +45,6 @@ import numpy as np
 from prtv_bench.params import PlannerParams
 from prtv_bench.plan import ERROR
 from prtv_bench.results.store import (
-    FIGURES_DIR,
     PLANS_DIR,
     STATE_DIR,
     path_inside,
@@ -62,6 +63,9 @@ KILL_GRACE_ENV = "PRTV_BENCH_KILL_GRACE_S"
 PARENT_GRACE_S = 30.0
 #: the locomotion simulation of one plan may take this long (at least).
 SIMULATE_TIME_LIMIT_S = 300.0
+
+#: the row column holding :func:`run_identity` (what decides the run's result)
+IDENTITY_KEY = "run_identity"
 
 #: Row columns that measure time or machine and legitimately differ between two executions.
 TIMING_COLUMNS = ("plan_time_s", "wall_time_s", "simulate_time_s", "worker_pid",
@@ -93,14 +97,13 @@ class RunSpec:
     locomotion: dict[str, Any] = field(default_factory=dict)
     plugins: tuple[str, ...] = ()
     plan_path: str | None = None
-    figure_path: str | None = None
     will_path: str | None = None
     kill_grace_s: float = KILL_GRACE_S
     # (fields below were added later: class-level defaults, so that a spec pickled by an
     # older parent still unpickles)
     ompl_params: Any = None            # OmplParams of an ompl-* run, else None
     self_kill: bool = True             # time-limit layer 3 in the worker (local backend)
-    return_files: bool = False         # plan file / picture returned in the row (Dask)
+    return_files: bool = False         # plan file returned in the row (Dask)
 
     def rng(self) -> np.random.Generator:
         return np.random.default_rng(np.random.SeedSequence(self.entropy,
@@ -132,12 +135,31 @@ class RunSpec:
             "seed_entropy": self.entropy, "spawn_key": list(self.spawn_key),
             "wall_time_s": math.nan, "simulate_time_s": math.nan,
             "worker_pid": os.getpid(), "finished_at": "",
+            IDENTITY_KEY: run_identity(self),
         }
         for name, value in self.params.to_dict().items():
             row[f"param_{name}"] = value
         if self.ompl_params is not None:
             row.update(_ompl_columns(self))
         return row
+
+
+def _digest(value: Any) -> str:
+    text = json.dumps(value, sort_keys=True, separators=(",", ":"), default=str)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:12]
+
+
+def run_identity(spec: RunSpec) -> str:
+    """``"p:… w:… s:… r:…"``: the digests of what decides the run's result
+    (:mod:`prtv_bench.runner.triage` says what each part holds and what it leaves out)."""
+    ompl = spec.ompl_params.to_dict() if spec.ompl_params is not None else None
+    parts = {
+        "p": _digest([spec.planner_base, spec.params.to_dict(), ompl]),
+        "w": _digest([spec.workspace_digest, spec.condition]),
+        "s": _digest([spec.entropy, list(spec.spawn_key), spec.seed, list(spec.grid)]),
+        "r": _digest([spec.simulate, spec.locomotion if spec.simulate else None]),
+    }
+    return " ".join(f"{k}:{v}" for k, v in parts.items())
 
 
 def _ompl_columns(spec: RunSpec) -> dict[str, Any]:
@@ -174,18 +196,6 @@ def make_run_id(planner: str, workspace: str, condition: int | None, seed: int,
     return f"{rid}|{grid_point}" if grid_point else rid
 
 
-def figure_planner(config: RunConfig) -> str:
-    """The planner whose run gets the Fig. 2/3/6 picture of each workspace (PRT-V first,
-    then the first truss planner: an OMPL peer's plan has no polygons to draw)."""
-    for p in config.planners:
-        if p.base == "prt-v":
-            return p.name
-    for p in config.planners:
-        if not p.is_ompl:
-            return p.name
-    return config.planners[0].name
-
-
 def _kill_grace() -> float:
     raw = os.environ.get(KILL_GRACE_ENV)
     try:
@@ -196,15 +206,13 @@ def _kill_grace() -> float:
 
 
 def expand_runs(config: RunConfig, out_dir: str | os.PathLike[str] | None = None, *,
-                figures: bool = True, remote: bool = False) -> list[RunSpec]:
+                remote: bool = False) -> list[RunSpec]:
     """Every run of ``config`` in canonical order. With ``out_dir`` the specs carry where
-    to save plan files, the designated pictures and watchdog records (all sanitised).
+    to save plan files and watchdog records (all sanitised).
     ``remote`` (Dask): workers return files instead of writing them, and do not kill
     their own process (no watchdog records)."""
     out = Path(out_dir) if out_dir is not None else None
     kill_grace = _kill_grace()
-    pic_planner = figure_planner(config)
-    pictured: set[str] = set()
     specs: list[RunSpec] = []
     for point in config.grid_points():
         for ws in config.workspaces:
@@ -214,16 +222,11 @@ def expand_runs(config: RunConfig, out_dir: str | os.PathLike[str] | None = None
                 for condition in ws.conditions:
                     for seed in config.seeds:
                         rid = make_run_id(planner.name, ws.name, condition, seed, point.id)
-                        plan_path = figure_path = will_path = None
+                        plan_path = will_path = None
                         if out is not None:
                             if config.save_plans:
                                 plan_path = str(path_inside(out, PLANS_DIR, name=rid,
                                                             suffix=".json"))
-                            if figures and planner.name == pic_planner \
-                                    and ws.name not in pictured:
-                                pictured.add(ws.name)
-                                figure_path = str(path_inside(
-                                    out, FIGURES_DIR, name=f"plan_{ws.name}", suffix=".png"))
                             if not remote:
                                 will_path = str(out.resolve() / STATE_DIR / "killed"
                                                 / (safe_filename(rid) + ".json"))
@@ -239,7 +242,7 @@ def expand_runs(config: RunConfig, out_dir: str | os.PathLike[str] | None = None
                             time_limit_s=config.time_limit_s,
                             simulate=config.simulates(planner.name),
                             locomotion=dict(config.locomotion), plugins=config.plugins,
-                            plan_path=plan_path, figure_path=figure_path,
+                            plan_path=plan_path,
                             will_path=will_path, kill_grace_s=kill_grace,
                             ompl_params=ompl_params, self_kill=not remote,
                             return_files=remote))
@@ -264,6 +267,6 @@ def execution_order(specs: list[RunSpec]) -> list[RunSpec]:
 
 __all__ = [
     "HARD_GRACE_S", "KILL_GRACE_ENV", "KILL_GRACE_S", "PARENT_GRACE_S",
-    "SIMULATE_TIME_LIMIT_S", "TIMING_COLUMNS", "RunSpec", "error_row", "execution_order",
-    "expand_runs", "figure_planner", "make_run_id", "utc_now",
+    "IDENTITY_KEY", "SIMULATE_TIME_LIMIT_S", "TIMING_COLUMNS", "RunSpec", "error_row",
+    "execution_order", "expand_runs", "make_run_id", "run_identity", "utc_now",
 ]

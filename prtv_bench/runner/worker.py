@@ -8,10 +8,11 @@ Rows
     error`` and the message (:func:`describe_error`), and the batch goes on.
 
 Files
-    A local worker writes the run's plan file and the designated picture itself. A remote
-    (Dask) worker writes nothing: they come back inside the row (:data:`FILES_KEY`) and the
-    parent writes them with :func:`write_returned_files` before it records the row (so
-    workers need no access to the results folder).
+    A local worker writes the run's plan file itself. A remote (Dask) worker writes
+    nothing: the plan file comes back inside the row (:data:`FILES_KEY`) and the parent
+    writes it with :func:`write_returned_files` before it records the row (so workers need
+    no access to the results folder). Workers draw nothing: the results folder's pictures
+    are drawn afterwards from the saved plan files (:mod:`prtv_bench.study`).
 
 OMPL peers
     Runs of an ``ompl-*`` planner carry their :class:`~prtv_bench.peers.ompl.OmplParams`
@@ -40,7 +41,7 @@ from pathlib import Path
 from typing import Any
 
 from prtv_bench.plan import ERROR, SOLVED, TIMEOUT, Plan
-from prtv_bench.results.store import FIGURES_DIR, PLANS_DIR, safe_filename
+from prtv_bench.results.store import PLANS_DIR, safe_filename
 from prtv_bench.runner.plugins import load_plugins
 from prtv_bench.runner.runs import HARD_GRACE_S, RunSpec, utc_now
 from prtv_bench.runner.watchdog import HardTimeout, Watchdog
@@ -101,7 +102,7 @@ def describe_error(err: BaseException) -> tuple[str, str]:
 def _fill_from_plan(row: dict[str, Any], plan: Plan) -> None:
     lengths = plan.nominal_lengths
     row.update(
-        status=plan.status, success=bool(plan.success and plan.status == SOLVED),
+        status=plan.status, success=plan.success,     # decided by run_planner
         reason=plan.reason or "", plan_time_s=float(plan.plan_time_s),
         steps=int(plan.steps), iterations=int(plan.iterations),
         tree_size=int(plan.tree_size), resets=int(plan.resets),
@@ -123,11 +124,9 @@ def _locomotion_params(spec: RunSpec):
 
 
 def _simulate(row: dict[str, Any], plan: Plan, workspace: Any, spec: RunSpec) -> None:
-    try:
-        from prtv_bench.locomotion import simulate_plan
-        from prtv_bench.locomotion.params import LocomotionParams
-    except ImportError:
-        return  # locomotion not available: columns stay NaN
+    from prtv_bench.locomotion import simulate_plan
+    from prtv_bench.locomotion.params import LocomotionParams
+
     t0 = time.perf_counter()
     limit = spec.simulate_limit_s()
 
@@ -226,15 +225,6 @@ def execute_run(spec: RunSpec) -> dict[str, Any]:
                 row["plan_file"] = rel
             except Exception as err:  # noqa: BLE001
                 row["error"] = "could not save the plan: " + describe_error(err)[0]
-    if spec.figure_path and plan is not None and workspace is not None:
-        try:
-            if spec.return_files:
-                files[str(Path(FIGURES_DIR) / Path(spec.figure_path).name)] = \
-                    _plan_png(plan, workspace)
-            else:
-                _draw_plan(plan, workspace, spec.figure_path)
-        except Exception as err:  # noqa: BLE001 - a picture never fails a run
-            log.warning("could not draw %s: %s", spec.figure_path, err)
     row["wall_time_s"] = time.perf_counter() - t_wall
     row["finished_at"] = utc_now()
     if files:
@@ -242,41 +232,17 @@ def execute_run(spec: RunSpec) -> dict[str, Any]:
     return row
 
 
-def _draw_plan(plan: Plan, workspace: Any, path: str) -> None:
-    from prtv_bench.plots.results import plan_picture, save_figure
-
-    save_figure(plan_picture(plan, workspace), path)
-
-
-def _plan_png(plan: Plan, workspace: Any) -> bytes:
-    """The picture of :func:`_draw_plan` as PNG bytes (for a worker that writes nothing)."""
-    import io
-
-    from prtv_bench.plots.results import plan_picture
-
-    fig = plan_picture(plan, workspace)
-    buf = io.BytesIO()
-    try:
-        fig.savefig(buf, dpi=120, format="png")
-    finally:
-        with contextlib.suppress(Exception):
-            import matplotlib.pyplot as plt
-
-            plt.close(fig)
-    return buf.getvalue()
-
-
 def write_returned_files(out_dir: str | os.PathLike[str], row: dict[str, Any]) -> None:
     """Write the files a remote worker returned in ``row`` (``FILES_KEY``, removed from the
     row) into the results folder, atomically, before the row is recorded. Only
-    ``plans/*.json`` and ``figures/*.png`` are accepted; a file that cannot be written
-    becomes the row's ``error`` (the plan itself stands), as in a local worker."""
+    ``plans/*.json`` is accepted; a plan file that cannot be written becomes the row's
+    ``error`` (the run itself stands), as in a local worker."""
     files = row.pop(FILES_KEY, None) or {}
     base = Path(out_dir).resolve()
     for rel, data in files.items():
         parts = Path(rel).parts
-        ok = (len(parts) == 2 and (parts[0], Path(parts[1]).suffix) in
-              ((PLANS_DIR, ".json"), (FIGURES_DIR, ".png")) and isinstance(data, bytes))
+        ok = (len(parts) == 2 and parts[0] == PLANS_DIR and Path(parts[1]).suffix == ".json"
+              and isinstance(data, bytes))
         target = (base / rel).resolve()
         if not ok or target.parent.parent != base \
                 or safe_filename(parts[1], max_len=255) != parts[1]:
@@ -287,11 +253,8 @@ def write_returned_files(out_dir: str | os.PathLike[str], row: dict[str, Any]) -
 
             atomic_write_bytes(target, data)
         except OSError as err:
-            if parts[0] == PLANS_DIR:
-                row["plan_file"] = ""
-                row["error"] = "could not save the plan: " + describe_error(err)[0]
-            else:
-                log.warning("could not write %s: %s", target, err)
+            row["plan_file"] = ""
+            row["error"] = "could not save the plan: " + describe_error(err)[0]
 
 
 def isolated_main(spec: RunSpec, conn: Any) -> None:  # pragma: no cover - child process

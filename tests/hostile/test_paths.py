@@ -161,7 +161,6 @@ simulate: false
 
 
 def _batch(tmp: Path, out: str) -> tuple[dict, set[str]]:
-    pytest.importorskip("prtv_bench.runner.batch")
     for sub in ("configs", "ws", "cwd/deeper"):
         (tmp / sub).mkdir(parents=True, exist_ok=True)
     (tmp / "ws" / "world.yaml").write_text(yaml.safe_dump(WORLD))
@@ -189,7 +188,6 @@ def test_run_with_a_relative_out(tmp_path):
 def test_run_with_a_relative_out_and_figures(tmp_path):
     """``prtv-bench run CONFIG --out results/x`` (relative, with figures) is the everyday
     call; it must not fail after all the runs are done."""
-    pytest.importorskip("prtv_bench.runner.batch")
     for sub in ("configs", "ws", "cwd"):
         (tmp_path / sub).mkdir(parents=True, exist_ok=True)
     (tmp_path / "ws" / "world.yaml").write_text(yaml.safe_dump(WORLD))

@@ -9,8 +9,9 @@ import pandas as pd
 import pytest
 
 from prtv_bench.errors import ConfigError
-from prtv_bench.runner import TIMING_COLUMNS, run_batch
+from prtv_bench.runner import TIMING_COLUMNS
 from prtv_bench.runner.config import load_run_config
+from prtv_bench.study import run_study
 
 from .batch_testkit import ROOT, record_lines, write_config
 
@@ -29,8 +30,8 @@ def test_results_identical_whatever_jobs(tmp_path):
         tmp_path, planners=["fake", {"name": "fake-v", "base": "fake",
                                      "parameters": {"alpha": 0.4}}, "prt-v"],
         seeds=[0, 1], time_limit_s=30))
-    a = run_batch(cfg, out=tmp_path / "j1", jobs=1, figures=False)
-    b = run_batch(cfg, out=tmp_path / "j2", jobs=2, figures=False)
+    a = run_study(cfg, out=tmp_path / "j1", jobs=1, figures=False)
+    b = run_study(cfg, out=tmp_path / "j2", jobs=2, figures=False)
     assert a.complete and b.complete and a.total == 3 * 3 * 2
     da = pd.read_parquet(tmp_path / "j1" / "runs.parquet")
     db = pd.read_parquet(tmp_path / "j2" / "runs.parquet")
@@ -53,7 +54,7 @@ def test_timeout_of_a_planner_ignoring_its_deadline(tmp_path):
     cfg = load_run_config(write_config(tmp_path, planners=["fake-hang"],
                                        workspaces=["open.yaml"], seeds=[0, 1],
                                        time_limit_s=0.5))
-    res = run_batch(cfg, out=tmp_path / "o", figures=False)
+    res = run_study(cfg, out=tmp_path / "o", figures=False)
     assert [r["status"] for r in res.rows] == ["timeout", "timeout"]
     for r in res.rows:
         assert 0.5 <= r["plan_time_s"] < 0.5 + 1.0, r
@@ -65,7 +66,7 @@ def test_cooperative_deadline_of_the_real_planner(tmp_path):
     cfg = load_run_config(write_config(
         tmp_path, planners=["prt"], seeds=[0],
         workspaces=[str(ROOT / "workspaces" / "ws3_two_passages.yaml")], time_limit_s=0.3))
-    (row,) = run_batch(cfg, out=tmp_path / "o", figures=False).rows
+    (row,) = run_study(cfg, out=tmp_path / "o", figures=False).rows
     assert row["status"] == "timeout"
     assert 0.3 <= row["plan_time_s"] < 0.3 + 1.0
     assert row["wall_time_s"] < 0.3 + 5.0
@@ -77,7 +78,7 @@ def test_stuck_planner_is_killed_and_recorded_as_timeout(tmp_path, monkeypatch):
     monkeypatch.setenv("PRTV_BENCH_KILL_GRACE_S", "1.5")
     cfg = load_run_config(write_config(tmp_path, planners=["fake-stuck", "fake"],
                                        workspaces=["open.yaml"], seeds=[0], time_limit_s=0.3))
-    res = run_batch(cfg, out=tmp_path / "o", figures=False)
+    res = run_study(cfg, out=tmp_path / "o", figures=False)
     rows = _by_id(res.rows)
     stuck = rows["fake-stuck|open|c-|s0"]
     assert stuck["status"] == "timeout" and "worker killed" in stuck["reason"]
@@ -88,7 +89,7 @@ def test_stuck_planner_is_killed_and_recorded_as_timeout(tmp_path, monkeypatch):
 
 def test_an_erroring_run_is_recorded_and_the_batch_goes_on(tmp_path):
     cfg = load_run_config(write_config(tmp_path, planners=["fake-error"]))
-    res = run_batch(cfg, out=tmp_path / "o", figures=False)
+    res = run_study(cfg, out=tmp_path / "o", figures=False)
     assert res.complete and res.total == 9
     for r in res.rows:
         if r["seed"] == 1:
@@ -104,7 +105,7 @@ def test_an_erroring_run_is_recorded_and_the_batch_goes_on(tmp_path):
 def test_a_dying_worker_costs_only_its_run(tmp_path):
     cfg = load_run_config(write_config(tmp_path, planners=["fake-die", "fake"],
                                        workspaces=["open.yaml", "dots.yaml"]))
-    res = run_batch(cfg, out=tmp_path / "o", jobs=2, figures=False)
+    res = run_study(cfg, out=tmp_path / "o", jobs=2, figures=False)
     assert res.complete and res.total == 12
     ids = [r["run_id"] for r in record_lines(tmp_path / "o")]
     assert sorted(ids) == sorted(set(ids)) and len(ids) == 12
@@ -119,13 +120,13 @@ def test_a_dying_worker_costs_only_its_run(tmp_path):
 def test_resume_skips_recorded_runs_and_reruns_a_truncated_record(tmp_path):
     cfg = load_run_config(write_config(tmp_path, planners=["fake"]))
     out = tmp_path / "o"
-    first = run_batch(cfg, out=out, figures=False)
+    first = run_study(cfg, out=out, figures=False)
     assert first.ran == 9
     # simulate a crash: the last two records lost, the one before half-written
     path = out / "runs.jsonl"
     lines = path.read_bytes().split(b"\n")[:-1]
     path.write_bytes(b"\n".join(lines[:-3]) + b"\n" + lines[-3][: len(lines[-3]) // 2])
-    again = run_batch(cfg, out=out, figures=False)
+    again = run_study(cfg, out=out, figures=False)
     assert again.ran == 3 and again.skipped == 6
     assert any("truncated record" in note for note in again.repairs)
     ids = [r["run_id"] for r in record_lines(out)]
@@ -133,32 +134,30 @@ def test_resume_skips_recorded_runs_and_reruns_a_truncated_record(tmp_path):
     json.loads(path.read_text().splitlines()[-1])          # every line parses again
     pd.testing.assert_frame_equal(
         _comparable(pd.DataFrame(first.rows)), _comparable(pd.DataFrame(again.rows)))
-    third = run_batch(cfg, out=out, figures=False)
+    third = run_study(cfg, out=out, figures=False)
     assert third.ran == 0 and third.skipped == 9
 
 
 def test_a_duplicated_record_is_dropped(tmp_path):
     cfg = load_run_config(write_config(tmp_path, planners=["fake"], seeds=[0]))
     out = tmp_path / "o"
-    run_batch(cfg, out=out, figures=False)
+    run_study(cfg, out=out, figures=False)
     lines = (out / "runs.jsonl").read_bytes().split(b"\n")[:-1]
     (out / "runs.jsonl").write_bytes(b"\n".join([*lines, lines[1]]) + b"\n")
-    res = run_batch(cfg, out=out, figures=False)
+    res = run_study(cfg, out=out, figures=False)
     assert res.ran == 0 and any("second record" in n for n in res.repairs)
     assert len(record_lines(out)) == 3
 
 
-def test_a_folder_of_another_config_is_refused_unless_force(tmp_path):
+def test_another_config_grows_the_folder_and_force_starts_over(tmp_path):
     out = tmp_path / "o"
-    run_batch(load_run_config(write_config(tmp_path, planners=["fake"], seeds=[0])),
+    run_study(load_run_config(write_config(tmp_path, planners=["fake"], seeds=[0])),
               out=out, figures=False)
     other = load_run_config(write_config(tmp_path, name="other.yaml", planners=["fake"],
                                          seeds=[0, 1]))
-    with pytest.raises(ConfigError) as info:
-        run_batch(other, out=out, figures=False)
-    assert "different config" in str(info.value) and "--force" in str(info.value)
-    assert len(record_lines(out)) == 3                    # nothing touched
-    res = run_batch(other, out=out, force=True, figures=False)
+    res = run_study(other, out=out, figures=False)
+    assert (res.ran, res.skipped) == (3, 3) and len(record_lines(out)) == 6
+    res = run_study(other, out=out, force=True, figures=False)
     assert res.ran == 6 and len(record_lines(out)) == 6
 
 
@@ -166,13 +165,13 @@ def test_an_unwritable_output_folder_is_reported_before_any_run(tmp_path):
     cfg = load_run_config(write_config(tmp_path, planners=["fake"]))
     (tmp_path / "a-file").write_text("x")
     with pytest.raises(ConfigError, match="cannot create the output folder"):
-        run_batch(cfg, out=tmp_path / "a-file" / "out", figures=False)
+        run_study(cfg, out=tmp_path / "a-file" / "out", figures=False)
     if os.geteuid() != 0:  # root ignores permission bits
         ro = tmp_path / "ro"
         ro.mkdir()
         ro.chmod(0o500)
         with pytest.raises(ConfigError, match="cannot be written"):
-            run_batch(cfg, out=ro, figures=False)
+            run_study(cfg, out=ro, figures=False)
 
 
 def test_derived_names_cannot_escape_the_output_folder(tmp_path):
@@ -180,7 +179,7 @@ def test_derived_names_cannot_escape_the_output_folder(tmp_path):
         tmp_path, planners=[{"name": "../../evil", "base": "fake"}],
         workspaces=[{"path": "open.yaml", "name": "../../../ws"}], seeds=[0, 1, 2, 3]))
     out = tmp_path / "deep" / "o"
-    res = run_batch(cfg, out=out, figures=True)
+    res = run_study(cfg, out=out, figures=True)
     assert res.complete
     written = {p.resolve() for p in tmp_path.rglob("*") if p.is_file()}
     outside = {p for p in written if out.resolve() not in p.parents
@@ -193,7 +192,7 @@ def test_derived_names_cannot_escape_the_output_folder(tmp_path):
 def test_locomotion_columns_of_simulated_runs(tmp_path):
     cfg = load_run_config(write_config(tmp_path, planners=["prt-v"], workspaces=["open.yaml"],
                                        seeds=[0], simulate=True, time_limit_s=30))
-    (row,) = run_batch(cfg, out=tmp_path / "o", figures=False).rows
+    (row,) = run_study(cfg, out=tmp_path / "o", figures=False).rows
     assert row["status"] == "solved"
     try:
         import prtv_bench.locomotion  # noqa: F401

@@ -17,9 +17,10 @@ from click.testing import CliRunner
 
 from prtv_bench.cli import cli
 from prtv_bench.errors import ConfigError
-from prtv_bench.runner import TIMING_COLUMNS, run_batch
+from prtv_bench.runner import TIMING_COLUMNS
 from prtv_bench.runner import runs as runner_module
 from prtv_bench.runner.config import load_run_config
+from prtv_bench.study import run_study
 
 from .batch_testkit import ROOT, cli_command, like_a_terminal, record_lines, write_config
 
@@ -51,8 +52,8 @@ def test_same_rows_and_files_as_the_local_backend(tmp_path, scheduler):
     planners = ["fake", "fake-error", "prt-v"] + (["ompl-rrtconnect"] if HAVE_OMPL else [])
     cfg = load_run_config(write_config(tmp_path, planners=planners, seeds=[0, 1],
                                        time_limit_s=30))
-    local = run_batch(cfg, out=tmp_path / "local", jobs=2, figures=True)
-    remote = run_batch(cfg.with_overrides(scheduler=scheduler), out=tmp_path / "dask",
+    local = run_study(cfg, out=tmp_path / "local", jobs=2, figures=True)
+    remote = run_study(cfg.with_overrides(scheduler=scheduler), out=tmp_path / "dask",
                        figures=True)
     assert local.complete and remote.complete and remote.ran == remote.total
     da = pd.read_parquet(tmp_path / "local" / "runs.parquet")
@@ -82,20 +83,20 @@ def test_same_rows_and_files_as_the_local_backend(tmp_path, scheduler):
 def test_resume_after_a_partial_run_also_across_backends(tmp_path, scheduler):
     cfg = load_run_config(write_config(tmp_path, planners=["fake"]))
     out = tmp_path / "o"
-    first = run_batch(cfg, out=out, jobs=2, figures=False)                  # local
+    first = run_study(cfg, out=out, jobs=2, figures=False)                  # local
     assert first.ran == 9
     path = out / "runs.jsonl"
     lines = path.read_bytes().split(b"\n")[:-1]      # crash: 2 records lost, 1 half-written
     path.write_bytes(b"\n".join(lines[:-3]) + b"\n" + lines[-3][: len(lines[-3]) // 2])
     dask_cfg = cfg.with_overrides(scheduler=scheduler)
-    again = run_batch(dask_cfg, out=out, figures=False)                     # dask
+    again = run_study(dask_cfg, out=out, figures=False)                     # dask
     assert (again.ran, again.skipped) == (3, 6)
     assert any("truncated record" in note for note in again.repairs)
     ids = [r["run_id"] for r in record_lines(out)]
     assert len(ids) == 9 == len(set(ids))
     pd.testing.assert_frame_equal(_comparable(pd.DataFrame(first.rows)),
                                   _comparable(pd.DataFrame(again.rows)))
-    third = run_batch(dask_cfg, out=out, figures=False)
+    third = run_study(dask_cfg, out=out, figures=False)
     assert (third.ran, third.skipped) == (0, 9)
 
 
@@ -105,7 +106,7 @@ def test_hard_timeout_and_a_dying_worker(tmp_path, scheduler):
     cfg = load_run_config(write_config(tmp_path, planners=["fake-hang", "fake-die"],
                                        workspaces=["open.yaml"], seeds=[0, 1],
                                        time_limit_s=0.5))
-    res = run_batch(cfg.with_overrides(scheduler=scheduler), out=tmp_path / "o",
+    res = run_study(cfg.with_overrides(scheduler=scheduler), out=tmp_path / "o",
                     figures=False)
     assert res.complete
     rows = {r["run_id"]: r for r in res.rows}
@@ -128,7 +129,7 @@ def test_a_run_stuck_in_c_code_is_abandoned(tmp_path, monkeypatch):
                                        workspaces=["open.yaml"], seeds=[0], time_limit_s=0.3))
     with _cluster(n_workers=2) as cluster:
         t0 = time.monotonic()
-        res = run_batch(cfg.with_overrides(scheduler=cluster.scheduler_address),
+        res = run_study(cfg.with_overrides(scheduler=cluster.scheduler_address),
                         out=tmp_path / "o", figures=False)
         took = time.monotonic() - t0
     rows = {r["run_id"]: r for r in res.rows}
@@ -143,7 +144,7 @@ def test_unreachable_scheduler_is_a_config_error_before_any_run(tmp_path):
     cfg = load_run_config(write_config(tmp_path, backend={
         "name": "dask", "scheduler": "tcp://127.0.0.1:9", "connect_timeout_s": 1}))
     with pytest.raises(ConfigError, match="cannot connect to the Dask scheduler"):
-        run_batch(cfg, out=tmp_path / "o", figures=False)
+        run_study(cfg, out=tmp_path / "o", figures=False)
     assert not (tmp_path / "o").exists()
 
 
@@ -244,8 +245,8 @@ def _spec(tmp_path, planner="fake"):
 def test_a_result_lost_with_its_worker_is_waited_for_not_a_lost_backend(tmp_path, monkeypatch):
     """A finished run whose worker dies before the result is fetched ("lost") is recomputed
     by the scheduler: the batch waits for it and records it once."""
+    from prtv_bench.cli.progress import Progress
     from prtv_bench.runner import dask_backend
-    from prtv_bench.runner.progress import Progress
 
     monkeypatch.setattr(distributed, "wait", lambda *a, **k: None)
     spec = _spec(tmp_path)
@@ -261,8 +262,8 @@ def test_a_result_lost_with_its_worker_is_waited_for_not_a_lost_backend(tmp_path
 def test_a_cancelled_run_stops_the_batch_as_a_lost_backend(tmp_path, monkeypatch):
     """Futures cancelled from outside (the scheduler went away) stop the batch with
     BackendLost instead of recording every remaining run as an error."""
+    from prtv_bench.cli.progress import Progress
     from prtv_bench.runner import dask_backend
-    from prtv_bench.runner.progress import Progress
 
     monkeypatch.setattr(distributed, "wait", lambda *a, **k: None)
     spec = _spec(tmp_path)

@@ -12,8 +12,9 @@ from click.testing import CliRunner
 
 from prtv_bench.cli import cli
 from prtv_bench.errors import ConfigError
-from prtv_bench.runner import expand_runs, run_batch
+from prtv_bench.runner import expand_runs
 from prtv_bench.runner.config import load_run_config
+from prtv_bench.study import run_study
 
 from .batch_testkit import ROOT, write_config
 
@@ -71,7 +72,7 @@ def test_bad_ompl_parameters_are_one_line_naming_file_and_field(tmp_path, planne
 
 def test_batch_rows_of_ompl_runs(tmp_path):
     cfg = _config(tmp_path)
-    res = run_batch(cfg, out=tmp_path / "o", jobs=2, figures=True)
+    res = run_study(cfg, out=tmp_path / "o", jobs=2, figures=True)
     assert res.complete and res.total == 3 * 2 * 2
     df = pd.read_parquet(tmp_path / "o" / "runs.parquet")
     assert set(df["status"]) == {"solved"}
@@ -107,7 +108,7 @@ def test_sweep_over_the_disk_radius(tmp_path):
     cfg = _config(tmp_path, workspaces=["open.yaml"], seeds=[0], simulate=False,
                   sweep={"grid": {"disk_radius_m": [0.15, 0.4]}})
     assert [p.id for p in cfg.grid_points()] == ["disk_radius_m=0.15", "disk_radius_m=0.4"]
-    res = run_batch(cfg, out=tmp_path / "o", jobs=2, figures=False)
+    res = run_study(cfg, out=tmp_path / "o", jobs=2, figures=False)
     assert res.complete and res.total == 2 * 3
     df = pd.read_parquet(tmp_path / "o" / "runs.parquet")
     for point, radius in (("disk_radius_m=0.15", 0.15), ("disk_radius_m=0.4", 0.4)):

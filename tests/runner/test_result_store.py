@@ -6,6 +6,7 @@ import io
 
 import pytest
 
+from prtv_bench.cli.progress import Progress
 from prtv_bench.errors import ConfigError
 from prtv_bench.results.store import (
     ResultStore,
@@ -14,7 +15,6 @@ from prtv_bench.results.store import (
     read_records,
     safe_filename,
 )
-from prtv_bench.runner.progress import Progress
 
 
 @pytest.mark.parametrize("name", ["../../x", "..", "", "/etc/passwd", "a/../../b", ".hidden",
@@ -60,8 +60,8 @@ def test_force_deletes_only_what_prtv_bench_wrote(tmp_path):
     with ResultStore(tmp_path, "one") as store:
         store.append({"run_id": "a", "status": "solved"})
     atomic_write_text(tmp_path / "table1.md", "old")
-    with pytest.raises(ConfigError, match="different config"):
-        ResultStore(tmp_path, "two").open()
+    with ResultStore(tmp_path, "two") as store:     # another config: the folder grows
+        assert set(store.records) == {"a"} and store.header["fingerprint"] == "one"
     with ResultStore(tmp_path, "two", force=True) as store:
         assert store.records == {}
     assert (tmp_path / "README.md").read_text() == "mine"

@@ -1,0 +1,67 @@
+"""``prtv-bench show``: one run of a results folder."""
+
+from __future__ import annotations
+
+import click
+
+
+@click.command("show")
+@click.argument("results", type=click.Path(file_okay=False))
+@click.argument("run_id")
+@click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None,
+              help="Draw the run's saved plan (workspace, polygons, stopovers) to this PNG.")
+@click.option("--animate", "gif_path", type=click.Path(dir_okay=False), default=None,
+              help="Roll the run's saved plan with the folder's robot and write the GIF.")
+def show_command(results: str, run_id: str, plot_path: str | None,
+                 gif_path: str | None) -> None:
+    """Show one run of RESULTS: status and reason, seed and spawn key, parameters,
+    locomotion violations by constraint, its files; optionally draw or animate its plan.
+
+    RUN_ID is PLANNER|WORKSPACE|cCONDITION|sSEED (quote it: | is a shell pipe), as in the
+    run_id column of runs.csv.
+    """
+    from prtv_bench.errors import InputError
+    from prtv_bench.fileio import check_output_file
+    from prtv_bench.results.folder import load_results
+    from prtv_bench.results.run_view import describe_run, find_run, plan_path
+
+    for path in (plot_path, gif_path):
+        if path:
+            check_output_file(path)
+    res = load_results(results)
+    row = find_run(res, run_id)
+    for line in describe_run(res, row):
+        click.echo(line)
+    if not (plot_path or gif_path):
+        return
+    saved = plan_path(res, row)
+    if saved is None:
+        raise InputError(f"run {run_id} has no saved plan file (only solved runs of a config "
+                         "with save_plans keep one)", file=results)
+    from prtv_bench.plan import read_plan
+    from prtv_bench.workspace.loader import workspace_from_spec
+
+    plan = read_plan(saved)
+    workspace = workspace_from_spec(plan.workspace_spec, source=str(saved))
+    import matplotlib.pyplot as plt
+
+    if plot_path:
+        from prtv_bench.plots.results import plan_picture, save_figure
+
+        save_figure(plan_picture(plan, workspace), plot_path)
+        click.echo(f"plan figure written to {plot_path}")
+    if gif_path:
+        from prtv_bench.locomotion import LocomotionParams, simulate_plan
+        from prtv_bench.plots.locomotion import animate
+
+        if not plan.polygons:
+            raise InputError("a disk-robot plan (OMPL peer) has no truss locomotion to "
+                             "animate", file=str(saved))
+        params = LocomotionParams().with_overrides(res.locomotion or {}, where="locomotion")
+        result = simulate_plan(plan, params, workspace)
+        fig = animate(result, gif_path)
+        plt.close(fig)
+        click.echo(f"animation written to {gif_path}")
+
+
+COMMANDS = [show_command]

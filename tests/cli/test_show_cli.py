@@ -1,0 +1,90 @@
+"""``prtv-bench show RESULTS RUN_ID``: one run, its reason, seed, parameters and files."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+from click.testing import CliRunner
+from runner.batch_testkit import write_config  # tests/ is on sys.path (tests/conftest.py)
+
+from prtv_bench.cli import cli
+
+
+def invoke(*args):
+    return CliRunner().invoke(cli, [str(a) for a in args])
+
+
+@pytest.fixture(scope="module")
+def folder(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("show")
+    cfg = write_config(tmp, planners=["fake", "fake-error"], seeds=[0, 1],
+                       workspaces=["open.yaml"])
+    out = tmp / "out"
+    res = invoke("run", cfg, "--out", out, "--no-figures")
+    assert res.exit_code == 0, res.output
+    return out, res.output
+
+
+def test_the_end_of_run_summary_names_the_runs_that_did_not_solve(folder):
+    _, output = folder
+    assert "error (1): fake-error|open|c-|s1 (exception at" in output
+
+
+def test_show_a_solved_run(folder):
+    out, _ = folder
+    res = invoke("show", out, "fake|open|c-|s0")
+    assert res.exit_code == 0, res.output
+    lines = res.output.splitlines()
+    assert lines[0].startswith("run fake|open|c-|s0: ")
+    assert "random stream: root seed 0, spawn key (" in res.output
+    assert "parameters: " in res.output and "alpha=0.5" in res.output
+
+
+def test_show_an_error_run_gives_its_error(folder):
+    out, _ = folder
+    res = invoke("show", out, "fake-error|open|c-|s1")
+    assert res.exit_code == 0
+    assert ": error (exception at" in res.output and "error: " in res.output
+
+
+def test_show_an_unknown_id_is_exit_2_with_the_id_format(folder):
+    out, _ = folder
+    res = invoke("show", out, "fake|open|s0")
+    assert res.exit_code == 2
+    assert "a run id is PLANNER|WORKSPACE|cCONDITION|sSEED" in res.output
+    assert "did you mean" in res.output and "Traceback" not in res.output
+    assert len(res.output.strip().splitlines()) == 1
+
+
+def test_show_plot_draws_the_saved_plan(folder, tmp_path):
+    out, _ = folder
+    import pandas as pd
+
+    runs = pd.read_csv(out / "runs.csv")
+    run_id = runs.loc[runs.status == "solved", "run_id"].iloc[0]
+    png = tmp_path / "plan.png"
+    res = invoke("show", out, run_id, "--plot", png)
+    assert res.exit_code == 0, res.output
+    assert png.read_bytes()[:4] == b"\x89PNG"
+    failed = runs.loc[runs.status != "solved", "run_id"].iloc[0]
+    res = invoke("show", out, failed, "--plot", tmp_path / "x.png")
+    assert res.exit_code == 2 and "no saved plan file" in res.output
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root ignores permission bits")
+def test_show_into_an_unwritable_folder_is_exit_2_before_any_work(folder, tmp_path):
+    out, _ = folder
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    ro.chmod(0o500)
+    res = invoke("show", out, "fake|open|c-|s0", "--plot", ro / "p.png")
+    assert res.exit_code == 2 and "cannot write here" in res.output
+
+
+def test_show_into_a_missing_parent_that_is_a_file_is_exit_2(folder, tmp_path):
+    out, _ = folder
+    (tmp_path / "file").write_text("x")
+    res = invoke("show", out, "fake|open|c-|s0", "--plot", tmp_path / "file" / "p.png")
+    assert res.exit_code == 2 and "cannot write here" in res.output
+    assert "Traceback" not in res.output
