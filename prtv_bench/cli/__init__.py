@@ -18,13 +18,20 @@ from prtv_bench.errors import InputError
 
 
 class GuardedGroup(click.Group):
-    """A click group that turns the project's input errors into exit code 2."""
+    """A click group that turns the project's input errors into exit code 2, and so an
+    output that cannot be written (a read-only folder, a full disk): every command checks
+    its output paths before long work (:func:`prtv_bench.fileio.check_output_file`), and
+    an OSError that still escapes is one line naming the file, never a traceback."""
 
     def invoke(self, ctx: click.Context):
         try:
             return super().invoke(ctx)
         except InputError as err:
             click.echo(f"error: {err}", err=True)
+            ctx.exit(EXIT_BAD_INPUT)
+        except OSError as err:
+            where = f"{err.filename}: " if err.filename else ""
+            click.echo(f"error: {where}cannot write or read: {err.strerror or err}", err=True)
             ctx.exit(EXIT_BAD_INPUT)
 
 

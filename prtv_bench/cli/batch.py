@@ -264,6 +264,10 @@ def table_command(results, formats, output):
     from prtv_bench.results.folder import load_results
     from prtv_bench.results.tables import FORMATS, format_summary, summarize
 
+    if output:
+        from prtv_bench.fileio import check_output_file
+
+        check_output_file(output)
     fmts = [f.strip().lower() for f in formats.split(",") if f.strip()]
     aliases = {"md": "markdown", "tex": "latex"}
     fmts = [aliases.get(f, f) for f in fmts]
@@ -328,6 +332,10 @@ def schema_command(kind, output):
     With the YAML language server, start a file with
     `# yaml-language-server: $schema=prtv-bench-config.schema.json`.
     """
+    if output:
+        from prtv_bench.fileio import check_output_file
+
+        check_output_file(output)
     if kind == "workspace":
         from prtv_bench.workspace.loader import workspace_json_schema
 

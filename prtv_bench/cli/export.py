@@ -27,7 +27,9 @@ def export_command(results: Path, ompl_log: Path, experiments: str) -> None:
     turns them into a Planner Arena database with one row per run.
     """
     from prtv_bench.export.ompl_log import export_ompl_log
+    from prtv_bench.fileio import check_output_file
 
+    check_output_file(ompl_log)
     logs = export_ompl_log(results, ompl_log, experiments=experiments)
     runs = sum(e.runs for e in logs)
     click.echo(f"wrote {runs} runs in {len(logs)} experiment(s):")

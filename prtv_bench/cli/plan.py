@@ -53,10 +53,14 @@ def plan_command(workspace_file: str, planner: str, seed: int, root_seed: int,
     Exit code 0 also when no path was found: the plan file then has success false and a
     status saying why (timeout, no roadmap path, iteration budget).
     """
+    from prtv_bench.fileio import check_output_file
     from prtv_bench.plan import write_plan
     from prtv_bench.planners import run_planner
     from prtv_bench.workspace.loader import load_workspace
 
+    for path in (out, plot):
+        if path:
+            check_output_file(path)       # before the planning, not after it
     workspace = load_workspace(workspace_file, condition=condition)
     params = PlannerParams().with_overrides(parse_set_options(overrides), where="--set")
     rng = run_generator(root_seed, spawn_key_for(planner, workspace.name, workspace.condition,

@@ -1,0 +1,64 @@
+"""Every command that writes a file: an output it cannot write is one line and exit 2,
+found before the long work, never a traceback (here: a path under a regular file, which
+no user, root included, can create)."""
+
+from __future__ import annotations
+
+import pytest
+from click.testing import CliRunner
+from runner.batch_testkit import write_config, write_workspaces  # tests/ is on sys.path
+
+from prtv_bench.cli import cli
+
+
+def invoke(*args):
+    return CliRunner().invoke(cli, [str(a) for a in args])
+
+
+@pytest.fixture(scope="module")
+def folder(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("outputs")
+    cfg = write_config(tmp, planners=["fake"], seeds=[0], workspaces=["open.yaml"])
+    out = tmp / "out"
+    assert invoke("run", cfg, "--out", out, "-q", "--no-figures").exit_code == 0
+    (tmp / "blocker").write_text("a file, not a folder")
+    return tmp, out
+
+
+@pytest.mark.parametrize("command", [
+    lambda out, bad: ["table", out, "--output", bad],
+    lambda out, bad: ["schema", "config", "--output", bad],
+    lambda out, bad: ["schema", "workspace", "--output", bad],
+    lambda out, bad: ["report", out, "--out", bad],
+    lambda out, bad: ["export", out, "--ompl-log", bad],
+    lambda out, bad: ["show", out, "fake|open|c-|s0", "--plot", bad],
+])
+def test_an_unwritable_output_is_exit_2_in_one_line(folder, command):
+    tmp, out = folder
+    res = invoke(*command(out, tmp / "blocker" / "x.out"))
+    assert res.exit_code == 2, res.output
+    assert "cannot write here" in res.output and "Traceback" not in res.output
+    assert len(res.output.strip().splitlines()) == 1
+
+
+def test_plan_checks_its_outputs_before_planning(tmp_path):
+    write_workspaces(tmp_path)
+    (tmp_path / "blocker").write_text("x")
+    res = invoke("plan", tmp_path / "open.yaml", "--planner", "prt-v", "--out",
+                 tmp_path / "blocker" / "p.json")
+    assert res.exit_code == 2 and "cannot write here" in res.output
+    assert "prt-v on open" not in res.output               # nothing was planned
+
+
+def test_an_io_error_that_escapes_a_command_is_one_line(folder, monkeypatch):
+    """The group's safety net: an OSError from anywhere is exit 2, not a traceback."""
+    _, out = folder
+    import prtv_bench.results.folder as folder_module
+
+    def broken(*args, **kwargs):
+        raise OSError(28, "No space left on device", str(out / "runs.csv"))
+
+    monkeypatch.setattr(folder_module, "load_results", broken)
+    res = invoke("table", out)
+    assert res.exit_code == 2
+    assert "No space left on device" in res.output and "Traceback" not in res.output
