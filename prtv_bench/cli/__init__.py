@@ -46,9 +46,9 @@ def cli(verbose: int) -> None:
 
 
 def _register() -> None:
-    from prtv_bench.cli import batch, export, plan, report, show, simulate
+    from prtv_bench.cli import batch, compare, export, plan, report, show, simulate
 
-    for module in (plan, simulate, batch, export, report, show):
+    for module in (plan, simulate, batch, export, report, compare, show):
         for command in module.COMMANDS:
             cli.add_command(command)
 
