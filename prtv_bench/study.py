@@ -14,7 +14,7 @@ import os
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 
-from prtv_bench.runner.batch import BatchResult, execute_batch
+from prtv_bench.runner.batch import BatchResult, execute_batch, io_reason
 from prtv_bench.runner.config import RunConfig
 from prtv_bench.runner.events import ProgressSink
 
@@ -33,6 +33,10 @@ def run_study(config: RunConfig, *, out: str | os.PathLike[str] | None = None,
         write_study_folder(result, figures=figures)
     except KeyboardInterrupt:
         result.interrupted = True
+    except OSError as err:
+        # a full disk: the runs are recorded (runs.jsonl); the derived files are written
+        # again by the next run of the command, or by `prtv-bench table`
+        result.unwritten = io_reason(err, Path(result.out_dir))
     return result
 
 

@@ -7,11 +7,18 @@ modules import them as ``plan_checks`` (not from ``conftest``: several folders h
 
 from __future__ import annotations
 
+import os
+
 import pytest
 from plan_checks import make_narrow_passage, make_sealed_goal, make_ws1_like
 
 from prtv_bench.params import PlannerParams
 from prtv_bench.workspace import Bounds, Circle, Rectangle, Workspace
+
+# The suite's run configs load its test planners as plugins (tests/runner/plugin_planners.py,
+# in worker processes too). A user opts in to a config's plugins with --allow-plugins or
+# this variable; the suite opts in here (tests/cli/test_plugins_opt_in.py unsets it).
+os.environ.setdefault("PRTV_BENCH_ALLOW_PLUGINS", "1")
 
 
 @pytest.fixture

@@ -10,8 +10,26 @@ from pathlib import Path
 
 import click
 
-from prtv_bench.cli.exit_codes import EXIT_CHECK_FAILED, EXIT_INTERRUPTED
+from prtv_bench.cli.exit_codes import EXIT_BAD_INPUT, EXIT_CHECK_FAILED, EXIT_INTERRUPTED
 from prtv_bench.errors import ConfigError
+
+#: the environment variable that allows a config's plugins, like --allow-plugins
+ALLOW_PLUGINS_ENV = "PRTV_BENCH_ALLOW_PLUGINS"
+
+
+def _check_plugins(config, allow: bool) -> None:
+    """A config's ``plugins:`` import modules or ``.py`` files: code runs. A config from
+    someone else must not run code unasked, so it needs --allow-plugins (or the variable)."""
+    import os
+
+    if not config.plugins or allow:
+        return
+    if os.environ.get(ALLOW_PLUGINS_ENV, "").strip().lower() in ("1", "true", "yes"):
+        return
+    names = ", ".join(config.plugins)
+    raise ConfigError(f"loads plugins ({names}), which import and run code; run only "
+                      f"configs you trust, with --allow-plugins or {ALLOW_PLUGINS_ENV}=1",
+                      file=config.source, field="plugins")
 
 
 def _batch_options(func):
@@ -44,6 +62,9 @@ def _batch_options(func):
         click.option("--dry-run", is_flag=True,
                      help="Print the run matrix (per planner and workspace: runs, "
                      "recorded, stale, to run) and exit without running anything."),
+        click.option("--allow-plugins", is_flag=True,
+                     help="Let the config's plugins: import and run their code (refused "
+                     f"without it, or without {ALLOW_PLUGINS_ENV}=1)."),
         click.option("--no-figures", is_flag=True, help="Skip the figures/ folder."),
         click.option("-q", "--quiet", is_flag=True, help="No progress bar, no table."),
     ]
@@ -83,7 +104,8 @@ def _resume_hint(out_dir: Path) -> str:
 
 def _run(config_file: str | None, *, jobs, out, time_limit, force, no_figures, quiet,
          backend=None, scheduler=None, grid: dict | None = None,
-         require_grid: bool = False, rerun=(), only=None, dry_run=False) -> None:
+         require_grid: bool = False, rerun=(), only=None, dry_run=False,
+         allow_plugins: bool = False) -> None:
     from prtv_bench.cli.progress import Progress
     from prtv_bench.results.layout import CSV_FILE
     from prtv_bench.results.tables import format_summary, summarize
@@ -93,6 +115,7 @@ def _run(config_file: str | None, *, jobs, out, time_limit, force, no_figures, q
     config = load_run_config(config_file)
     config = config.with_overrides(time_limit_s=time_limit, jobs=jobs, out=out, grid=grid,
                                    backend=backend, scheduler=scheduler)
+    _check_plugins(config, allow_plugins)
     if require_grid and not config.sweep:
         raise ConfigError("no sweep grid: add `sweep: {grid: {alpha: [...], ...}}` to the "
                           "config or give --grid NAME=V1,V2,...", file=config.source)
@@ -126,6 +149,15 @@ def _run(config_file: str | None, *, jobs, out, time_limit, force, no_figures, q
                    f"time limit {config.time_limit_s:g} s -> {out_dir}", err=True)
     result = run_study(config, out=out_dir, force=force, progress=progress,
                        figures=not no_figures, rerun=rerun_set, only=only_sets)
+    if result.io_error:
+        click.echo(f"stopped: {result.io_error}: {len(result.rows)} of {result.total} runs are "
+                   f"recorded in {out_dir}; free some space and run the same command again "
+                   f"to resume:\n  {_resume_hint(out_dir)}", err=True)
+        click.get_current_context().exit(EXIT_BAD_INPUT)
+    if result.unwritten:
+        click.echo(f"warning: {result.unwritten}: every run is recorded, but the tables "
+                   f"and figures of {out_dir} are not up to date; run the same command again "
+                   "(nothing is re-run) to write them", err=True)
     if result.stopped:
         click.echo(f"error: {result.stopped}", err=True)
     if result.interrupted:
@@ -210,7 +242,7 @@ def _frame(rows):
                 type=click.Path(dir_okay=False))
 @_batch_options
 def run_command(config_file, jobs, out, time_limit, backend, scheduler, force, rerun, only,
-                dry_run, no_figures, quiet):
+                dry_run, allow_plugins, no_figures, quiet):
     """Run every (planner, workspace, condition, seed) of CONFIG in parallel.
 
     Without CONFIG the packaged quick config runs (all three planners, a few conditions
@@ -229,7 +261,7 @@ def run_command(config_file, jobs, out, time_limit, backend, scheduler, force, r
     """
     _run(config_file, jobs=jobs, out=out, time_limit=time_limit, force=force,
          no_figures=no_figures, quiet=quiet, backend=backend, scheduler=scheduler,
-         rerun=rerun, only=only, dry_run=dry_run)
+         rerun=rerun, only=only, dry_run=dry_run, allow_plugins=allow_plugins)
 
 
 @click.command("sweep")
@@ -240,7 +272,7 @@ def run_command(config_file, jobs, out, time_limit, backend, scheduler, force, r
               "config's grid), e.g. --grid alpha=0.3,0.5 --grid mixing_factor=0.1,0.3.")
 @_batch_options
 def sweep_command(config_file, grid, jobs, out, time_limit, backend, scheduler, force,
-                  rerun, only, dry_run, no_figures, quiet):
+                  rerun, only, dry_run, allow_plugins, no_figures, quiet):
     """Run CONFIG over a grid of planner parameter values (its sweep: section or --grid).
 
     One table row per grid point and planner; heat maps of success ratio, mean time and
@@ -249,7 +281,7 @@ def sweep_command(config_file, grid, jobs, out, time_limit, backend, scheduler, 
     _run(config_file, jobs=jobs, out=out, time_limit=time_limit, force=force,
          no_figures=no_figures, quiet=quiet, backend=backend, scheduler=scheduler,
          grid=_parse_grid(grid) or None, require_grid=True, rerun=rerun, only=only,
-         dry_run=dry_run)
+         dry_run=dry_run, allow_plugins=allow_plugins)
 
 
 @click.command("table")

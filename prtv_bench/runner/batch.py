@@ -49,7 +49,7 @@ from pathlib import Path
 from typing import Any
 
 from prtv_bench import __version__
-from prtv_bench.errors import ConfigError
+from prtv_bench.errors import ConfigError, PrtvBenchError
 from prtv_bench.results.layout import RECORDS_FILE
 from prtv_bench.results.meta import Meta, history_entry, read_meta, write_meta
 from prtv_bench.results.store import ResultStore
@@ -71,7 +71,13 @@ class BatchResult:
     ran: int = 0                          # runs executed by this invocation
     skipped: int = 0                      # runs already recorded before it
     interrupted: bool = False
-    stopped: str = ""                     # why the backend stopped the batch (Dask lost)
+    stopped: str = ""                     # why the batch stopped early (Dask lost, disk)
+    #: the durable record could not be written (a full disk, an I/O error): the batch
+    #: stopped launching runs; everything recorded before is safe and a re-run resumes
+    io_error: str = ""
+    #: derived files that could not be written after the batch (the study layer's tables
+    #: and figures); a later run or ``prtv-bench table`` writes them again
+    unwritten: str = ""
     repairs: list[str] = field(default_factory=list)
     wall_time_s: float = 0.0
     meta: Meta = field(default_factory=Meta)
@@ -230,7 +236,10 @@ def _run_batch(config: RunConfig, out_dir: Path, *, jobs: int | None, force: boo
             run_id = row["run_id"]
             if run_id in store.records and run_id not in replacing:
                 return
-            store.append(row, supersede=run_id in replacing)
+            try:
+                store.append(row, supersede=run_id in replacing)
+            except OSError as err:
+                raise RecordFailed(io_reason(err, store.records_path)) from None
             replacing.discard(run_id)
             result.ran += 1
             progress.update(row)
@@ -246,6 +255,9 @@ def _run_batch(config: RunConfig, out_dir: Path, *, jobs: int | None, force: boo
                                  out_dir).run(pending)
         except KeyboardInterrupt:
             result.interrupted = True
+        except RecordFailed as err:
+            result.interrupted = True
+            result.stopped = result.io_error = str(err)
         except Exception as err:
             from prtv_bench.runner.dask_backend import BackendLost
 
@@ -261,8 +273,25 @@ def _run_batch(config: RunConfig, out_dir: Path, *, jobs: int | None, force: boo
             "complete" if result.complete else "incomplete")
         result.meta = build_meta(config, specs, jobs=n_jobs, status=status, started=started,
                                  result=result, backend=backend_info, history=history)
-        write_meta(out_dir, result.meta)
+        try:
+            write_meta(out_dir, result.meta)
+        except OSError as err:        # meta.json is derived: the record is what counts
+            result.unwritten = io_reason(err, out_dir / "meta.json")
     return result
+
+
+class RecordFailed(PrtvBenchError):
+    """runs.jsonl could not take a finished run (disk full, I/O error): the batch stops
+    launching runs (every run recorded before is safe)."""
+
+
+def io_reason(err: OSError, path: Path) -> str:
+    """``"the disk is full (No space left on device) writing runs.jsonl"``."""
+    import errno
+
+    what = {errno.ENOSPC: "the disk is full", errno.EDQUOT: "the disk quota is exceeded",
+            errno.EROFS: "the file system is read-only"}.get(err.errno or 0, "an I/O error")
+    return f"{what} ({err.strerror or err}) writing {Path(err.filename or path).name}"
 
 
 def _earlier_batches(out_dir: Path) -> list[dict[str, Any]]:
@@ -315,5 +344,5 @@ def dry_run(config: RunConfig, *, out: str | os.PathLike[str] | None = None,
                   legacy_valid=(header or {}).get("fingerprint") == config.fingerprint())
 
 
-__all__ = ["BatchResult", "build_meta", "current_rows", "dry_run", "execute_batch",
-           "machine_info"]
+__all__ = ["BatchResult", "RecordFailed", "build_meta", "current_rows", "dry_run",
+           "execute_batch", "io_reason", "machine_info"]

@@ -24,6 +24,9 @@ The time limit
     when the new limit is at least its plan time, an ``error`` stays valid; a ``timeout`` is
     stale whenever the limit changed (raising it is how a user asks for those runs again).
 
+A solved run whose plan file is missing from the folder (it could not be written, or was
+deleted) is run again, which writes it.
+
 Rows recorded by an older prtv-bench carry no identity: they are valid when the folder's
 header has this config's fingerprint (the rule of that version) and stale otherwise.
 """
@@ -33,6 +36,7 @@ from __future__ import annotations
 from collections import Counter
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 from prtv_bench.errors import ConfigError
@@ -141,11 +145,20 @@ def triage(specs: Iterable[RunSpec], records: Mapping[str, Mapping[str, Any]], *
                 out.stale.append((spec, reasons))
             else:
                 out.excluded.append(spec)
-        elif selected and statuses.get(str(row.get("status"))) in wanted:
+        elif selected and (statuses.get(str(row.get("status"))) in wanted
+                           or _plan_file_missing(row, spec)):
             out.rerun.append(spec)
         else:
             out.valid.append(spec)
     return out
+
+
+def _plan_file_missing(row: Mapping[str, Any], spec: RunSpec) -> bool:
+    """A solved run whose plan file should be in the folder and is not (it could not be
+    written, e.g. on a full disk, or was deleted): run again, which writes it (the run is
+    deterministic, so its row comes back the same)."""
+    return bool(spec.plan_path) and row.get("status") == SOLVED \
+        and not Path(str(spec.plan_path)).is_file()
 
 
 def parse_only(text: str | None, specs: Iterable[RunSpec]) -> dict[str, set[str]]:
