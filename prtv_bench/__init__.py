@@ -1,7 +1,10 @@
 """prtv-bench: batch benchmarking of PRT / PRT-V path planning for the Variable Topology Truss."""
 
 import os
-from importlib.metadata import PackageNotFoundError, version
+
+#: the version, written here only (pyproject.toml reads it; no importlib.metadata lookup at
+#: start-up, which cost ~40 ms of every command)
+__version__ = "0.1.0"
 
 # One BLAS/OpenMP thread unless the user says otherwise, set before numpy loads OpenBLAS.
 # OpenBLAS started with one thread and with two rounds some small LAPACK calls inside
@@ -11,10 +14,5 @@ from importlib.metadata import PackageNotFoundError, version
 # few dozen numbers, so more threads never made anything faster.
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
-
-try:
-    __version__ = version("prtv-bench")
-except PackageNotFoundError:  # pragma: no cover - running from a source tree
-    __version__ = "0.0.0+unknown"
 
 __all__ = ["__version__"]

@@ -9,8 +9,6 @@ import click
 
 from prtv_bench.cli._options import parse_set_options
 from prtv_bench.errors import InputError
-from prtv_bench.params import PlannerParams
-from prtv_bench.seeding import run_generator, spawn_key_for
 
 
 @contextmanager
@@ -54,8 +52,10 @@ def plan_command(workspace_file: str, planner: str, seed: int, root_seed: int,
     status saying why (timeout, no roadmap path, iteration budget).
     """
     from prtv_bench.fileio import check_output_file
+    from prtv_bench.params import PlannerParams
     from prtv_bench.plan import write_plan
     from prtv_bench.planners import run_planner
+    from prtv_bench.seeding import run_generator, spawn_key_for
     from prtv_bench.workspace.loader import load_workspace
 
     for path in (out, plot):
