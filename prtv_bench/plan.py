@@ -236,7 +236,10 @@ def write_plan(plan: Plan, path: str | os.PathLike[str]) -> None:
 
 
 def read_plan(path: str | os.PathLike[str]) -> Plan:
-    """Read a plan file; any problem is a one-line :class:`PlanFileError`."""
+    """Read a plan file; any problem is a one-line :class:`PlanFileError`. An OMPL peer's
+    plan (``robot: {model: disk}``) comes back as its own type,
+    :class:`~prtv_bench.peers.ompl.plan.OmplPlan` (waypoints, disk radius), so no reader
+    parses the file twice."""
     source = str(path)
     try:
         text = Path(path).read_text(encoding="utf-8")
@@ -253,4 +256,15 @@ def read_plan(path: str | os.PathLike[str]) -> Plan:
         raise PlanFileError("invalid JSON: nested too deeply", file=source) from None
     except ValueError as err:  # e.g. an integer of more than 4300 digits
         raise PlanFileError(f"invalid JSON: {str(err)[:80]}", file=source) from None
+    if is_disk_robot_plan(data):
+        from prtv_bench.peers.ompl.plan import OmplPlan
+
+        return OmplPlan.from_dict(data, source=source)
     return Plan.from_dict(data, source=source)
+
+
+def is_disk_robot_plan(data: Any) -> bool:
+    """Whether a plan file's content is a disk robot's (an OMPL peer: waypoints, no
+    support polygons)."""
+    robot = data.get("robot") if isinstance(data, dict) else None
+    return isinstance(robot, dict) and robot.get("model") == "disk"

@@ -11,7 +11,8 @@ import click
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None,
               help="Draw the run's saved plan (workspace, polygons, stopovers) to this PNG.")
 @click.option("--animate", "gif_path", type=click.Path(dir_okay=False), default=None,
-              help="Roll the run's saved plan with the folder's robot and write the GIF.")
+              help="Roll the run's saved plan with the folder's robot and write the GIF "
+                   "(and NAME_strip.png, a row of snapshots, beside it).")
 def show_command(results: str, run_id: str, plot_path: str | None,
                  gif_path: str | None) -> None:
     """Show one run of RESULTS: status and reason, seed and spawn key, parameters,
@@ -23,7 +24,7 @@ def show_command(results: str, run_id: str, plot_path: str | None,
     from prtv_bench.errors import InputError
     from prtv_bench.fileio import check_output_file
     from prtv_bench.results.folder import load_results
-    from prtv_bench.results.run_view import describe_run, find_run, plan_path
+    from prtv_bench.results.run_view import describe_run, find_run, plan_path, value_of
 
     for path in (plot_path, gif_path):
         if path:
@@ -38,17 +39,16 @@ def show_command(results: str, run_id: str, plot_path: str | None,
     if saved is None:
         raise InputError(f"run {run_id} has no saved plan file (only solved runs of a config "
                          "with save_plans keep one)", file=results)
-    from prtv_bench.plan import read_plan
-    from prtv_bench.workspace.loader import workspace_from_spec
+    from prtv_bench.plots.plan_pictures import load_plan_for_picture
 
-    plan = read_plan(saved)
-    workspace = workspace_from_spec(plan.workspace_spec, source=str(saved))
+    plan, workspace = load_plan_for_picture(saved)
     import matplotlib.pyplot as plt
 
     if plot_path:
         from prtv_bench.plots.results import plan_picture, save_figure
 
-        save_figure(plan_picture(plan, workspace), plot_path)
+        save_figure(plan_picture(plan, workspace, label=value_of(row, "planner_label"),
+                                 grid_point=value_of(row, "grid_point") or None), plot_path)
         click.echo(f"plan figure written to {plot_path}")
     if gif_path:
         from prtv_bench.locomotion import LocomotionParams, simulate_plan
@@ -57,11 +57,17 @@ def show_command(results: str, run_id: str, plot_path: str | None,
         if not plan.polygons:
             raise InputError("a disk-robot plan (OMPL peer) has no truss locomotion to "
                              "animate", file=str(saved))
+        from prtv_bench.plots.animation import strip_path, write_strip
+
         params = LocomotionParams().with_overrides(res.locomotion or {}, where="locomotion")
         result = simulate_plan(plan, params, workspace)
-        fig = animate(result, gif_path)
+        title = f"{run_id} ({len(plan.polygons)} support polygons)"
+        fig = animate(result, gif_path, title=title)
         plt.close(fig)
         click.echo(f"animation written to {gif_path}")
+        strip = strip_path(gif_path)
+        write_strip(result, strip, title=title)
+        click.echo(f"snapshot strip written to {strip}")
 
 
 COMMANDS = [show_command]

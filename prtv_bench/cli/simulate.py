@@ -15,7 +15,8 @@ from prtv_bench.cli._options import parse_set_options
 @click.option("--report", "report_path", type=click.Path(dir_okay=False), default=None,
               help="Write the JSON report (feasible, violations, locomotion_time_s, ...).")
 @click.option("--animate", "gif_path", type=click.Path(dir_okay=False), default=None,
-              help="Write an animated GIF: top view and perspective of the rolling truss.")
+              help="Write an animated GIF (top views and perspective of the rolling truss) "
+                   "and, beside it as NAME_strip.png, a row of snapshots for a paper.")
 @click.option("--frames", type=click.IntRange(min=1), default=120, show_default=True,
               help="Frames of the animation, evenly spaced in time.")
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None,
@@ -75,27 +76,30 @@ def simulate(plan_file: str, report_path: str | None, gif_path: str | None, fram
             plt.close(fig)
             click.echo(f"figure written to {plot_path}")
         if gif_path:
+            from prtv_bench.plots.animation import strip_path, write_strip
+
+            title = (f"{plan.planner} on {plan.workspace}, condition "
+                     f"{'–' if plan.condition is None else plan.condition}, seed "
+                     f"{'–' if plan.seed is None else plan.seed}")
             with _writing(gif_path):
-                fig = animate(result, gif_path, frames=frames)
+                fig = animate(result, gif_path, frames=frames, title=title)
             plt.close(fig)
             click.echo(f"animation written to {gif_path}")
+            strip = strip_path(gif_path)
+            with _writing(str(strip)):
+                write_strip(result, strip, title=f"{title}: the truss rolling along its "
+                                                 f"{len(plan.polygons)} support polygons")
+            click.echo(f"snapshot strip written to {strip}")
 
 
 def _refuse_disk_robot_plan(plan, plan_file: str) -> None:
     """An OMPL peer's plan (a disk robot: waypoints, no support polygons) has no truss
     locomotion to simulate: one line, exit 2."""
     from prtv_bench.errors import PlanFileError
-
-    robot = None
-    try:
-        with open(plan_file, encoding="utf-8") as fh:
-            data = json.load(fh)
-        robot = data.get("robot") if isinstance(data, dict) else None
-    except (OSError, ValueError):
-        pass
-    disk = isinstance(robot, dict) and robot.get("model") == "disk"
+    from prtv_bench.peers.ompl.plan import OmplPlan
     from prtv_bench.planners import takes_ompl_params
-    if disk or takes_ompl_params(str(plan.planner)):
+
+    if isinstance(plan, OmplPlan) or takes_ompl_params(str(plan.planner)):
         raise PlanFileError(f"a disk-robot plan of the OMPL peer {plan.planner!r} (waypoints, "
                             "no support polygons): only PRT / PRT-V plans can be simulated",
                             file=plan_file)

@@ -1,6 +1,6 @@
 """Figures of a results folder: the Table I comparison, per-planner distributions of time and
 steps, success vs time budget, sweep heat maps, and one Fig. 2/3/6-style picture per
-workspace.
+workspace (:mod:`.plan_pictures`, from the saved plan files).
 
 Every plotting function takes Axes (or creates its own :class:`~matplotlib.figure.Figure`
 when given none) and returns the Figure; nothing calls ``plt.show()``. Figures are made
@@ -25,8 +25,13 @@ from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from prtv_bench.fileio import atomic_output  # noqa: E402
+from prtv_bench.plots.plan_pictures import draw_plan_pictures, plan_picture  # noqa: E402
 from prtv_bench.results.store import FIGURES_DIR, path_inside  # noqa: E402
 from prtv_bench.results.tables import grid_values, summarize  # noqa: E402
+
+__all__ = ["mean_std_bars", "plan_picture", "plot_distributions", "plot_success_vs_time",
+           "plot_sweep_heatmaps", "plot_table1", "run_groups", "save_figure",
+           "write_figures"]
 
 
 def _axes(axes: Any, n: int, *, ncols: int | None = None, size=(4.2, 3.4)) -> list[Axes]:
@@ -51,14 +56,36 @@ def _colors(n: int) -> list:
 
 
 # =================================================================== Table I
+#: the time panel switches to a log axis when the largest mean is this many times the
+#: smallest (PRT's seconds beside PRT-V's tenths would otherwise be invisible)
+LOG_SPREAD = 30.0
+
+
+def mean_std_bars(mean: np.ndarray, std: np.ndarray, *, floor: float = 0.0) -> np.ndarray:
+    """Asymmetric error bars (2, n) of mean ± std whose lower end stops at ``floor`` (0 on a
+    linear axis, the axis' bottom on a log axis): a running time or a step count is never
+    negative, so a bar reaching below it would mislead."""
+    mean = np.asarray(mean, dtype=float)
+    std = np.nan_to_num(np.asarray(std, dtype=float))
+    lower = np.where(np.isfinite(mean), np.minimum(std, np.maximum(mean - floor, 0.0)), 0.0)
+    upper = np.where(np.isfinite(mean), std, 0.0)
+    return np.vstack([lower, upper])
+
+
 def plot_table1(summary: pd.DataFrame, axes: Sequence[Axes] | None = None) -> Figure:
     """Three panels: success ratio (95 % Wilson interval), mean running time and mean total
-    steps (± std, solved runs); planners on x, one bar per workspace."""
-    ax_s, ax_t, ax_n = _axes(axes, 3)
+    steps (mean ± std over the solved runs, bars clipped at 0; the time axis is
+    logarithmic when the means span more than :data:`LOG_SPREAD`); planners on x, one bar
+    per workspace."""
+    ax_s, ax_t, ax_n = _axes(axes, 3, size=(4.6, 3.8))
     labels = _ordered(summary["label"].astype(str))
     workspaces = _ordered(summary["workspace"].astype(str))
     width = 0.8 / max(1, len(workspaces))
     x = np.arange(len(labels))
+    means = pd.to_numeric(summary["time_mean_s"], errors="coerce").to_numpy(dtype=float)
+    positive = means[np.isfinite(means) & (means > 0)]
+    log_time = len(positive) > 1 and positive.max() / positive.min() > LOG_SPREAD
+    time_floor = float(positive.min()) / 4.0 if log_time else 0.0
     for j, (ws, color) in enumerate(zip(workspaces, _colors(len(workspaces)), strict=True)):
         sub = summary[summary["workspace"].astype(str) == ws].set_index("label")
         sub = sub.reindex(labels)
@@ -68,64 +95,122 @@ def plot_table1(summary: pd.DataFrame, axes: Sequence[Axes] | None = None) -> Fi
         hi = sub["success_ci_high"].to_numpy(dtype=float) - sr
         ax_s.bar(pos, sr, width, yerr=np.nan_to_num([lo, hi]), capsize=3, color=color,
                  label=ws)
-        for ax, m, s in ((ax_t, "time_mean_s", "time_std_s"), (ax_n, "steps_mean",
-                                                                "steps_std")):
-            ax.bar(pos, sub[m].to_numpy(dtype=float), width,
-                   yerr=np.nan_to_num(sub[s].to_numpy(dtype=float)), capsize=3, color=color,
-                   label=ws)
+        for ax, m, s, floor in ((ax_t, "time_mean_s", "time_std_s", time_floor),
+                                (ax_n, "steps_mean", "steps_std", 0.0)):
+            mean = sub[m].to_numpy(dtype=float)
+            ax.bar(pos, mean, width, yerr=mean_std_bars(mean, sub[s].to_numpy(dtype=float),
+                                                        floor=floor),
+                   capsize=3, color=color, label=ws)
     for ax, title, ylabel in ((ax_s, "Success ratio", "solved / runs (95 % Wilson)"),
-                              (ax_t, "Running time", "seconds, mean ± std (solved)"),
-                              (ax_n, "Total steps", "polygons or waypoints, mean ± std")):
+                              (ax_t, "Running time", "seconds, mean ± std"),
+                              (ax_n, "Total steps", "steps, mean ± std")):
         ax.set_xticks(x, labels, rotation=20, ha="right")
         ax.set_title(title)
         ax.set_ylabel(ylabel)
         ax.grid(axis="y", alpha=0.3)
     ax_s.set_ylim(0, 1.05)
+    if log_time:
+        ax_t.set_yscale("log")
+        ax_t.set_ylim(bottom=time_floor)
+        ax_t.set_title("Running time (log axis)")
+    else:
+        ax_t.set_ylim(bottom=0)
+    ax_n.set_ylim(bottom=0)
+    fig = ax_s.figure
     if len(workspaces) > 1:
         handles, names = ax_s.get_legend_handles_labels()
-        ax_s.figure.legend(handles, names, loc="outside lower center", ncols=len(workspaces),
-                           fontsize=8)
-    ax_s.figure.suptitle("Table I: comparison of the planners")
-    return ax_s.figure
+        fig.legend(handles, names, loc="outside lower center", ncols=len(workspaces),
+                   fontsize=8)
+    fig.suptitle("Table I: comparison of the planners (time and steps over the solved "
+                 "runs; steps are waypoints for OMPL peers)", fontsize=10)
+    return fig
+
+
+# =================================================================== runs per group
+def run_groups(df: pd.DataFrame) -> tuple[pd.Series, list[str]]:
+    """The group of every run for the distribution plots, and the groups in order: the
+    planner label, or in a sweep ``label`` plus the grid point (one group per grid point
+    and planner), so that a sweep is not pooled into one box per planner."""
+    labels = df.get("planner_label", df["planner"]).astype(str)
+    labels = labels.where(labels.ne("") & labels.ne("nan"), df["planner"].astype(str))
+    grid = _grid_text(df)
+    if not grid.ne("").any():
+        return labels, _ordered(labels)
+    single = len(set(labels)) == 1
+    text = grid.map(lambda g: "\n".join(f"{k}={repr_value(v)}"
+                                         for k, v in grid_values(g).items()) or g)
+    groups = text if single else labels + "\n" + text
+    return groups, _ordered(groups)
+
+
+def _grid_text(df: pd.DataFrame) -> pd.Series:
+    """The grid point of every run as text ('' outside a sweep or when missing)."""
+    if "grid_point" not in df:
+        return pd.Series([""] * len(df), index=df.index, dtype=object)
+    g = df["grid_point"].astype(object)
+    return g.where(g.notna(), "").astype(str).replace("nan", "")
+
+
+def _who(df: pd.DataFrame) -> str:
+    """The planner label when every run has the same one (a one-planner sweep), else ''."""
+    labels = set(df.get("planner_label", df["planner"]).astype(str))
+    return labels.pop() if len(labels) == 1 else ""
 
 
 def plot_distributions(df: pd.DataFrame, axes: Any = None) -> Figure:
-    """Box plots of running time and total steps per planner (solved runs), one row of two
-    panels per workspace."""
+    """Box plots of running time and total steps per planner (per grid point and planner
+    in a sweep; solved runs), one row of two panels per workspace."""
     workspaces = _ordered(df["workspace"].astype(str))
-    axs = _axes(axes, 2 * len(workspaces), ncols=2)
-    labels_all = _ordered(df.get("planner_label", df["planner"]).astype(str))
+    groups, names = run_groups(df)
+    sweep = bool(_grid_text(df).ne("").any())
+    lines = max((n.count("\n") + 1 for n in names), default=1)
+    upright = len(names) <= 6
+    width = max(4.2, (0.95 if upright else 0.32) * len(names) + 1.4)
+    height = 3.2 + (0.16 * lines if upright else 0.09 * max(map(len, names), default=0))
+    axs = _axes(axes, 2 * len(workspaces), ncols=2 if upright else 1, size=(width, height))
+    who = _who(df) if sweep else ""
     for i, ws in enumerate(workspaces):
-        sub = df[(df["workspace"].astype(str) == ws) & (df["status"] == "solved")]
-        lab = sub.get("planner_label", sub["planner"]).astype(str)
+        mask = (df["workspace"].astype(str) == ws) & (df["status"] == "solved")
+        sub, grp = df[mask], groups[mask]
         for ax, col, ylabel in ((axs[2 * i], "plan_time_s", "running time [s]"),
                                 (axs[2 * i + 1], "steps", "total steps")):
-            data = [pd.to_numeric(sub.loc[lab == p, col], errors="coerce").dropna()
-                    .to_numpy(dtype=float) for p in labels_all]
+            data = [pd.to_numeric(sub.loc[grp == g, col], errors="coerce").dropna()
+                    .to_numpy(dtype=float) for g in names]
             if any(len(d) for d in data):
-                ax.boxplot([d if len(d) else [np.nan] for d in data],
-                           tick_labels=labels_all, showmeans=True)
+                ax.boxplot([d if len(d) else [np.nan] for d in data], tick_labels=names,
+                           showmeans=True)
                 if col == "plan_time_s":
                     vals = np.concatenate([d for d in data if len(d)])
                     if len(vals) and vals.min() > 0 and vals.max() / vals.min() > 50:
                         ax.set_yscale("log")
             else:
                 ax.text(0.5, 0.5, "no solved runs", ha="center", transform=ax.transAxes)
-            ax.set_title(f"{ws}: {ylabel}", fontsize=9)
+            title = (f"{who + ' on ' if who else ''}{ws}\n{ylabel} per grid point"
+                     if sweep else f"{ws}: {ylabel}")
+            ax.set_title(title, fontsize=9)
             ax.set_ylabel(ylabel)
-            ax.tick_params(axis="x", labelrotation=20)
+            ax.tick_params(axis="x", labelrotation=0 if upright else 90,
+                           labelsize=8 if upright else 7)
             ax.grid(axis="y", alpha=0.3)
     return axs[0].figure
 
 
 def plot_success_vs_time(df: pd.DataFrame, axes: Any = None, *,
                          time_limit_s: float | None = None) -> Figure:
-    """Fraction of runs solved within a time budget t, per planner (one panel per
-    workspace): the empirical distribution of solve times over all runs."""
+    """Fraction of runs solved within a time budget t, per planner (per grid point and
+    planner in a sweep; one panel per workspace): the empirical distribution of solve times
+    over all runs."""
     workspaces = _ordered(df["workspace"].astype(str))
-    axs = _axes(axes, len(workspaces), ncols=min(3, len(workspaces)), size=(4.6, 3.6))
-    labels = _ordered(df.get("planner_label", df["planner"]).astype(str))
-    colors = dict(zip(labels, _colors(len(labels)), strict=True))
+    groups, names = run_groups(df)
+    sweep = bool(_grid_text(df).ne("").any())
+    who = _who(df) if sweep else ""
+    many = len(names) > 8
+    axs = _axes(axes, len(workspaces), ncols=min(3, len(workspaces)),
+                size=(6.4 if many else 4.6, 3.8))
+    cmap = matplotlib.colormaps["viridis"]
+    colors = dict(zip(names, _colors(len(names)) if len(names) <= 10 else
+                      [cmap(i / max(len(names) - 1, 1)) for i in range(len(names))],
+                      strict=True))
     times_all = pd.to_numeric(df["plan_time_s"], errors="coerce")
     limit = time_limit_s or (float(np.nanmax(df["time_limit_s"]))
                              if "time_limit_s" in df and df["time_limit_s"].notna().any()
@@ -134,10 +219,9 @@ def plot_success_vs_time(df: pd.DataFrame, axes: Any = None, *,
     t_min = max(1e-3, float(np.nanmin(times_all[times_all > 0])) if (times_all > 0).any()
                 else 1e-3)
     for ax, ws in zip(axs, workspaces, strict=True):
-        sub = df[df["workspace"].astype(str) == ws]
-        lab = sub.get("planner_label", sub["planner"]).astype(str)
-        for p in labels:
-            runs = sub[lab == p]
+        in_ws = df["workspace"].astype(str) == ws
+        for g in names:
+            runs = df[in_ws & (groups == g)]
             if not len(runs):
                 continue
             t = np.sort(pd.to_numeric(runs.loc[runs["status"] == "solved", "plan_time_s"],
@@ -145,15 +229,18 @@ def plot_success_vs_time(df: pd.DataFrame, axes: Any = None, *,
             frac = np.arange(1, len(t) + 1) / len(runs)
             xs = np.concatenate([[t_min], t, [limit]])
             ys = np.concatenate([[0.0], frac, [frac[-1] if len(frac) else 0.0]])
-            ax.step(xs, ys, where="post", color=colors[p], label=p)
+            ax.step(xs, ys, where="post", color=colors[g], label=g.replace("\n", ", "))
         ax.axvline(limit, color="0.5", ls=":", lw=1)
         ax.set_xscale("log")
         ax.set_ylim(0, 1.02)
         ax.set_xlabel("time budget t [s]")
         ax.set_ylabel("fraction solved within t")
-        ax.set_title(ws, fontsize=9)
+        ax.set_title(f"{who} on {ws}, per grid point" if who else ws, fontsize=9)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="lower right")
+        if many:
+            ax.legend(fontsize=6, loc="center left", bbox_to_anchor=(1.01, 0.5))
+        else:
+            ax.legend(fontsize=7, loc="lower right")
     return axs[0].figure
 
 
@@ -222,30 +309,7 @@ def plot_sweep_heatmaps(summary: pd.DataFrame, planner: str, axes: Any = None) -
 
 
 # =================================================================== one plan
-def plan_picture(plan: Any, workspace: Any) -> Figure:
-    """The Fig. 2/3/6-style picture of one plan: ``prtv_bench.plots.roadmap.plan_figure``
-    when available (Voronoi diagram, path coloured by d_min, stopovers, polygons, d_min
-    profile), else a plain drawing of the workspace, path and polygons."""
-    try:
-        from prtv_bench.plots.roadmap import plan_figure
-    except ImportError:
-        plan_figure = None
-    if plan_figure is not None:
-        return plan_figure(plan, workspace)
-    fig = Figure(figsize=(7, 7), layout="constrained")  # pragma: no cover - fallback
-    ax = fig.add_subplot()
-    for geom in workspace.geometries:
-        for poly in getattr(geom, "geoms", [geom]):
-            ax.fill(*poly.exterior.xy, color="black", lw=0)
-    if len(plan.voronoi_path) > 1:
-        ax.plot(*np.asarray(plan.voronoi_path).T, color="tab:blue")
-    for p in plan.polygons:
-        ax.fill(*np.vstack([p.feet, p.feet[:1]]).T, alpha=0.4, ec="k", lw=0.2)
-    ax.plot(*workspace.start, "o", color="tab:red")
-    ax.plot(*workspace.goal, "o", color="tab:blue")
-    ax.set_aspect("equal")
-    ax.set_title(f"{plan.planner} on {plan.workspace}: {plan.status}")
-    return fig
+# ``plan_picture(plan, workspace)`` lives in :mod:`.plan_pictures` (imported above).
 
 
 def save_figure(fig: Figure, path: str | os.PathLike[str], *, dpi: int = 120) -> Path:
@@ -262,55 +326,15 @@ def save_figure(fig: Figure, path: str | os.PathLike[str], *, dpi: int = 120) ->
     return path
 
 
-def _fallback_plan_pictures(out: Path, df: pd.DataFrame, meta: dict[str, Any]) -> list[Path]:
-    """For a workspace whose designated run left no picture, draw a saved solved plan."""
-    written = []
-    if "plan_file" not in df:
-        return written
-    for ws in _ordered(df["workspace"].astype(str)):
-        target = path_inside(out, FIGURES_DIR, name=f"plan_{ws}", suffix=".png")
-        if target.exists():
-            written.append(target)
-            continue
-        cand = df[(df["workspace"].astype(str) == ws) & (df["status"] == "solved")
-                  & df["plan_file"].astype(str).ne("")]
-        if not len(cand):
-            continue
-        if "planner_base" in cand and cand["planner_base"].eq("prt-v").any():
-            cand = cand[cand["planner_base"] == "prt-v"]        # the paper's pictures
-        try:
-            from prtv_bench.plan import read_plan
-            from prtv_bench.workspace.loader import workspace_from_spec
-
-            plan = read_plan(out / str(cand["plan_file"].iloc[0]))
-            workspace = workspace_from_spec(plan.workspace_spec, source=str(ws))
-            _attach_roadmap(plan, workspace)
-            written.append(save_figure(plan_picture(plan, workspace), target))
-        except Exception:  # noqa: BLE001, S112 - pictures are best effort
-            continue
-    return written
-
-
-def _attach_roadmap(plan: Any, workspace: Any) -> None:
-    """A plan read from JSON has no roadmap analysis; it is deterministic (no random
-    numbers), so recompute it for the picture (Voronoi diagram, d_min profile)."""
-    if getattr(plan, "roadmap", None) is not None or not plan.stopovers:
-        return
-    try:
-        from prtv_bench.params import PlannerParams
-        from prtv_bench.search.prtv import analyse_workspace
-
-        params = PlannerParams().with_overrides(
-            {k: v for k, v in plan.parameters.items() if k in PlannerParams.names()})
-        plan.roadmap = analyse_workspace(workspace, params)
-    except Exception:  # noqa: BLE001, S110 - the picture just has less in it
-        pass
-
-
 def write_figures(out_dir: str | os.PathLike[str], df: pd.DataFrame,
                   summary: pd.DataFrame | None = None,
                   meta: dict[str, Any] | None = None) -> list[Path]:
-    """All figures of a results folder into ``out_dir/figures`` (PNG); returns the paths."""
+    """All figures of a results folder into ``out_dir/figures`` (PNG); returns the paths.
+
+    The plan pictures (``plan_<workspace>.png``) are drawn here, from the plan files in
+    ``out_dir/plans`` (:func:`.plan_pictures.draw_plan_pictures`); the batch's workers
+    draw none. ``meta`` is the folder's :class:`~prtv_bench.results.meta.Meta` or a
+    mapping (only ``time_limit_s`` is read)."""
     out = Path(out_dir)
     meta = meta or {}
     summary = summarize(df) if summary is None else summary
@@ -327,5 +351,5 @@ def write_figures(out_dir: str | os.PathLike[str], df: pd.DataFrame,
     written.append(save_figure(plot_distributions(df), fig_dir / "distributions.png"))
     written.append(save_figure(plot_success_vs_time(df, time_limit_s=meta.get("time_limit_s")),
                                fig_dir / "success_vs_time.png"))
-    written += _fallback_plan_pictures(out, df, meta)
+    written += draw_plan_pictures(out, df)
     return written

@@ -4,30 +4,38 @@ Sections (each an ``<section id=...>``, linked from the page's navigation bar):
 
 - ``config``: the resolved config of ``meta.json`` (:class:`~prtv_bench.results.meta.Meta`),
   package version, status, seeds, time stamps, machine;
-- ``table1``: Table I (``table1.csv`` as the runner wrote it, else computed from the runs)
-  and a per-planner summary computed from the runs with Table I's statistics (success,
-  median / mean time, steps, path length: :func:`~prtv_bench.results.tables.run_stats`);
+- ``table1``: Table I in the paper's layout (metrics as rows, planners as columns, one
+  table per workspace; one row per grid point and planner in a sweep), made by the code
+  that writes ``table1.md`` (:mod:`prtv_bench.results.tables`), with every column of
+  ``table1.csv`` folded away below it, and a per-planner summary computed from the runs
+  with Table I's statistics (success, median / mean time, steps, path length:
+  :func:`~prtv_bench.results.tables.run_stats`); then its ``locomotion`` part
+  (``id="locomotion"``: feasibility and violations by constraint per planner, and the GIF
+  and snapshot strip of a representative solved run, rolled again from its plan file:
+  :mod:`.locomotion`);
 - ``peers``: PRT-V beside OMPL RRT-Connect on the same (workspace, condition, seed) runs:
   median plan time of each and their ratio (only when both planners are in the folder);
 - ``figures``: every PNG of ``figures/`` except the sweep's, embedded as data URIs;
 - ``sweep``: the sweep heat maps (figures whose name has ``heat`` or ``sweep``, or that lie
   in ``figures/sweep/``) and the sweep grid, only when present;
-- ``failures``: every run that did not succeed, with its status and reason.
+- ``failures``: every run that did not succeed, with its status and reason;
+- ``runs`` (when the folder has plan files): every run, per workspace, with links to its
+  plan file and, for the pictured run, its plan picture.
 
-Everything is inline (CSS, images): the file can be mailed or archived on its own. All text
-from the results folder is HTML-escaped.
+Everything but those links is inline (CSS, images, the animation): the file can be mailed
+or archived on its own; the links work beside the results folder. All text from the
+results folder is HTML-escaped. The page fits a 1,280 px wide window: no table is wider
+than the page (a wide one scrolls inside its box).
 """
 
 from __future__ import annotations
 
-import base64
-import html
 import json
 import math
+import os
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
-from typing import Any
 
 import pandas as pd
 
@@ -41,16 +49,30 @@ from prtv_bench.export import (
     parameter_columns,
     write_output,
 )
+from prtv_bench.report.common import _e, _figure, _fmt, _section, _short, _table_html
+from prtv_bench.report.parts import (
+    locomotion_part,
+    paper_tables_html,
+    raw_table_html,
+    runs_section,
+)
 from prtv_bench.results.folder import Results, load_results
 from prtv_bench.results.layout import FIGURES_DIR, META_FILE, TABLE_CSV_FILE, TABLE_MD_FILE
-from prtv_bench.results.tables import run_stats
+from prtv_bench.results.tables import (
+    NOTE,
+    run_stats,
+    summarize,
+)
 
-PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 #: at most this many failed runs are listed one by one (all are counted)
 MAX_FAILURE_ROWS = 500
 
 SECTIONS = (("config", "Config"), ("table1", "Table I"), ("peers", "PRT-V vs OMPL"),
             ("figures", "Figures"), ("sweep", "Sweep"), ("failures", "Failed runs"))
+#: the navigation bar: the sections, plus the locomotion part of Table I and the runs
+NAV = (("config", "Config"), ("table1", "Table I"), ("locomotion", "Locomotion"),
+       ("peers", "PRT-V vs OMPL"), ("figures", "Figures"), ("sweep", "Sweep"),
+       ("failures", "Failed runs"), ("runs", "Runs"))
 
 CSS = """
 body{font-family:system-ui,-apple-system,Segoe UI,Helvetica,Arial,sans-serif;margin:0;
@@ -60,17 +82,28 @@ header h1{margin:0 0 4px;font-size:1.5em}
 header p{margin:2px 0;opacity:.9}
 nav{position:sticky;top:0;background:#274b72;padding:6px 28px;z-index:2}
 nav a{color:#fff;text-decoration:none;margin-right:18px;font-weight:600}
-main{padding:8px 28px 40px}
+main{padding:8px 28px 40px;max-width:1280px;box-sizing:border-box}
+code{word-break:break-all}
+h3{margin:16px 0 6px}
+.part{border-top:1px solid #dde1e7;margin-top:18px}
 section{background:#fff;border:1px solid #dde1e7;border-radius:6px;margin:18px 0;
 padding:12px 20px 18px}
 h2{border-bottom:2px solid #274b72;padding-bottom:4px;margin-top:6px}
 .scroll{overflow-x:auto;max-width:100%}
-table{border-collapse:collapse;margin:8px 0;font-size:.92em}
-th,td{border:1px solid #cfd5dd;padding:4px 9px;text-align:right}
+table{border-collapse:collapse;margin:8px 0;font-size:.9em}
+th,td{border:1px solid #cfd5dd;padding:4px 8px;text-align:right}
 th{background:#eef1f5}
 td.t,th.t{text-align:left}
-pre{background:#f0f2f5;padding:10px;overflow:auto;max-height:420px;font-size:.85em}
+table.paper caption{text-align:left;font-weight:600;padding:4px 0}
+table.paper td{white-space:nowrap}
+table.paper th{max-width:11em;white-space:normal}
+table.paper td.t{white-space:normal;min-width:14em}
+details{margin:8px 0}
+summary{cursor:pointer;color:#274b72;font-weight:600}
+pre{background:#f0f2f5;padding:10px;overflow:auto;max-height:420px;font-size:.85em;
+white-space:pre-wrap;word-break:break-word}
 figure{display:inline-block;margin:10px 14px 10px 0;vertical-align:top;max-width:100%}
+figure.wide{display:block}
 figure img{max-width:100%;border:1px solid #dde1e7}
 figcaption{font-size:.9em;color:#4a5568;text-align:center}
 .ratio{font-size:1.5em;font-weight:700;color:#1f3b5a}
@@ -144,26 +177,44 @@ def planner_summary(runs: pd.DataFrame) -> pd.DataFrame:
 
 
 # ---------------------------------------------------------------------------- the page
-def write_report(results: str | Path | Results, out: str | Path) -> Path:
+def write_report(results: str | Path | Results, out: str | Path, *,
+                 animation: bool = True) -> Path:
     """Write the report of ``results`` to ``out``; ConfigError for a bad folder or an
-    unwritable ``out``."""
+    unwritable ``out``. The links to plan files and pictures are relative to ``out``.
+    ``animation``: roll a representative run again for the locomotion GIF and strip (a few
+    seconds; see :mod:`.locomotion`)."""
     res = results if isinstance(results, Results) else load_results(results)
-    return write_output(out, render_report(res))
+    return write_output(out, render_report(res, link_base=link_base(res.folder, out),
+                                           animation=animation))
 
 
-def render_report(res: Results) -> str:
+def link_base(folder: Path, out: str | Path) -> str:
+    """The results folder as seen from the page at ``out``: ``""`` when the page is in it,
+    else a relative path ending in ``/``."""
+    rel = os.path.relpath(Path(folder).resolve(), Path(out).resolve().parent)
+    return "" if rel == "." else rel.replace(os.sep, "/") + "/"
+
+
+def render_report(res: Results, *, link_base: str = "", animation: bool = True) -> str:
+    """The page. ``link_base``: the results folder relative to the page (default: the page
+    is inside it)."""
     runs = res.runs
-    figures = res.figures
+    figures = [f for f in res.figures if not _is_media(f, res.folder)]
     sweep_figs = [f for f in figures if _is_sweep_figure(f, res.folder)]
     other_figs = [f for f in figures if f not in sweep_figs]
     has_sweep = bool(sweep_figs) or bool(res.config.get("sweep"))
-    sections = [_config_section(res), _table1_section(res), _peers_section(runs),
-                _figures_section(other_figs, res.folder)]
+    has_runs = "plan_file" in runs and bool(
+        runs["plan_file"].astype(object).where(runs["plan_file"].notna(), "").astype(str)
+        .ne("").any())
+    sections = [_config_section(res), _table1_section(res, animation=animation),
+                _peers_section(runs), _figures_section(other_figs, res.folder)]
     if has_sweep:
         sections.append(_sweep_section(res, sweep_figs))
     sections.append(_failures_section(runs))
-    nav = "".join(f'<a href="#{sid}">{title}</a>' for sid, title in SECTIONS
-                  if sid != "sweep" or has_sweep)
+    if has_runs:
+        sections.append(runs_section(res, link_base))
+    nav = "".join(f'<a href="#{sid}">{title}</a>' for sid, title in NAV
+                  if (sid != "sweep" or has_sweep) and (sid != "runs" or has_runs))
     planners = ", ".join(dict.fromkeys(runs["planner"])) or "none"
     workspaces = ", ".join(sorted(set(runs["workspace"]))) or "none"
     name = res.config.get("name") or res.folder.resolve().name
@@ -203,32 +254,39 @@ def _config_section(res: Results) -> str:
         rows = "".join(f'<tr><th class="t">{_e(k)}</th><td class="t">{_e(_short(v))}</td></tr>'
                        for k, v in facts)
         body = (f"<table>{rows}</table>" if rows else "")
-        body += ("<h3>Resolved config</h3><pre>"
+        body += ("<details><summary>Resolved config</summary><pre>"
                  + _e(json.dumps(cfg if cfg else meta.to_dict(), indent=2, sort_keys=True,
                                  default=str))
-                 + "</pre>")
+                 + "</pre></details>")
         if meta.machine:
-            body += ("<h3>Machine</h3><pre>"
+            body += ("<details><summary>Machine</summary><pre>"
                      + _e(json.dumps(meta.machine, indent=2, sort_keys=True, default=str))
-                     + "</pre>")
+                     + "</pre></details>")
     return _section("config", "Config", body)
 
 
-def _table1_section(res: Results) -> str:
+def _table1_section(res: Results, *, animation: bool = True) -> str:
     table_csv = res.folder / TABLE_CSV_FILE
     table_md = res.folder / TABLE_MD_FILE
+    summary = summarize(res.runs)
     body = ""
+    if len(res.runs):
+        body += paper_tables_html(summary, time_limit_s=res.time_limit_s)
+        body += f'<p class="note">{_e(NOTE)} Same layout as {TABLE_MD_FILE}.</p>'
+    else:
+        body += '<p class="note">No runs recorded.</p>'
     if table_csv.is_file():
         try:
             table = pd.read_csv(table_csv)
-            body += f"<h3>Table I ({TABLE_CSV_FILE})</h3>" + _table_html(table)
+            body += (f"<details><summary>All columns of Table I ({TABLE_CSV_FILE}), "
+                     f"per workspace</summary>{raw_table_html(table)}</details>")
         except (OSError, ValueError, pd.errors.ParserError) as err:
             body += f'<p class="bad">{TABLE_CSV_FILE} unreadable: {_e(str(err))}</p>'
     elif table_md.is_file():
-        body += (f"<h3>Table I ({TABLE_MD_FILE})</h3><pre>" + _e(table_md.read_text("utf-8"))
-                 + "</pre>")
+        body += (f"<details><summary>Table I ({TABLE_MD_FILE})</summary><pre>"
+                 + _e(table_md.read_text("utf-8")) + "</pre></details>")
     else:
-        body += (f'<p class="note">No {TABLE_CSV_FILE} in this folder; the summary below is '
+        body += (f'<p class="note">No {TABLE_CSV_FILE} in this folder; the tables here are '
                  "computed from the runs.</p>")
     body += "<h3>Summary by planner (computed from the runs)</h3>"
     body += _table_html(planner_summary(res.runs)) if len(res.runs) else \
@@ -241,6 +299,7 @@ def _table1_section(res: Results) -> str:
         from prtv_bench.results.tables import locomotion_note
 
         body += f'<p class="note">{_e(locomotion_note(res.locomotion))}</p>'
+    body += locomotion_part(res, animation=animation)
     return _section("table1", "Table I", body)
 
 
@@ -289,7 +348,19 @@ def _figures_section(figures: list[Path], folder: Path) -> str:
     if not figures:
         return _section("figures", "Figures",
                         f'<p class="note">No figures in this folder ({FIGURES_DIR}/*.png).</p>')
-    return _section("figures", "Figures", "".join(_figure(f, folder) for f in figures))
+    return _section("figures", "Figures",
+                    "".join(_figure(f, folder) for f in sorted(figures, key=_figure_rank)))
+
+
+#: the Figures section's order: Table I, distributions, success vs time, plan pictures
+_FIGURE_ORDER = ("table1", "distributions", "success_vs_time", "plan_")
+
+
+def _figure_rank(path: Path) -> tuple[int, str]:
+    name = path.stem
+    rank = next((k for k, p in enumerate(_FIGURE_ORDER) if name.startswith(p)),
+                len(_FIGURE_ORDER))
+    return rank, str(path)
 
 
 def _sweep_section(res: Results, figures: list[Path]) -> str:
@@ -330,23 +401,10 @@ def _failures_section(runs: pd.DataFrame) -> str:
 
 
 # ---------------------------------------------------------------------------- helpers
-def _section(sid: str, title: str, body: str) -> str:
-    return f'<section id="{sid}"><h2>{_e(title)}</h2>\n{body}\n</section>\n'
-
-
-def _figure(path: Path, folder: Path) -> str:
-    rel = path.relative_to(folder) if path.is_relative_to(folder) else path
-    try:
-        data = path.read_bytes()
-    except OSError as err:
-        return f'<p class="bad">{_e(str(rel))}: unreadable ({_e(str(err))})</p>'
-    if not data.startswith(PNG_MAGIC):
-        return f'<p class="bad">{_e(str(rel))}: not a PNG file</p>'
-    b64 = base64.b64encode(data).decode("ascii")
-    caption = path.stem.replace("_", " ")
-    return (f'<figure><img alt="{_e(caption)}" src="data:image/png;base64,{b64}">'
-            f"<figcaption>{_e(caption)} <span class=\"note\">({_e(str(rel))})</span>"
-            f"</figcaption></figure>")
+def _is_media(path: Path, folder: Path) -> bool:
+    """Animation frames or strips kept under ``figures/locomotion/`` are not figures of
+    the Figures section."""
+    return path.is_relative_to(folder) and "locomotion" in path.relative_to(folder).parts[:-1]
 
 
 def _is_sweep_figure(path: Path, folder: Path) -> bool:
@@ -356,41 +414,5 @@ def _is_sweep_figure(path: Path, folder: Path) -> bool:
     return "heat" in name or "sweep" in name or "sweep" in parts
 
 
-def _table_html(df: pd.DataFrame) -> str:
-    if df.empty:
-        return '<p class="note">(empty)</p>'
-    cols = list(df.columns)
-    head = "".join(f'<th class="t">{_e(str(c))}</th>' for c in cols)
-    body = []
-    for _, row in df.iterrows():
-        cells = []
-        for c in cols:
-            v = row[c]
-            text = "" if is_missing(v) else (_fmt(v) if isinstance(v, float) else str(v))
-            cls = "" if isinstance(v, (int, float)) and not isinstance(v, bool) else ' class="t"'
-            cells.append(f"<td{cls}>{_e(text)}</td>")
-        body.append("<tr>" + "".join(cells) + "</tr>")
-    return (f'<div class="scroll"><table><thead><tr>{head}</tr></thead>'
-            f"<tbody>{''.join(body)}</tbody></table></div>")
-
-
-def _fmt(value: Any, digits: int = 3) -> str:
-    f = as_float(value)
-    if f is None:
-        return "–"
-    if digits == 3 and abs(f) >= 100:
-        return f"{f:.1f}"
-    return f"{f:.{digits}f}"
-
-
-def _short(value: Any, limit: int = 200) -> str:
-    text = json.dumps(value, default=str) if not isinstance(value, str) else value
-    return text if len(text) <= limit else text[:limit] + "…"
-
-
-def _e(text: str) -> str:
-    return html.escape(str(text), quote=True)
-
-
-__all__ = ["PlannerComparison", "SECTIONS", "compare_planners", "planner_summary",
-           "render_report", "write_report"]
+__all__ = ["NAV", "PlannerComparison", "SECTIONS", "compare_planners", "link_base",
+           "paper_tables_html", "planner_summary", "render_report", "write_report"]

@@ -36,7 +36,8 @@ def find_run(results: Results, run_id: str) -> pd.Series:
                       f"{RUN_ID_FORMAT}){hint}", file=str(results.folder))
 
 
-def _value(row: pd.Series, key: str) -> Any:
+def value_of(row: pd.Series, key: str) -> Any:
+    """A cell of a run row, None when it is missing or NaN."""
     v = row.get(key)
     if v is None or v is pd.NA or (isinstance(v, float) and math.isnan(v)):
         return None
@@ -45,7 +46,7 @@ def _value(row: pd.Series, key: str) -> Any:
 
 def plan_path(results: Results, row: pd.Series) -> Path | None:
     """The saved plan file of the run, if it has one and it exists."""
-    rel = _value(row, "plan_file")
+    rel = value_of(row, "plan_file")
     if not rel:
         return None
     path = results.folder / str(rel)
@@ -56,7 +57,7 @@ def describe_run(results: Results, row: pd.Series) -> list[str]:
     """The lines ``show`` prints: status and reason, plan numbers, seed and spawn key,
     locomotion and its violations by constraint, files, parameters."""
     def v(key: str) -> Any:
-        return _value(row, key)
+        return value_of(row, key)
 
     lines = [f"run {v('run_id')}: {v('status')}" + (f" ({v('reason')})" if v("reason") else "")]
     if v("error"):
@@ -101,11 +102,11 @@ def describe_run(results: Results, row: pd.Series) -> list[str]:
     figure = results.folder / FIGURES_DIR / f"plan_{v('workspace')}.png"
     if figure.is_file():
         lines.append(f"  workspace figure: {figure}")
-    params = {c[len("param_"):]: _value(row, c) for c in row.index if c.startswith("param_")}
+    params = {c[len("param_"):]: value_of(row, c) for c in row.index if c.startswith("param_")}
     params = {k: p for k, p in params.items() if p is not None}
     if params:
         lines.append("  parameters: " + ", ".join(f"{k}={p}" for k, p in sorted(params.items())))
     return lines
 
 
-__all__ = ["RUN_ID_FORMAT", "describe_run", "find_run", "plan_path"]
+__all__ = ["RUN_ID_FORMAT", "describe_run", "find_run", "plan_path", "value_of"]

@@ -88,3 +88,15 @@ def test_show_into_a_missing_parent_that_is_a_file_is_exit_2(folder, tmp_path):
     res = invoke("show", out, "fake|open|c-|s0", "--plot", tmp_path / "file" / "p.png")
     assert res.exit_code == 2 and "cannot write here" in res.output
     assert "Traceback" not in res.output
+
+
+def test_show_animate_rolls_the_saved_plan(tmp_path):
+    cfg = write_config(tmp_path, planners=["prt-v"], seeds=[0], workspaces=["open.yaml"],
+                       time_limit_s=30)
+    out = tmp_path / "out"
+    assert invoke("run", cfg, "--out", out, "-q", "--no-figures").exit_code == 0
+    gif = tmp_path / "roll.gif"
+    res = invoke("show", out, "prt-v|open|c-|s0", "--animate", gif)
+    assert res.exit_code == 0, res.output
+    assert gif.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
+    assert f"animation written to {gif}" in res.output

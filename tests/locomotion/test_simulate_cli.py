@@ -11,6 +11,7 @@ from PIL import Image
 from prtv_bench.cli import cli
 from prtv_bench.locomotion.synthetic import make_plan, strip
 from prtv_bench.plan import write_plan
+from prtv_bench.plots.animation import GIF_SIZE
 
 
 @pytest.fixture
@@ -37,8 +38,14 @@ def test_simulate_writes_report_plot_and_animation(plan_file, tmp_path):
     assert data["parameters"]["max_member_length_m"] == 3.5
     with Image.open(gif) as im:
         assert im.n_frames == 3
+        assert im.size == GIF_SIZE
     with Image.open(fig) as im:
         assert im.size[0] > 500
+    # the paper-style snapshot strip is written beside the GIF
+    strip = tmp_path / "out_strip.png"
+    assert f"snapshot strip written to {strip}" in result.output
+    with Image.open(strip) as im:
+        assert im.size[0] > 2 * im.size[1]
 
 
 def test_simulate_reports_infeasible_plans_with_exit_0(plan_file, tmp_path):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import base64
+import html
 import re
 from html.parser import HTMLParser
 
@@ -124,3 +125,42 @@ def test_report_of_a_folder_without_meta_or_figures(tmp_path, build_results):
     text = write_report(folder, tmp_path / "r.html").read_text(encoding="utf-8")
     assert "No meta.json" in text and "No figures" in text and "computed from the runs" in text
     assert outline(text).sections == ["config", "table1", "peers", "figures", "failures"]
+
+
+# ---------------------------------------------------------------------------- paper layout
+def _paper_tables(text: str) -> list[tuple[str, list[list[str]]]]:
+    """``[(caption, rows of cell texts)]`` of the Table I tables (class "paper")."""
+    out = []
+    for chunk in text.split('<table class="paper">')[1:]:
+        chunk = chunk.split("</table>")[0]
+        caption = re.search(r"<caption>(.*?)</caption>", chunk).group(1)
+        rows = [[html.unescape(re.sub(r"<[^>]+>", "", c)).strip()
+                 for c in re.findall(r"<t[hd][^>]*>(.*?)</t[hd]>", row)]
+                for row in re.findall(r"<tr>(.*?)</tr>", chunk)]
+        out.append((html.unescape(caption), rows))
+    return out
+
+
+def test_table1_is_one_paper_table_per_workspace(tmp_path, results_dir):
+    from prtv_bench.results.tables import summarize, to_markdown
+
+    res = load_results(results_dir)
+    text = write_report(res, tmp_path / "r.html", animation=False).read_text("utf-8")
+    tables = _paper_tables(text)
+    assert [c.split(" (")[0] for c, _ in tables] == ["Table I: ws1_random_circles",
+                                                      "Table I: ws2_zigzag"]
+    md = to_markdown(summarize(res.runs))
+    for _caption, (header, *rows) in tables:
+        assert header == ["", "prt", "prt-v", "ompl-rrtconnect"]      # planners as columns
+        assert [r[0] for r in rows][:4] == [
+            "Executable success ratio", "Executable success, 95 % Wilson interval",
+            "Success ratio", "Success ratio, 95 % Wilson interval"]      # metrics as rows
+        for r in rows:                                  # the numbers of table1.md
+            assert "| " + " | ".join(x.replace("|", "\\|") for x in r) + " |" in md
+    # no table wider than the page: Table I has label + planners columns; the raw
+    # table1.csv is folded away in a <details>, the others are narrow
+    for chunk in text.split("<table")[1:]:
+        head = chunk.split("</tr>")[0]
+        assert head.count("<th") + head.count("<td") <= 10
+    assert 'id="locomotion"' in text and '<a href="#locomotion">' in text
+
