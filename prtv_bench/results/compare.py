@@ -49,6 +49,7 @@ from prtv_bench.results.tables import (
     run_stats,
     tex_escape,
     wilson_interval,
+    with_keys,
 )
 
 #: The metrics of a comparison, in table order.
@@ -271,12 +272,7 @@ def holm(p_values: Sequence[float]) -> list[float]:
 
 # =================================================================== comparing
 def _keyed(runs: pd.DataFrame) -> pd.DataFrame:
-    df = runs.copy()
-    if "grid_point" not in df:
-        df["grid_point"] = ""
-    df["grid_point"] = df["grid_point"].fillna("").astype(str)
-    if "planner_label" not in df:
-        df["planner_label"] = df["planner"]
+    df = with_keys(runs)
     for c in ("planner", "workspace", "planner_label"):
         df[c] = df[c].astype(str)
     return df

@@ -160,17 +160,24 @@ def is_sweep(df: pd.DataFrame) -> bool:
     return "grid_point" in df and df["grid_point"].fillna("").astype(str).ne("").any()
 
 
-def summarize(df: pd.DataFrame, *, sweep: bool | None = None) -> pd.DataFrame:
-    """One row per (workspace, planner), or per (grid point, planner) for a sweep, in the
-    order of first appearance (the config's order when ``df`` is in canonical order)."""
-    if df.empty:
-        return pd.DataFrame(columns=SUMMARY_COLUMNS)
-    df = df.copy()
+def with_keys(runs: pd.DataFrame) -> pd.DataFrame:
+    """A copy of ``runs`` with the columns every table is keyed by: ``grid_point`` (text,
+    "" outside sweeps) and ``planner_label`` (the planner's name when absent)."""
+    df = runs.copy()
     if "grid_point" not in df:
         df["grid_point"] = ""
     df["grid_point"] = df["grid_point"].fillna("").astype(str)
     if "planner_label" not in df:
         df["planner_label"] = df["planner"]
+    return df
+
+
+def summarize(df: pd.DataFrame, *, sweep: bool | None = None) -> pd.DataFrame:
+    """One row per (workspace, planner), or per (grid point, planner) for a sweep, in the
+    order of first appearance (the config's order when ``df`` is in canonical order)."""
+    if df.empty:
+        return pd.DataFrame(columns=SUMMARY_COLUMNS)
+    df = with_keys(df)
     sweep = is_sweep(df) if sweep is None else sweep
     keys = ["grid_point", "planner"] if sweep else ["workspace", "planner"]
     order = _ordered_unique(zip(*(df[k] for k in keys), strict=True))
