@@ -216,12 +216,22 @@ def planner_names(kind: PlannerKind | None = None) -> list[str]:
 
 
 def planner_entry(name: str) -> PlannerEntry:
-    """The entry called ``name``; :class:`ConfigError` naming the known ones otherwise."""
+    """The entry called ``name``; :class:`ConfigError` naming the known ones (and the
+    closest, for a misspelt name) otherwise."""
     entry = _lookup(name)
     if entry is None:
-        raise ConfigError(f"unknown planner {name!r} (known: {', '.join(planner_names())})",
-                          field="planner")
+        known = planner_names()
+        raise ConfigError(f"unknown planner {name!r} (known: {', '.join(known)})"
+                          + did_you_mean(name, known), field="planner")
     return entry
+
+
+def did_you_mean(name: str, known: list[str]) -> str:
+    """``"; did you mean 'prt-v'?"`` for the closest of ``known``, or ``""``."""
+    import difflib
+
+    close = difflib.get_close_matches(str(name), known, n=1, cutoff=0.6)
+    return f"; did you mean {close[0]!r}?" if close else ""
 
 
 def takes_ompl_params(name: str) -> bool:

@@ -191,3 +191,14 @@ def test_no_module_level_import_cycle_between_planners_and_peers():
     assert cycles == [], f"module-level import cycle planners <-> {cycles}"
     # stronger: the registry's module-level imports reach no peer module at all (lazy)
     assert not from_planners & set(peers)
+
+
+def test_a_misspelt_planner_name_gets_a_did_you_mean():
+    from prtv_bench.errors import ConfigError
+    from prtv_bench.planners import planner_entry
+
+    with pytest.raises(ConfigError, match=r"unknown planner 'prtv' .*; did you mean 'prt-v'\?"):
+        planner_entry("prtv")
+    with pytest.raises(ConfigError) as info:
+        planner_entry("zzzz")
+    assert "did you mean" not in str(info.value)
