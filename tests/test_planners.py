@@ -176,11 +176,11 @@ def test_prtv_needs_far_fewer_steps_than_prt():
 
 def test_parameters_change_the_plan(few_circles_world):
     ws = few_circles_world
-    small = dataclasses.replace(P, max_nominal_length_m=1.5)
+    small = P.replace(max_nominal_length_m=1.5)
     plan = plan_with(ws, "prt-v", params=small)
     assert_valid_plan(plan, ws, small)
     assert plan.nominal_lengths.max() <= 1.5 + 1e-12
-    fixed = dataclasses.replace(P, fixed_nominal_length_m=0.35)
+    fixed = P.replace(fixed_nominal_length_m=0.35)
     plan = plan_with(ws, "prt", params=fixed)
     assert_valid_plan(plan, ws, fixed)
     assert plan.parameters["fixed_nominal_length_m"] == 0.35
@@ -226,7 +226,7 @@ def test_global_numpy_seed_does_not_matter(few_circles_world):
 # ---------------------------------------------------------------- deadlines
 def test_time_limit_on_a_hard_world_returns_timeout_promptly():
     ws = make_ws1_like(0)
-    hard = dataclasses.replace(P, fixed_nominal_length_m=0.05)
+    hard = P.replace(fixed_nominal_length_m=0.05)
     t0 = time.perf_counter()
     plan = plan_with(ws, "prt", params=hard, time_limit_s=0.2)
     elapsed = time.perf_counter() - t0
@@ -247,7 +247,7 @@ def test_time_limit_during_roadmap_returns_timeout():
 
 def test_iteration_budget_failure_is_a_failed_plan():
     ws = make_ws1_like(0)
-    tight = dataclasses.replace(P, fixed_nominal_length_m=0.05, max_total_iterations=300)
+    tight = P.replace(fixed_nominal_length_m=0.05, max_total_iterations=300)
     plan = plan_with(ws, "prt", params=tight)
     assert plan.status == "failed"
     assert plan.reason == "iteration budget"
@@ -274,7 +274,7 @@ def test_plan_found_after_backtracking_is_valid():
     ws = load_shipped("ws3_two_passages.yaml")
     # 240 iterations: short enough to force resets and backtracks on this world (with the
     # executable step limits a passage takes more steps than the paper's band allows)
-    params = dataclasses.replace(P, max_iterations_min=240, **SHORT_SEGMENTS)
+    params = P.replace(max_iterations_min=240, **SHORT_SEGMENTS)
     plan = plan_with(ws, "prt-v", seed=2, params=params)
     assert plan.backtracks > 0 and plan.resets > 0
     assert_valid_plan(plan, ws, params)
@@ -284,8 +284,8 @@ def test_backtrack_limit_is_a_failed_plan():
     ws = load_shipped("ws3_two_passages.yaml")
     # the paper's first-segment loop (retry it rather than restart it smaller), so the
     # search gets past the start and steps back from later segments
-    params = dataclasses.replace(P, max_iterations_min=100, first_segment_restarts=False,
-                                 **SHORT_SEGMENTS)
+    params = P.replace(max_iterations_min=100, first_segment_restarts=False,
+                       **SHORT_SEGMENTS)
     plan = plan_with(ws, "prt-v", seed=1, params=params)
     assert plan.status == "failed" and plan.reason == "backtrack limit"
     assert plan.backtracks == params.max_backtracks + 1

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import click
 
+from prtv_bench.cli._options import parse_grid_options
 from prtv_bench.cli.exit_codes import EXIT_BAD_INPUT, EXIT_CHECK_FAILED, EXIT_INTERRUPTED
 from prtv_bench.errors import ConfigError
 
@@ -71,27 +72,6 @@ def _batch_options(func):
     for option in reversed(options):
         func = option(func)
     return func
-
-
-def _parse_grid(values: tuple[str, ...]) -> dict[str, list]:
-    """``--grid alpha=0.3,0.5`` or ``--grid 'ratio_band=[[0.7,1.3],[0.8,1.2]]'``."""
-    import yaml
-
-    grid: dict[str, list] = {}
-    for item in values:
-        name, sep, raw = item.partition("=")
-        if not sep or not name.strip() or not raw.strip():
-            raise ConfigError(f"expected NAME=V1,V2,..., got {item!r}", field="--grid")
-        raw = raw.strip()
-        text = raw if raw.startswith("[") else f"[{raw}]"
-        try:
-            parsed = yaml.safe_load(text)
-        except yaml.YAMLError:
-            raise ConfigError(f"cannot parse values {raw!r}", field=f"--grid {name}") from None
-        if not isinstance(parsed, list) or not parsed:
-            raise ConfigError(f"needs a list of values, got {raw!r}", field=f"--grid {name}")
-        grid[name.strip()] = parsed
-    return grid
 
 
 def _resume_hint(out_dir: Path) -> str:
@@ -280,7 +260,7 @@ def sweep_command(config_file, grid, jobs, out, time_limit, backend, scheduler, 
     """
     _run(config_file, jobs=jobs, out=out, time_limit=time_limit, force=force,
          no_figures=no_figures, quiet=quiet, backend=backend, scheduler=scheduler,
-         grid=_parse_grid(grid) or None, require_grid=True, rerun=rerun, only=only,
+         grid=parse_grid_options(grid) or None, require_grid=True, rerun=rerun, only=only,
          dry_run=dry_run, allow_plugins=allow_plugins)
 
 

@@ -25,7 +25,6 @@ for the process.
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 import math
 from dataclasses import dataclass
@@ -200,7 +199,7 @@ def _rolls(steps: list[list], params: LocomotionParams, stretch: float) -> bool:
     from prtv_bench.locomotion.checks import evaluate
     from prtv_bench.locomotion.rolling import roll
 
-    trial = dataclasses.replace(params, gait="keyframe", max_member_length_m=stretch / (
+    trial = params.replace(gait="keyframe", max_member_length_m=stretch / (
         1.0 - params.keyframe_margin_fraction))
     for polygons in steps:
         if not evaluate(roll(polygons, trial), trial, polygons).feasible:

@@ -1,18 +1,20 @@
 """The error messages of a run config: a pydantic ``ValidationError`` or a resolution
 error turned into one :class:`~prtv_bench.errors.ConfigError` ``FILE: FIELD: REASON (line
 N)`` in plain words (the field as ``planners[1].parameters.alpha``, the line of the YAML
-node it names).
+node it names). The words are :func:`prtv_bench.messages.describe_error`'s, the describer of
+every input, with the run config's vocabulary (:data:`CONFIG_DIALECT`).
 """
 
 from __future__ import annotations
 
-import re
+from collections.abc import Mapping
 from typing import Any
 
 import yaml
 from pydantic import ValidationError
 
 from prtv_bench.errors import ConfigError, InputError
+from prtv_bench.messages import Dialect, describe_error, format_loc, parse_loc, show
 from prtv_bench.runner.config_models import (
     BackendModel,
     CountRange,
@@ -21,7 +23,9 @@ from prtv_bench.runner.config_models import (
     SweepModel,
     WorkspaceItem,
 )
-from prtv_bench.workspace.schema import describe_common_error, show
+
+__all__ = ["CONFIG_DIALECT", "describe_config_error", "format_loc", "line_of", "line_suffix",
+           "located", "parse_loc", "validation_error"]
 
 _TAGS = {"shorthand", "mapping", "list", "range"}
 
@@ -44,67 +48,42 @@ def _strip_tags(loc: tuple[Any, ...]) -> tuple[Any, ...]:
     return tuple(p for p in loc if not (isinstance(p, str) and p in _TAGS))
 
 
-def format_loc(loc: tuple[Any, ...]) -> str:
-    out = ""
-    for part in loc:
-        if isinstance(part, int) and not isinstance(part, bool):
-            out += f"[{part}]"
-        else:
-            text = str(part)
-            if not text.isprintable() or not text:
-                text = repr(text)          # a key with a line break stays on one line
-            out += f".{text}" if out else text
-    return out
-
-
-def parse_loc(text: str) -> tuple[Any, ...]:
-    out: list[Any] = []
-    for name, idx in re.findall(r"([^.\[\]]+)|\[(\d+)\]", text):
-        out.append(int(idx) if idx else name)
-    return tuple(out)
-
-
-def _model_fields_at(loc: tuple[Any, ...]) -> list[str] | None:
-    """Allowed keys of the mapping at ``loc`` (tags stripped), for 'unknown key' messages."""
+def _allowed_keys(loc: tuple[Any, ...]) -> list[str] | None:
+    """Allowed keys of the mapping at the raw location ``loc``, for 'unknown key'."""
     models = {(): RunConfigModel, ("workspaces", 0): WorkspaceItem,
               ("planners", 0): PlannerItem, ("sweep",): SweepModel,
               ("backend",): BackendModel,
               ("seeds",): CountRange, ("workspaces", 0, "conditions"): CountRange}
-    key = tuple(0 if isinstance(p, int) else p for p in loc)
+    key = tuple(0 if isinstance(p, int) else p for p in _strip_tags(loc))
     model = models.get(key)
     return list(model.model_fields) if model else None
 
 
+def _special(etype: str, loc: tuple[Any, ...], value: Any,
+             ctx: Mapping[str, Any]) -> tuple[tuple[Any, ...], str] | None:
+    """The run config's own wording: ``jobs``, ``simulate`` and list lengths."""
+    if loc[:1] == ("jobs",):
+        return ("jobs",), f"must be a positive integer or 'auto', got {show(value)}"
+    if loc[:1] == ("simulate",) and not (len(loc) > 2 and isinstance(loc[2], int)):
+        return ("simulate",), ("must be true, false or a list of planner names, got "
+                               f"{show(value)}")
+    if etype == "too_short":
+        return loc, "must not be empty"
+    if etype == "too_long":
+        return loc, f"too many entries (at most {ctx.get('max_length')})"
+    if etype == "union_tag_invalid":  # pragma: no cover - discriminators are total
+        return loc, "has the wrong form"
+    return None
+
+
+#: the run config's vocabulary for :func:`prtv_bench.messages.describe_error`
+CONFIG_DIALECT = Dialect(strip_tags=_strip_tags, allowed_keys=_allowed_keys,
+                         special=_special, prefer_unknown_key=True)
+
+
 def describe_config_error(err: ValidationError) -> tuple[tuple[Any, ...], str]:
     """(location, reason) of the first problem of a pydantic error, in plain words."""
-    errors = err.errors(include_url=False)
-    # a misspelt key also shows up as a missing one: name the cause
-    first = next((e for e in errors if e["type"] == "extra_forbidden"), errors[0])
-    loc = _strip_tags(tuple(first["loc"]))
-    etype, value, ctx = first["type"], first.get("input"), first.get("ctx") or {}
-    if etype == "extra_forbidden":
-        allowed = _model_fields_at(loc[:-1])
-        reason = "unknown key" + (f" (allowed: {', '.join(allowed)})" if allowed else "")
-    elif etype == "missing":
-        reason = "missing required key"
-    elif etype in ("float_type", "float_parsing"):
-        reason = f"must be a number, got {show(value)}"
-    elif etype == "too_short":
-        reason = "must not be empty"
-    elif etype == "too_long":
-        reason = f"too many entries (at most {ctx.get('max_length')})"
-    elif (common := describe_common_error(etype, value, ctx)) is not None:
-        reason = common
-    elif etype == "union_tag_invalid":  # pragma: no cover - discriminators are total
-        reason = "has the wrong form"
-    else:
-        reason = str(first.get("msg", "invalid value")).removeprefix("Value error, ")
-    if loc[:1] == ("jobs",):
-        loc, reason = ("jobs",), f"must be a positive integer or 'auto', got {show(value)}"
-    elif loc[:1] == ("simulate",) and not (len(loc) > 2 and isinstance(loc[2], int)):
-        loc, reason = ("simulate",), ("must be true, false or a list of planner names, got "
-                                      f"{show(value)}")
-    return loc, reason
+    return describe_error(err, CONFIG_DIALECT)
 
 
 def line_suffix(text: str, loc: tuple[Any, ...]) -> str:

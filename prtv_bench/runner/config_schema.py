@@ -2,16 +2,14 @@
 config``, shipped as ``configs/config.schema.json``.
 
 The structure is pydantic's schema of :class:`~.config_models.RunConfigModel`; the
-``parameters`` / ``sweep.grid`` / ``locomotion`` mappings are filled in from the parameter
-dataclasses (:class:`~prtv_bench.params.PlannerParams`, :class:`OmplParams`,
-:class:`~prtv_bench.locomotion.params.LocomotionParams`): names, types and defaults from
-their fields, descriptions from the ``- ``name``: text`` items of their docstrings.
+``parameters`` / ``sweep.grid`` / ``locomotion`` mappings are pydantic's schemas of the
+parameter models (:class:`~prtv_bench.params.PlannerParams`, :class:`OmplParams`,
+:class:`~prtv_bench.locomotion.params.LocomotionParams`): names, types, defaults, ranges and
+descriptions all come from their fields.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import re
 from typing import Any
 
 from prtv_bench.params import PlannerParams
@@ -19,61 +17,26 @@ from prtv_bench.peers.ompl import OmplParams
 from prtv_bench.runner.config_models import RunConfigModel
 
 
-def _param_docs(cls: type) -> dict[str, str]:
-    docs: dict[str, str] = {}
-    text = cls.__doc__ or ""
-    for m in re.finditer(r"^\s*- (``[a-z0-9_]+``[^:\n]*): (.+?)(?=^\s*- ``|^\s*$|\Z)",
-                         text, flags=re.M | re.S):
-        desc = " ".join(m.group(2).split())
-        for name in re.findall(r"``([a-z0-9_]+)``", m.group(1)):
-            docs[name] = desc
-    return docs
-
-
-def _params_schema(cls: type) -> dict[str, Any]:
-    """JSON Schema of a parameter dataclass's overrides (names, types, defaults)."""
-    docs = _param_docs(cls)
-    props: dict[str, Any] = {}
-    default = cls()
-    for f in dataclasses.fields(cls):
-        value = getattr(default, f.name)
-        if isinstance(value, bool):
-            s: dict[str, Any] = {"type": "boolean"}
-        elif isinstance(value, int):
-            s = {"type": "integer"}
-        elif isinstance(value, float):
-            s = {"type": "number"}
-        elif isinstance(value, str):
-            s = {"type": "string"}
-        elif isinstance(value, tuple):
-            s = {"type": "array", "items": {"type": "number"}, "minItems": len(value),
-                 "maxItems": len(value)}
-            value = list(value)
-        elif value is None:  # an optional number (OmplParams.disk_radius_m, range_m)
-            s = {"type": ["number", "null"]} if "float" in str(f.type) else {}
-        else:  # pragma: no cover
-            s = {}
-        s["default"] = value
-        if f.name in docs:
-            s["description"] = docs[f.name]
-        props[f.name] = s
+def params_schema(cls: type) -> dict[str, Any]:
+    """JSON Schema of the overrides of a parameter model (every key optional)."""
+    schema = cls.model_json_schema()
+    props = {}
+    for name, prop in schema["properties"].items():
+        prop = {k: v for k, v in prop.items() if k != "title"}
+        props[name] = prop
     return {"type": "object", "properties": props, "additionalProperties": False}
 
 
 def config_json_schema() -> dict[str, Any]:
     """JSON Schema (draft 2020-12) of a run config, for editors (validation, completion)."""
     schema = RunConfigModel.model_json_schema()
-    params = _params_schema(PlannerParams)
+    params = params_schema(PlannerParams)
     defs = schema.setdefault("$defs", {})
     defs["PlannerParameters"] = params
-    ompl = _params_schema(OmplParams)
-    from prtv_bench.peers.ompl import SIMPLIFY_MODES
-
-    ompl["properties"]["simplify"] = {
-        "anyOf": [{"enum": list(SIMPLIFY_MODES)}, {"type": "boolean"}],
-        **{k: v for k, v in ompl["properties"]["simplify"].items() if k != "type"}}
+    ompl = params_schema(OmplParams)
     for v in ompl["properties"].values():
-        v["description"] = "OMPL peers (ompl-* planners) only: " + v.get("description", "")
+        text = v.get("description", "")
+        v["description"] = "OMPL peers (ompl-* planners) only: " + text[:1].lower() + text[1:]
     defs["OmplParameters"] = ompl
     both = {"type": "object", "additionalProperties": False,
             "properties": {**params["properties"], **ompl["properties"]}}
@@ -90,14 +53,11 @@ def config_json_schema() -> dict[str, Any]:
         "description": "Parameter name -> list of values (Cartesian product).",
         "properties": {k: {"type": "array", "minItems": 1, "items": v}
                        for k, v in both["properties"].items()}}
-    try:
-        from prtv_bench.locomotion.params import LocomotionParams
+    from prtv_bench.locomotion.params import LocomotionParams
 
-        defs["LocomotionParameters"] = _params_schema(LocomotionParams)
-        schema["properties"]["locomotion"] = {"$ref": "#/$defs/LocomotionParameters",
-                                              "description": "Locomotion parameter overrides."}
-    except ImportError:  # pragma: no cover
-        pass
+    defs["LocomotionParameters"] = params_schema(LocomotionParams)
+    schema["properties"]["locomotion"] = {"$ref": "#/$defs/LocomotionParameters",
+                                          "description": "Locomotion parameter overrides."}
     schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
     schema["$id"] = "https://prtv-bench/config.schema.json"
     schema["title"] = "prtv-bench run config"

@@ -11,7 +11,6 @@ polygon); an alternative that collided stays open, as in the paper.
 
 from __future__ import annotations
 
-import dataclasses
 import logging
 import time
 from collections.abc import Mapping
@@ -145,8 +144,8 @@ def executable_limits(params: PlannerParams, locomotion=None):
         band = params.ratio_band  # the gait rolls no size change: keep eq. (6) defined
     # eq. (5) caps at the derived L̂_max; eq. (6) and RemoveClosePoint's d_thr use the
     # ratios the gait rolls, so stopovers stay far enough apart for the slower changes
-    params = dataclasses.replace(params, max_nominal_length_m=l_max, ratio_band=band,
-                                 min_nominal_length_m=min(params.min_nominal_length_m, l_max))
+    params = params.replace(max_nominal_length_m=l_max, ratio_band=band,
+                            min_nominal_length_m=min(params.min_nominal_length_m, l_max))
     return limits, params
 
 
@@ -281,7 +280,7 @@ def _analyse(workspace: Workspace, spec, params: PlannerParams,
         # prt-va: a gap narrower than L̂_min's Voronoi clearance may still let the
         # smallest truss through (the fixed-size PRT passes such gaps): follow the
         # unpruned roadmap rather than give up
-        return analyse_workspace(workspace, dataclasses.replace(params, prune_narrow=False),
+        return analyse_workspace(workspace, params.replace(prune_narrow=False),
                                  deadline=deadline)
 
 

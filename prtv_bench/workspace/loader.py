@@ -157,13 +157,19 @@ def _node_path(root: yaml.Node, target: yaml.Node) -> str | None:
 
 
 def _expanded_values(root: yaml.Node, limit: int) -> int:
-    """Values of the document with every alias expanded (capped at ``limit`` + 1)."""
+    """Values of the document with every alias expanded (capped at ``limit`` + 1; a node
+    that contains itself, ``a: &a [*a]``, expands without end: ``limit`` + 1 at once)."""
     sizes: dict[int, int] = {}
+    visiting: set[int] = set()      # nodes whose children are being counted
     stack: list[tuple[yaml.Node, bool]] = [(root, False)]
     while stack:
         node, done = stack.pop()
         if id(node) in sizes:
             continue
+        if not done:
+            if id(node) in visiting:
+                return limit + 1
+            visiting.add(id(node))
         if isinstance(node, yaml.MappingNode):
             kids = [n for pair in node.value for n in pair]
         elif isinstance(node, yaml.SequenceNode):

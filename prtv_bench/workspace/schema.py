@@ -6,16 +6,14 @@ not a number, ``.nan`` / ``.inf`` are refused, unknown keys are refused. Cross-f
 geometric rules (``min < max``, simple polygons, start/goal placement, generated obstacles)
 are checked by :mod:`.loader` after these models, so that every message can name the exact
 field. :func:`describe_validation_error` turns a pydantic ``ValidationError`` into the one
-``(field.path, reason)`` pair the loader reports.
+``(field.path, reason)`` pair the loader reports: :func:`prtv_bench.messages.describe_error`
+(the one describer of every input) with this file's vocabulary (:data:`WORKSPACE_DIALECT`).
 
 Only the loader uses these models; the rest of the package sees :class:`~.model.Workspace`.
 """
 
 from __future__ import annotations
 
-import math
-import re
-import reprlib
 from collections.abc import Mapping, Sequence
 from typing import Annotated, Any, Literal
 
@@ -31,6 +29,21 @@ from pydantic import (
     TypeAdapter,
     ValidationError,
 )
+
+from prtv_bench.messages import (
+    Dialect,
+    describe_common_error,
+    describe_error,
+    format_loc,
+    number_hint,
+    show,
+)
+
+__all__ = ["GENERATOR_TYPES", "MAX_COORD_M", "MAX_GENERATED", "MAX_SEED", "WORKSPACE_DIALECT",
+           "BoundsSpec", "CircleSpec", "FamilySpec", "GeneratorSpec", "ObstacleSpec",
+           "PolygonSpec", "RandomCirclesSpec", "RectangleSpec", "WorkspaceSpec",
+           "describe_common_error", "describe_validation_error", "format_loc", "show",
+           "workspace_json_schema"]
 
 #: Largest magnitude of any coordinate or length (metres). Workspaces are tens of metres;
 #: the cap keeps geometry code away from overflow on absurd inputs.
@@ -185,49 +198,6 @@ def workspace_json_schema() -> dict[str, Any]:
 
 
 # ------------------------------------------------------------------ error messages
-_repr = reprlib.Repr()
-_repr.maxstring = 40
-_repr.maxother = 40
-_repr.maxlist = 4
-_repr.maxdict = 4
-_repr.maxlevel = 2
-
-
-def show(value: Any) -> str:
-    """A short, YAML-flavoured rendering of a user value for messages."""
-    if value is True:
-        return "true (a boolean)"
-    if value is False:
-        return "false (a boolean)"
-    if value is None:
-        return "nothing (null)"
-    if isinstance(value, float):
-        if math.isnan(value):
-            return ".nan"
-        if math.isinf(value):
-            return ".inf" if value > 0 else "-.inf"
-        return f"{value:g}"
-    if isinstance(value, str):
-        return _repr.repr(value) + " (a string)"
-    if isinstance(value, Mapping):
-        return "a mapping"
-    try:
-        return _repr.repr(value)
-    except Exception:  # noqa: BLE001 - a repr must never hide the real problem
-        return f"a {type(value).__name__}"
-
-
-def format_loc(loc: Sequence[Any]) -> str:
-    """``('obstacles', 2, 'radius')`` -> ``obstacles[2].radius``."""
-    out = ""
-    for part in loc:
-        if isinstance(part, int) and not isinstance(part, bool):
-            out += f"[{part}]"
-        else:
-            out += f".{part}" if out else str(part)
-    return out
-
-
 def _strip_tags(loc: tuple[Any, ...]) -> tuple[Any, ...]:
     """Drop the discriminator tag pydantic inserts after ``obstacles[i]``/``generate[i]``."""
     out: list[Any] = []
@@ -243,113 +213,57 @@ def _strip_tags(loc: tuple[Any, ...]) -> tuple[Any, ...]:
     return tuple(out)
 
 
-def _model_at(loc: tuple[Any, ...]) -> type[BaseModel] | None:
-    """The model whose keys live at ``loc`` (a raw pydantic loc, tags included)."""
+def _allowed_keys(loc: tuple[Any, ...]) -> list[str] | None:
+    """The keys of the model whose mapping is at ``loc`` (a raw pydantic loc, tags
+    included)."""
+    model: type[BaseModel] | None = None
     if not loc:
-        return WorkspaceSpec
-    if loc == ("bounds",):
-        return BoundsSpec
-    if loc[-1] in _TAGGED and len(loc) >= 3:
-        return _TAGGED[loc[-1]]
+        model = WorkspaceSpec
+    elif loc == ("bounds",):
+        model = BoundsSpec
+    elif loc[-1] in _TAGGED and len(loc) >= 3:
+        model = _TAGGED[loc[-1]]
+    return list(model.model_fields) if model else None
+
+
+def _special(etype: str, loc: tuple[Any, ...], value: Any,
+             ctx: Mapping[str, Any]) -> tuple[tuple[Any, ...], str] | None:
+    """The workspace file's own wording: tagged items, numbers, points and ranges."""
+    if etype == "union_tag_not_found":
+        return (*loc, "type"), "missing required key"
+    if etype == "union_tag_invalid":
+        tags = ctx.get("expected_tags", "")
+        got = value.get("type") if isinstance(value, Mapping) else None
+        got_s = show(got).removesuffix(" (a string)") if got is not None else "null"
+        reason = f"unknown type {got_s} (expected one of: {tags})"
+        if isinstance(got, str) and got in _TAGGED and loc[:1] in (
+                ("obstacles",), ("generate",)):
+            home = "generate" if got in GENERATOR_TYPES else "obstacles"
+            reason += f"; {got!r} belongs under '{home}:'"
+        return (*loc, "type"), reason
+    if etype in ("float_type", "float_parsing"):
+        if isinstance(value, int) and not isinstance(value, bool):
+            return loc, f"must be a number within ±{MAX_COORD_M:g}, got {show(value)}"
+        reason = f"must be a number, got {show(value)}"
+        hint = number_hint(value)
+        if hint:
+            reason += f"; write the number as {hint}, unquoted"
+        return loc, reason
+    if etype in ("too_short", "too_long"):
+        return loc, _length_reason(loc, value)
     return None
 
 
-def describe_common_error(etype: str, value: Any, ctx: Mapping[str, Any]) -> str | None:
-    """The reason for the pydantic error types every input file words the same way
-    (workspace and run config alike); ``None`` for any other type."""
-    if etype == "finite_number":
-        return f"must be a finite number, got {show(value)}"
-    if etype in ("int_type", "int_parsing", "int_from_float"):
-        return f"must be an integer, got {show(value)}"
-    if etype in ("bool_type", "bool_parsing"):
-        return f"must be true or false, got {show(value)}"
-    if etype in ("string_type", "string_unicode"):
-        return f"must be a string, got {show(value)}"
-    if etype in ("list_type", "tuple_type", "iterable_type"):
-        return f"must be a list, got {show(value)}"
-    if etype in ("model_type", "model_attributes_type", "dict_type"):
-        return f"must be a mapping, got {show(value)}"
-    if etype in _COMPARISONS:
-        op, key = _COMPARISONS[etype]
-        return f"must be {op} {show(ctx.get(key))}, got {show(value)}"
-    if etype == "literal_error":
-        return f"must be {ctx.get('expected', '')}, got {show(value)}"
-    return None
-
-
-_COMPARISONS = {"greater_than": (">", "gt"), "greater_than_equal": (">=", "ge"),
-                "less_than": ("<", "lt"), "less_than_equal": ("<=", "le")}
+#: the workspace file's vocabulary for :func:`prtv_bench.messages.describe_error`
+WORKSPACE_DIALECT = Dialect(strip_tags=_strip_tags, allowed_keys=_allowed_keys,
+                            special=_special, count_more=True)
 
 
 def describe_validation_error(err: ValidationError,
                               data: Any = None) -> tuple[str, str]:
     """``(field path, reason)`` of the first problem of ``err`` (+ how many more)."""
-    errors = err.errors(include_url=False)
-    first = errors[0]
-    loc = tuple(first["loc"])
-    etype = first["type"]
-    ctx = first.get("ctx") or {}
-    value = first.get("input")
-    path_loc = _strip_tags(loc)
-    if etype == "extra_forbidden":
-        model = _model_at(loc[:-1])
-        allowed = f" (allowed: {', '.join(model.model_fields)})" if model else ""
-        reason = f"unknown key{allowed}"
-        key = loc[-1]
-        printable = isinstance(key, str) and key.isprintable() and len(key) <= 60
-        path_loc = _strip_tags(loc[:-1]) + (key if printable else _repr.repr(key),)
-    elif etype == "missing":
-        reason = "missing required key"
-    elif etype == "union_tag_not_found":
-        path_loc += ("type",)
-        reason = "missing required key"
-    elif etype == "union_tag_invalid":
-        path_loc += ("type",)
-        tags = ctx.get("expected_tags", "")
-        got = value.get("type") if isinstance(value, Mapping) else None
-        got_s = show(got).removesuffix(" (a string)") if got is not None else "null"
-        reason = f"unknown type {got_s} (expected one of: {tags})"
-        if isinstance(got, str) and got in _TAGGED and path_loc[:1] in (
-                ("obstacles",), ("generate",)):
-            home = "generate" if got in GENERATOR_TYPES else "obstacles"
-            reason += f"; {got!r} belongs under '{home}:'"
-    elif etype in ("float_type", "float_parsing"):
-        reason = f"must be a number, got {show(value)}"
-        hint = _number_hint(value)
-        if hint:
-            reason += f"; write the number as {hint}, unquoted"
-        if isinstance(value, int) and not isinstance(value, bool):
-            reason = f"must be a number within ±{MAX_COORD_M:g}, got {show(value)}"
-    elif etype in ("too_short", "too_long"):
-        reason = _length_reason(path_loc, value)
-    elif (common := describe_common_error(etype, value, ctx)) is not None:
-        reason = common
-    else:  # pragma: no cover - a pydantic error type we have not dressed
-        reason = str(first.get("msg", "invalid value"))
-    if len(errors) > 1:
-        more = len(errors) - 1
-        reason += f" (and {more} more problem{'s' if more > 1 else ''})"
-    return format_loc(path_loc), reason
-
-
-_NUMERIC_TEXT = re.compile(r"^\s*[-+]?(?:[0-9][0-9_]*\.?[0-9_]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?\s*$")
-
-
-def _number_hint(value: Any) -> str | None:
-    """For text that is a number to Python but not to YAML 1.1 (``'1.5'``, ``1e3``), the
-    spelling YAML reads as a number (``1.5``, ``1000.0``, ``1.0e+300``)."""
-    if not isinstance(value, str) or not _NUMERIC_TEXT.match(value):
-        return None
-    try:
-        number = float(value.replace("_", ""))
-    except ValueError:  # pragma: no cover - the pattern only lets numbers through
-        return None
-    if not math.isfinite(number):
-        return None
-    text = repr(number)
-    if "e" in text and "." not in text:
-        text = text.replace("e", ".0e", 1)
-    return text
+    loc, reason = describe_error(err, WORKSPACE_DIALECT)
+    return format_loc(loc), reason
 
 
 def _length_reason(path_loc: tuple[Any, ...], value: Any) -> str:

@@ -308,3 +308,15 @@ def test_lone_surrogate_in_a_name(tmp_path):
     text = SHIPPED_TEXTS["ws3_two_passages.yaml"].replace(
         "name: ws3_two_passages", 'name: "ws\\ud800x"')
     check_plan_cli(text, "prt-v")
+
+
+@pytest.mark.parametrize("alias", ["[*l]", "{x: *l}", "[1, [2, *l]]"])
+def test_an_alias_inside_its_own_anchor_is_refused_not_a_hang(tmp_path, alias):
+    """``start: &l [*l]`` expands without end: refused in one line, not looped on."""
+    text = SHIPPED_TEXTS["ws3_two_passages.yaml"].replace("start: [2, 1]",
+                                                          f"start: &l {alias}")
+    path = tmp_path / "recursive.yaml"
+    path.write_text(text, encoding="utf-8")
+    outcome = run_forked(_load_only, str(path), timeout_s=10.0)
+    assert outcome.kind == "returned", outcome.describe()
+    assert "aliases expand" in str(outcome.value)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
@@ -162,7 +161,7 @@ def test_derived_limits_follow_the_member_limit():
     assert LIMITS.max_ratio(2.3) < LIMITS.max_ratio(1.0)
     assert LIMITS.min_ratio(2.45) >= LIMITS.min_ratio(1.0)
     # a longer member limit allows a larger truss
-    longer = step_limits(dataclasses.replace(DEFAULTS, max_member_length_m=4.5))
+    longer = step_limits(DEFAULTS.replace(max_member_length_m=4.5))
     assert longer.max_nominal_length_m > LIMITS.max_nominal_length_m
 
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
@@ -96,12 +95,12 @@ def test_prt_v_reports_a_start_it_cannot_leave_instead_of_spinning():
     """An exit too narrow for the smallest truss, with the roadmap kept through it: PRT-V
     restarts smaller and then fails with a reason that says so."""
     ws = pocket_world(0.12, goal=(8.0, 2.75))
-    params = dataclasses.replace(P, prune_narrow=False, max_iterations_per_length=20.0)
+    params = P.replace(prune_narrow=False, max_iterations_per_length=20.0)
     plan = run_planner(ws, "prt-v", params, np.random.default_rng(0), seed=0, time_limit_s=120)
     assert plan.status == "failed"
     assert plan.reason.startswith("no way out of the start")
     assert "0.20" in plan.reason                     # the sizes it tried, down to L̂_min
-    paper = dataclasses.replace(params, first_segment_restarts=False, max_total_iterations=30000)
+    paper = params.replace(first_segment_restarts=False, max_total_iterations=30000)
     plan = run_planner(ws, "prt-v", paper, np.random.default_rng(0), seed=0, time_limit_s=120)
     assert plan.reason == "iteration budget"          # the paper's loop, one switch away
 
@@ -125,8 +124,8 @@ def test_prt_va_plans_are_valid_and_reproducible(few_circles_world):
 
 
 def test_paper_planners_ignore_the_prt_va_parameters(few_circles_world):
-    odd = dataclasses.replace(P, va_guide_spacing_ratio=0.7, va_step_advance_ratio=3.0,
-                              va_in_place_steps=False, va_sampling_margin_ratio=0.0)
+    odd = P.replace(va_guide_spacing_ratio=0.7, va_step_advance_ratio=3.0,
+                    va_in_place_steps=False, va_sampling_margin_ratio=0.0)
     for planner in ("prt", "prt-v"):
         a = run_planner(few_circles_world, planner, P, np.random.default_rng(1), seed=1)
         b = run_planner(few_circles_world, planner, odd, np.random.default_rng(1), seed=1)

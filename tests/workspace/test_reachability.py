@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -32,7 +31,7 @@ def wall_with_gap(gap: float) -> Workspace:
 
 def test_radius_is_half_the_clearance_of_the_smallest_robot():
     assert R == pytest.approx(0.5 * 0.1 * 0.2)
-    small = dataclasses.replace(P, fixed_nominal_length_m=0.1, min_nominal_length_m=0.1)
+    small = P.replace(fixed_nominal_length_m=0.1, min_nominal_length_m=0.1)
     assert reachability_radius_m(small) == pytest.approx(0.005)
 
 
@@ -49,7 +48,7 @@ def test_a_sealed_goal_is_unreachable_and_every_planner_says_so_without_searchin
 
 def test_the_check_is_one_switch_away():
     ws = make_sealed_goal()
-    off = dataclasses.replace(P, check_reachability=False)
+    off = P.replace(check_reachability=False)
     plan = run_planner(ws, "prt-v", off, np.random.default_rng(0), seed=0, time_limit_s=60)
     assert plan.reason == "no roadmap path"
 
@@ -93,7 +92,7 @@ def test_never_unreachable_when_a_planner_solves_it(seed):
                    goal=(18.0, 18.0),
                    obstacles=tuple(Circle(tuple(c), float(r))
                                    for c, r in zip(centres[keep], radii[keep], strict=True)))
-    off = dataclasses.replace(P, check_reachability=False)
+    off = P.replace(check_reachability=False)
     solved = any(run_planner(ws, name, off, np.random.default_rng(seed), seed=seed,
                              time_limit_s=10).success for name in ("prt-va", "prt"))
     if solved:

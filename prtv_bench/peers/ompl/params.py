@@ -11,13 +11,14 @@ instead, pass ``disk_radius_for(row["min_nominal_length"], clearance_margin_rati
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, fields
-from typing import Any
+from typing import Annotated, Any
 
-from prtv_bench.errors import ConfigError
+from pydantic import BeforeValidator, Field, WithJsonSchema
+
+from prtv_bench.messages import problem
+from prtv_bench.overrides import ParamsModel, int_digits
 from prtv_bench.params import PlannerParams
 
 #: ``OmplParams.simplify``: greedy vectorised shortcutting, OMPL's simplifyMax, or none
@@ -31,77 +32,77 @@ def disk_radius_for(nominal_length_m: float, clearance_margin_ratio: float) -> f
         nominal_length_m)
 
 
-@dataclass(frozen=True)
-class OmplParams:
-    """Parameters of the OMPL peers (PlannerParams stays the paper's).
-
-    - ``disk_radius_m``: radius of the disk robot; ``None`` = :func:`disk_radius_for` of the
-      run's ``PlannerParams.min_nominal_length_m`` and ``clearance_margin_ratio``
-      (0.1355 m with the defaults).
-    - ``range_m``: maximum extension of one tree step (RRT, RRTConnect, KPIECE family);
-      ``None`` = OMPL's default, 0.2 × the diagonal of the space.
-    - ``check_resolution_m``: δ, spacing of the states checked along a motion; valid
-      states keep δ/2 extra clearance, which makes every checked motion collision-free.
-    - ``simplify``: ``shortcut`` (default; :func:`shortcut_path`, greedy, vectorised,
-      deterministic, 15-40 ms), ``ompl`` (OMPL's ``simplifyMax``: vertex reduction and
-      random shortcuts through the per-state Python checker, 0.2-0.3 s on the paper's
-      worlds) or ``none`` (the raw planner path); ``true`` / ``false`` mean shortcut / none.
-    - ``max_time_s``: time limit of ``solve()`` when the run has none (20 min, the
-      paper's failure bound).
-    """
-
-    disk_radius_m: float | None = None
-    range_m: float | None = None
-    check_resolution_m: float = 0.05
-    simplify: str = "shortcut"
-    max_time_s: float = 1200.0
-
-    def __post_init__(self) -> None:
-        for name in ("disk_radius_m", "range_m"):
-            value = getattr(self, name)
-            if value is not None and not (_is_number(value) and math.isfinite(value)
-                                          and value > 0):
-                raise ConfigError(f"must be a positive number or null, got {value!r}",
-                                  field=name)
-        for name in ("check_resolution_m", "max_time_s"):
-            value = getattr(self, name)
-            if not (_is_number(value) and math.isfinite(value) and value > 0):
-                raise ConfigError(f"must be a positive number, got {value!r}", field=name)
-        if isinstance(self.simplify, bool):  # YAML true / false
-            object.__setattr__(self, "simplify", "shortcut" if self.simplify else "none")
-        if self.simplify not in SIMPLIFY_MODES:
-            raise ConfigError(f"must be one of {', '.join(SIMPLIFY_MODES)} (or true / false), "
-                              f"got {self.simplify!r}", field="simplify")
-
-    @classmethod
-    def names(cls) -> list[str]:
-        return [f.name for f in fields(cls)]
-
-    def to_dict(self) -> dict[str, Any]:
-        return dataclasses.asdict(self)
-
-    def with_overrides(self, overrides: Mapping[str, Any] | None, *,
-                       where: str = "ompl") -> OmplParams:
-        """A copy with ``overrides`` applied; unknown names and bad values raise
-        :class:`ConfigError` naming ``where.<name>``."""
-        if not overrides:
-            return self
-        if not isinstance(overrides, Mapping):
-            raise ConfigError("must be a mapping of OMPL parameter names to values",
-                              field=where)
-        known = set(self.names())
-        changes: dict[str, Any] = {}
-        for name, value in overrides.items():
-            if name not in known:
-                raise ConfigError(f"unknown OMPL parameter (known: {', '.join(sorted(known))})",
-                                  field=f"{where}.{name}")
-            if isinstance(value, int) and not isinstance(value, bool):
-                value = float(value)
-            changes[name] = value
+def _shown(value: Any) -> str:
+    """``value`` for a message, an int as the float it is taken as."""
+    if isinstance(value, int) and not isinstance(value, bool):
         try:
-            return dataclasses.replace(self, **changes)
-        except ConfigError as err:
-            raise ConfigError(err.reason, field=f"{where}.{err.field}") from None
+            return repr(float(value))
+        except OverflowError:
+            return f"an integer of {int_digits(value)} digits"
+    return repr(value)
+
+
+def _positive_number(value: Any, *, allow_none: bool) -> float | None:
+    """A finite number > 0 (an int becomes a float), or with ``allow_none`` null."""
+    what = "a positive number or null" if allow_none else "a positive number"
+    if value is None and allow_none:
+        return None
+    ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+    try:
+        number = float(value) if ok else math.nan
+    except OverflowError:
+        number = math.nan
+    if not (math.isfinite(number) and number > 0):
+        raise problem(f"must be {what}, got {_shown(value)}", phase=0)
+    return number
+
+
+def _simplify(value: Any) -> str:
+    """A mode of :data:`SIMPLIFY_MODES`; YAML true / false mean shortcut / none."""
+    if isinstance(value, bool):
+        return "shortcut" if value else "none"
+    if not isinstance(value, str) or value not in SIMPLIFY_MODES:
+        raise problem(f"must be one of {', '.join(SIMPLIFY_MODES)} (or true / false), got "
+                      f"{_shown(value)}", phase=0)
+    return value
+
+
+OptionalPositive = Annotated[
+    float | None, BeforeValidator(lambda v: _positive_number(v, allow_none=True)),
+    WithJsonSchema({"type": ["number", "null"], "exclusiveMinimum": 0})]
+PositiveNumber = Annotated[
+    float, BeforeValidator(lambda v: _positive_number(v, allow_none=False)),
+    WithJsonSchema({"type": "number", "exclusiveMinimum": 0})]
+SimplifyMode = Annotated[
+    str, BeforeValidator(_simplify),
+    WithJsonSchema({"anyOf": [{"enum": list(SIMPLIFY_MODES)}, {"type": "boolean"}]})]
+
+
+class OmplParams(ParamsModel):
+    """Parameters of the OMPL peers (PlannerParams stays the paper's). Each field's
+    description says what it does."""
+
+    override_where = "ompl"
+    kind = "OMPL parameter"
+
+    disk_radius_m: OptionalPositive = Field(
+        None, description="Radius of the disk robot; null: disk_radius_for of the run's "
+        "PlannerParams.min_nominal_length_m and clearance_margin_ratio (0.1355 m with the "
+        "defaults).")
+    range_m: OptionalPositive = Field(
+        None, description="Maximum extension of one tree step (RRT, RRTConnect, KPIECE "
+        "family); null: OMPL's default, 0.2 × the diagonal of the space.")
+    check_resolution_m: PositiveNumber = Field(
+        0.05, description="δ, spacing of the states checked along a motion; valid states "
+        "keep δ/2 extra clearance, which makes every checked motion collision-free.")
+    simplify: SimplifyMode = Field(
+        "shortcut", description="shortcut (default; greedy, vectorised, deterministic, "
+        "15-40 ms), ompl (OMPL's simplifyMax: vertex reduction and random shortcuts through "
+        "the per-state Python checker, 0.2-0.3 s on the paper's worlds) or none (the raw "
+        "planner path); true / false mean shortcut / none.")
+    max_time_s: PositiveNumber = Field(
+        1200.0, description="Time limit of solve() when the run has none (20 min, the "
+        "paper's failure bound).")
 
     @classmethod
     def from_mapping(cls, mapping: Mapping[str, Any] | None, *,
@@ -124,7 +125,3 @@ class OmplParams:
         if self.disk_radius_m is not None:
             return float(self.disk_radius_m)
         return disk_radius_for(params.min_nominal_length_m, params.clearance_margin_ratio)
-
-
-def _is_number(value: Any) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
