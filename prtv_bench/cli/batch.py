@@ -10,7 +10,7 @@ from pathlib import Path
 
 import click
 
-from prtv_bench.cli._options import parse_grid_options
+from prtv_bench.cli._options import parse_grid_options, parse_set_options
 from prtv_bench.cli.exit_codes import EXIT_BAD_INPUT, EXIT_CHECK_FAILED, EXIT_INTERRUPTED
 from prtv_bench.errors import ConfigError
 
@@ -63,6 +63,10 @@ def _batch_options(func):
         click.option("--dry-run", is_flag=True,
                      help="Print the run matrix (per planner and workspace: runs, "
                      "recorded, stale, to run) and exit without running anything."),
+        click.option("--set", "overrides", multiple=True, metavar="NAME=VALUE",
+                     help="Set a planner parameter of every planner (--set alpha=0.4) or a "
+                     "robot setting (--set locomotion.max_member_length_m=3.0); "
+                     "repeatable. Runs recorded under other values become stale."),
         click.option("--allow-plugins", is_flag=True,
                      help="Let the config's plugins: import and run their code (refused "
                      f"without it, or without {ALLOW_PLUGINS_ENV}=1)."),
@@ -85,7 +89,7 @@ def _resume_hint(out_dir: Path) -> str:
 def _run(config_file: str | None, *, jobs, out, time_limit, force, no_figures, quiet,
          backend=None, scheduler=None, grid: dict | None = None,
          require_grid: bool = False, rerun=(), only=None, dry_run=False,
-         allow_plugins: bool = False) -> None:
+         allow_plugins: bool = False, overrides=()) -> None:
     from prtv_bench.cli.progress import Progress
     from prtv_bench.results.layout import CSV_FILE
     from prtv_bench.results.tables import format_summary, summarize
@@ -94,7 +98,8 @@ def _run(config_file: str | None, *, jobs, out, time_limit, force, no_figures, q
 
     config = load_run_config(config_file)
     config = config.with_overrides(time_limit_s=time_limit, jobs=jobs, out=out, grid=grid,
-                                   backend=backend, scheduler=scheduler)
+                                   backend=backend, scheduler=scheduler,
+                                   parameters=parse_set_options(overrides))
     _check_plugins(config, allow_plugins)
     if require_grid and not config.sweep:
         raise ConfigError("no sweep grid: add `sweep: {grid: {alpha: [...], ...}}` to the "
@@ -222,7 +227,7 @@ def _frame(rows):
                 type=click.Path(dir_okay=False))
 @_batch_options
 def run_command(config_file, jobs, out, time_limit, backend, scheduler, force, rerun, only,
-                dry_run, allow_plugins, no_figures, quiet):
+                dry_run, overrides, allow_plugins, no_figures, quiet):
     """Run every (planner, workspace, condition, seed) of CONFIG in parallel.
 
     Without CONFIG the packaged quick config runs (all three planners, a few conditions
@@ -241,7 +246,8 @@ def run_command(config_file, jobs, out, time_limit, backend, scheduler, force, r
     """
     _run(config_file, jobs=jobs, out=out, time_limit=time_limit, force=force,
          no_figures=no_figures, quiet=quiet, backend=backend, scheduler=scheduler,
-         rerun=rerun, only=only, dry_run=dry_run, allow_plugins=allow_plugins)
+         rerun=rerun, only=only, dry_run=dry_run, allow_plugins=allow_plugins,
+         overrides=overrides)
 
 
 @click.command("sweep")
@@ -252,7 +258,7 @@ def run_command(config_file, jobs, out, time_limit, backend, scheduler, force, r
               "config's grid), e.g. --grid alpha=0.3,0.5 --grid mixing_factor=0.1,0.3.")
 @_batch_options
 def sweep_command(config_file, grid, jobs, out, time_limit, backend, scheduler, force,
-                  rerun, only, dry_run, allow_plugins, no_figures, quiet):
+                  rerun, only, dry_run, overrides, allow_plugins, no_figures, quiet):
     """Run CONFIG over a grid of planner parameter values (its sweep: section or --grid).
 
     One table row per grid point and planner; heat maps of success ratio, mean time and
@@ -261,7 +267,7 @@ def sweep_command(config_file, grid, jobs, out, time_limit, backend, scheduler, 
     _run(config_file, jobs=jobs, out=out, time_limit=time_limit, force=force,
          no_figures=no_figures, quiet=quiet, backend=backend, scheduler=scheduler,
          grid=parse_grid_options(grid) or None, require_grid=True, rerun=rerun, only=only,
-         dry_run=dry_run, allow_plugins=allow_plugins)
+         dry_run=dry_run, allow_plugins=allow_plugins, overrides=overrides)
 
 
 @click.command("table")

@@ -267,11 +267,8 @@ def _resolve_sweep(m: RunConfigModel, workspaces: list[WorkspaceRef], seeds: lis
 def _resolve_locomotion(m: RunConfigModel) -> dict[str, Any]:
     locomotion = dict(m.locomotion)
     if locomotion:
-        try:
-            from prtv_bench.locomotion.params import LocomotionParams
-        except ImportError:  # pragma: no cover - locomotion not installed
-            raise ConfigError("locomotion parameters given but prtv_bench.locomotion is not "
-                              "available", field="locomotion") from None
+        from prtv_bench.locomotion.params import LocomotionParams
+
         LocomotionParams().with_overrides(locomotion, where="locomotion")
     return locomotion
 

@@ -145,12 +145,18 @@ class RunConfig:
                        out: str | os.PathLike[str] | None = None,
                        grid: Mapping[str, list[Any]] | None = None,
                        backend: str | None = None,
-                       scheduler: str | None = None) -> RunConfig:
+                       scheduler: str | None = None,
+                       parameters: Mapping[str, Any] | None = None) -> RunConfig:
         """The config with command-line values applied (validated like the file's).
 
         ``scheduler`` alone selects the dask backend; ``backend='local'`` with a
-        ``scheduler`` is a contradiction (ConfigError)."""
+        ``scheduler`` is a contradiction (ConfigError). ``parameters`` (``run --set``):
+        ``NAME`` sets a planner parameter of every planner (an OMPL parameter of every
+        OMPL peer), ``locomotion.NAME`` a limit or gait setting of the robot; each is
+        checked like the file's, and names a field ``--set NAME`` in errors."""
         changes: dict[str, Any] = {}
+        if parameters:
+            changes.update(self._set_parameters(parameters))
         if backend is not None or scheduler is not None:
             changes["backend"] = override_backend(self.backend, backend, scheduler)
         if time_limit_s is not None:
@@ -175,6 +181,39 @@ class RunConfig:
             check_grid(self.planners, sweep, where="--grid")
             changes["sweep"] = sweep
         return dataclasses.replace(self, **changes)
+
+    def _set_parameters(self, values: Mapping[str, Any]) -> dict[str, Any]:
+        """The ``planners`` / ``locomotion`` / ``parameters`` of ``--set`` (see
+        :meth:`with_overrides`)."""
+        from prtv_bench.locomotion.params import LocomotionParams
+
+        robot = {k.split(".", 1)[1]: v for k, v in values.items()
+                 if k.startswith("locomotion.")}
+        planner_part, ompl_part = OmplParams.split_overrides(
+            {k: v for k, v in values.items() if not k.startswith("locomotion.")})
+        changes: dict[str, Any] = {}
+        if robot:
+            locomotion = {**self.locomotion, **robot}
+            LocomotionParams().with_overrides(locomotion, where="--set locomotion")
+            changes["locomotion"] = locomotion
+        if ompl_part and not any(p.is_ompl for p in self.planners):
+            name = next(iter(ompl_part))
+            raise ConfigError("an OMPL parameter, but no planner of this config is an "
+                              "ompl-* planner", field=f"--set {name}")
+        if planner_part or ompl_part:
+            planners = []
+            for p in self.planners:
+                params = p.params.with_overrides(planner_part, where="--set") \
+                    if planner_part else p.params
+                ompl = p.ompl_params.with_overrides(ompl_part, where="--set") \
+                    if (ompl_part and p.ompl_params is not None) else p.ompl_params
+                planners.append(dataclasses.replace(
+                    p, params=params, ompl_params=ompl,
+                    overrides={**p.overrides, **planner_part,
+                               **(ompl_part if p.ompl_params is not None else {})}))
+            changes["planners"] = tuple(planners)
+            changes["parameters"] = {**self.parameters, **planner_part, **ompl_part}
+        return changes
 
     # ---------------------------------------------------------------- records
     def to_dict(self) -> dict[str, Any]:
