@@ -169,7 +169,8 @@ class Dialect:
     - ``special(etype, loc, value, ctx)``: ``(location, reason)`` for an error this format
       words its own way (``loc`` already stripped), ``None`` for the common wording.
     - ``prefer_unknown_key``: report a misspelt key before the "missing" error it causes.
-    - ``count_more``: append "(and N more problems)".
+    - ``count_more``: append the other problems, "(and N more problems: FIELD: REASON;
+      ...)" (:func:`more_problems`).
     """
 
     strip_tags: Callable[[tuple[Any, ...]], tuple[Any, ...]] = _no_tags
@@ -202,9 +203,46 @@ def describe_error(err: Any, dialect: Dialect = PLAIN, *,
         first = errors[0]
     loc, reason = describe_one(first, dialect)
     if dialect.count_more and len(errors) > 1:
-        more = len(errors) - 1
-        reason += f" (and {more} more problem{'s' if more > 1 else ''})"
+        seen = {(loc, reason)}
+        others = []
+        for e in errors:
+            if e is first:
+                continue
+            item = describe_one(e, dialect)
+            if item not in seen:        # a union type reports one value once per branch
+                seen.add(item)
+                others.append(item)
+        reason += more_problems(others)
     return loc, reason
+
+
+#: how many further problems of one input a message names (the rest are counted)
+MORE_LISTED = 3
+
+
+def more_problems(others: Sequence[tuple[tuple[Any, ...], str]]) -> str:
+    """``" (and 2 more problems: obstacles[1].radius: must be > 0; seeds: ...)"``: every
+    problem of an input is reported at once, on the one line of the first; the first
+    :data:`MORE_LISTED` by their field and reason (a long "(allowed: ...)" list dropped),
+    the rest counted."""
+    if not others:
+        return ""
+    shown = []
+    for loc, reason in others[:MORE_LISTED]:
+        short = re.sub(r" \((allowed|known): [^)]*\)", "", reason)
+        shown.append(f"{format_loc(loc)}: {short}" if loc else short)
+    rest = len(others) - len(shown)
+    tail = f"; and {rest} more" if rest > 0 else ""
+    n = len(others)
+    return f" (and {n} more problem{'s' if n > 1 else ''}: {'; '.join(shown)}{tail})"
+
+
+def _did_you_mean(key: Any, allowed: Sequence[str]) -> str:
+    """``"; did you mean 'parameters'?"`` for a misspelt key, else ``""``."""
+    import difflib
+
+    close = difflib.get_close_matches(str(key), list(allowed), n=1, cutoff=0.75)
+    return f"; did you mean {close[0]!r}?" if close else ""
 
 
 def describe_one(error: Mapping[str, Any], dialect: Dialect = PLAIN,
@@ -217,7 +255,8 @@ def describe_one(error: Mapping[str, Any], dialect: Dialect = PLAIN,
         return loc + tuple(ctx.get("loc", ())), str(ctx["reason"])
     if etype == "extra_forbidden":
         allowed = dialect.allowed_keys(raw[:-1])
-        reason = "unknown key" + (f" (allowed: {', '.join(allowed)})" if allowed else "")
+        reason = "unknown key" + (f" (allowed: {', '.join(allowed)})" if allowed else "") \
+            + _did_you_mean(raw[-1], allowed or [])
         return dialect.strip_tags(raw[:-1]) + (key_text(raw[-1]),), reason
     if etype == "missing":
         return loc, "missing required key"

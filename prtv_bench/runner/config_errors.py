@@ -78,7 +78,7 @@ def _special(etype: str, loc: tuple[Any, ...], value: Any,
 
 #: the run config's vocabulary for :func:`prtv_bench.messages.describe_error`
 CONFIG_DIALECT = Dialect(strip_tags=_strip_tags, allowed_keys=_allowed_keys,
-                         special=_special, prefer_unknown_key=True)
+                         special=_special, prefer_unknown_key=True, count_more=True)
 
 
 def describe_config_error(err: ValidationError) -> tuple[tuple[Any, ...], str]:

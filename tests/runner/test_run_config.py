@@ -385,3 +385,18 @@ def test_inline_workspaces(tmp_path):
                         workspaces=[{"path": "open.yaml", "spec": OPEN_WS}])
     with pytest.raises(ConfigError, match="exactly one of path"):
         load_run_config(both)
+
+
+def test_every_problem_of_a_config_is_reported_at_once_with_did_you_mean(tmp_path):
+    write_workspaces(tmp_path)
+    path = tmp_path / "bad.yaml"
+    path.write_text("name: x\nworkspaces: [open.yaml]\nplanners: [prt-v]\nseeds: [0]\n"
+                    "paramters: {alpha: 0.3}\ntime_limit: 3\njobs: many\n")
+    with pytest.raises(ConfigError) as info:
+        load_run_config(path)
+    message = str(info.value)
+    assert "\n" not in message
+    assert message.startswith(f"{path}: paramters: unknown key (allowed: ")
+    assert "did you mean 'parameters'?" in message
+    assert "(and 2 more problems: jobs: must be a positive integer or 'auto'" in message
+    assert "time_limit: unknown key; did you mean 'time_limit_s'?" in message

@@ -311,12 +311,23 @@ def test_bad_file_gives_one_line_naming_file_and_field(write_ws, text, field, re
     assert reason in err.reason, message
 
 
-def test_several_problems_are_counted_in_one_line():
+def test_several_problems_are_all_reported_in_one_line():
     with pytest.raises(WorkspaceError) as info:
         load_text(obstacles("{type: circle, center: [10, 20], radius: -1}",
                             "{type: circle, center: [10, 20], radius: -2}"))
     assert info.value.field == "obstacles[0].radius"
-    assert info.value.reason.endswith("(and 1 more problem)")
+    assert "(and 1 more problem: obstacles[1].radius: " in info.value.reason
+    assert "\n" not in str(info.value)
+
+
+def test_many_problems_name_three_and_count_the_rest():
+    bad = [f"{{type: circle, center: [10, 20], radius: -{i}}}" for i in range(1, 7)]
+    with pytest.raises(WorkspaceError) as info:
+        load_text(obstacles(*bad))
+    reason = info.value.reason
+    assert "(and 5 more problems: obstacles[1].radius: " in reason
+    assert "obstacles[3].radius: " in reason and "; and 2 more)" in reason
+    assert "obstacles[4]" not in reason
 
 
 def test_unsafe_tag_is_never_executed(write_ws, tmp_path):
