@@ -98,6 +98,8 @@ table.paper caption{text-align:left;font-weight:600;padding:4px 0}
 table.paper td{white-space:nowrap}
 table.paper th{max-width:11em;white-space:normal}
 table.paper td.t{white-space:normal;min-width:14em}
+table.paper td.wrap{white-space:normal;min-width:8em;max-width:14em;text-align:left;
+font-size:.9em}
 details{margin:8px 0}
 summary{cursor:pointer;color:#274b72;font-weight:600}
 pre{background:#f0f2f5;padding:10px;overflow:auto;max-height:420px;font-size:.85em;

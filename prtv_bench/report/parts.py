@@ -62,14 +62,24 @@ def raw_table_html(table: pd.DataFrame) -> str:
     return "".join(out)
 
 
+#: a Table I cell longer than this wraps (the numbers never are)
+WRAP_CHARS = 24
+
+
 def _grid_html(caption: str, header: list[str], rows: list[list[str]],
                align: list[str]) -> str:
     def cls(a: str) -> str:
         return ' class="t"' if a == "l" else ""
 
     head = "".join(f"<th{cls(a)}>{_e(h)}</th>" for h, a in zip(header, align, strict=True))
-    body = "".join("<tr>" + "".join(f"<td{cls(a)}>{_e(c)}</td>"
-                                    for c, a in zip(row, align, strict=True)) + "</tr>"
+    def cell(j: int, c: str, a: str) -> str:
+        # long text (violations by constraint) wraps inside its planner's column instead
+        # of widening the table past the page (the metric names of column 0 wrap anyway)
+        wide = ' class="wrap"' if j > 0 and len(str(c)) > WRAP_CHARS else cls(a)
+        return f"<td{wide}>{_e(c)}</td>"
+
+    body = "".join("<tr>" + "".join(cell(j, c, a) for j, (c, a) in
+                                    enumerate(zip(row, align, strict=True))) + "</tr>"
                    for row in rows)
     return (f'<div class="scroll"><table class="paper"><caption>{_e(caption)}</caption>'
             f"<thead><tr>{head}</tr></thead><tbody>{body}</tbody></table></div>")

@@ -164,3 +164,18 @@ def test_table1_is_one_paper_table_per_workspace(tmp_path, results_dir):
         assert head.count("<th") + head.count("<td") <= 10
     assert 'id="locomotion"' in text and '<a href="#locomotion">' in text
 
+
+
+def test_long_table1_cells_wrap_inside_their_column():
+    """A long "violations by constraint" cell wraps (class wrap) instead of widening Table I
+    past a 1280 px page; numbers and the metric names keep their cells."""
+    from prtv_bench.report.parts import WRAP_CHARS, _grid_html
+
+    long = "node_angle 100, manipulability 100, stability 93, member_length 49"
+    html = _grid_html("Table I: ws", ["", "PRT", "PRT-V"], [
+        ["Runs with violations, by constraint", "none", long],
+        ["Median total steps", "596.0", "111.0"]], ["l", "r", "r"])
+    assert len(long) > WRAP_CHARS
+    assert f'<td class="wrap">{long}</td>' in html
+    assert "<td>596.0</td>" in html
+    assert '<td class="t">Runs with violations, by constraint</td>' in html
