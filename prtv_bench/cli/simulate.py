@@ -36,10 +36,17 @@ def simulate(plan_file: str, report_path: str | None, gif_path: str | None, fram
     a plan file that cannot be read or simulated.
     """
     from prtv_bench.errors import InputError, PlanFileError, SimulationError
-    from prtv_bench.fileio import atomic_write_text
+    from prtv_bench.fileio import atomic_write_text, check_output_file
     from prtv_bench.locomotion import LocomotionParams, simulate_plan, workspace_of
     from prtv_bench.plan import read_plan
 
+    for path in (report_path, plot_path, gif_path):
+        if path:
+            check_output_file(path)     # before the simulation, not after it
+    if gif_path:
+        from prtv_bench.plots.animation import strip_path
+
+        check_output_file(strip_path(gif_path))
     params = LocomotionParams().with_overrides(parse_set_options(overrides), where="--set")
     plan = read_plan(plan_file)
     _refuse_disk_robot_plan(plan, plan_file)

@@ -106,19 +106,29 @@ class _Shared:
 
 
 def _resolve_planners(m: RunConfigModel) -> list[PlannerConfig]:
+    from prtv_bench.messages import more_problems
     from prtv_bench.planners import planner_names
 
     known = planner_names()
     shared = _Shared.of(m.parameters)
     planners: list[PlannerConfig] = []
     seen: set[str] = set()
+    problems: list[ConfigError] = []
     for i, entry in enumerate(m.planners):
         where = f"planners[{i}]"
-        item, pname, base = _planner_identity(entry, known, where=where)
-        if pname in seen:
-            raise ConfigError(f"duplicate planner name {pname!r}", field=f"{where}.name")
-        seen.add(pname)
-        planners.append(_planner_config(item, pname, base, shared, where=where))
+        try:    # every planner's problem is reported, not only the first one's
+            item, pname, base = _planner_identity(entry, known, where=where)
+            if pname in seen:
+                raise ConfigError(f"duplicate planner name {pname!r}", field=f"{where}.name")
+            seen.add(pname)
+            planners.append(_planner_config(item, pname, base, shared, where=where))
+        except ConfigError as err:
+            problems.append(err)
+    if problems:
+        first = problems[0]
+        raise ConfigError(first.reason + more_problems(
+            [((p.field,) if p.field else (), p.reason) for p in problems[1:]]),
+            field=first.field)
     if shared.ompl_part and not any(p.is_ompl for p in planners):
         raise ConfigError("an OMPL parameter, but no planner of this config is an ompl-* "
                           "planner", field=f"parameters.{next(iter(shared.ompl_part))}")
@@ -132,6 +142,8 @@ def _resolve_planners(m: RunConfigModel) -> list[PlannerConfig]:
 def _planner_identity(entry: str | PlannerItem, known: list[str], *,
                       where: str) -> tuple[PlannerItem, str, str]:
     """(item, name, base) of planner entry ``where``, the base a known planner."""
+    from prtv_bench.planners import did_you_mean
+
     item = PlannerItem(name=entry) if isinstance(entry, str) else entry
     pname = item.name.strip()
     if not pname:
@@ -142,7 +154,8 @@ def _planner_identity(entry: str | PlannerItem, known: list[str], *,
     if base not in known:
         what = "base" if item.base else "name"
         hint = "" if item.base else "; a variant needs base: (one of those)"
-        raise ConfigError(f"unknown planner {base!r} (known: {', '.join(known)}){hint}",
+        raise ConfigError(f"unknown planner {base!r} (known: {', '.join(known)}){hint}"
+                          + did_you_mean(base, known),
                           field=f"{where}.{what}" if not isinstance(entry, str) else where)
     return item, pname, base
 

@@ -62,3 +62,27 @@ def test_an_io_error_that_escapes_a_command_is_one_line(folder, monkeypatch):
     res = invoke("table", out)
     assert res.exit_code == 2
     assert "No space left on device" in res.output and "Traceback" not in res.output
+
+
+def test_simulate_checks_its_outputs_before_simulating(tmp_path):
+    write_workspaces(tmp_path)
+    plan = tmp_path / "p.json"
+    assert invoke("plan", tmp_path / "open.yaml", "--planner", "prt-v", "--out", plan,
+                  "--time-limit", 30).exit_code == 0
+    (tmp_path / "blocker").write_text("x")
+    for option in ("--report", "--plot", "--animate"):
+        res = invoke("simulate", plan, option, tmp_path / "blocker" / "out")
+        assert res.exit_code == 2 and "cannot write here" in res.output, (option, res.output)
+        assert "polygons" not in res.output                    # nothing was simulated
+
+
+def test_two_bad_planners_are_both_reported(tmp_path):
+    write_workspaces(tmp_path)
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text("name: x\nworkspaces: [open.yaml]\nplanners: [prt-vv, {name: a, base: prtv}]"
+                   "\nseeds: [0]\n")
+    res = invoke("run", cfg, "--dry-run")
+    assert res.exit_code == 2 and len(res.output.strip().splitlines()) == 1
+    assert "planners[0]: unknown planner 'prt-vv'" in res.output
+    assert "(and 1 more problem: planners[1].base: unknown planner 'prtv'; did you mean " \
+           "'prt-v'?)" in res.output
