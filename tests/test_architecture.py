@@ -251,6 +251,15 @@ def test_the_runner_draws_and_prints_nothing(graph):
     assert runner_violations(graph) == []
 
 
+def test_the_dask_backend_imports_only_the_run_and_worker_modules_of_the_runner(graph):
+    """(and type-only imports under ``if TYPE_CHECKING:``, which are lazy edges of their own
+    kind here: they do not run)."""
+    dask = f"{ROOT}.runner.dask_backend"
+    runner_deps = {d for d in graph.eager[dask] if _in(d, "runner")}
+    assert runner_deps <= {f"{ROOT}.runner.runs", f"{ROOT}.runner.worker"}, runner_deps
+    assert f"{ROOT}.runner.batch" not in graph.lazy[dask]
+
+
 @pytest.mark.parametrize("line", [
     "\n\ndef _late():\n    from prtv_bench.plots import results  # noqa\n",
     "\nfrom prtv_bench.cli.progress import Progress  # noqa\n",

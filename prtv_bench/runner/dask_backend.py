@@ -62,14 +62,16 @@ import time
 import uuid
 from collections import deque
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from prtv_bench import __version__
 from prtv_bench.errors import ConfigError, PrtvBenchError
-from prtv_bench.runner.config import Backend
-from prtv_bench.runner.events import ProgressSink
 from prtv_bench.runner.runs import error_row, utc_now
 from prtv_bench.runner.worker import execute_run, write_returned_files
+
+if TYPE_CHECKING:   # types only: the backend imports the run and worker modules, no more
+    from prtv_bench.runner.config import Backend
+    from prtv_bench.runner.events import ProgressSink
 
 log = logging.getLogger(__name__)
 

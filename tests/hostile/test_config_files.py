@@ -17,14 +17,11 @@ from hypothesis import strategies as st
 
 from prtv_bench.cli import cli
 from prtv_bench.errors import InputError
+from prtv_bench.runner.config import MAX_RUNS, RunConfig, load_run_config
 
 from . import strategies as hs
 from .common import QUICK_CONFIG, ROOT, assert_clean_exit, cli_summary, twin
 from .isolate import run_forked
-
-pytest.importorskip("prtv_bench.runner.config")
-
-from prtv_bench.runner.config import MAX_RUNS, RunConfig, load_run_config  # noqa: E402
 
 QUICK_TEXT = QUICK_CONFIG.read_text(encoding="utf-8")
 QUICK = yaml.safe_load(QUICK_TEXT)

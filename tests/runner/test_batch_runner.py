@@ -7,10 +7,12 @@ import os
 
 import pandas as pd
 import pytest
+from wallclock import wall_slack
 
 from prtv_bench.errors import ConfigError
 from prtv_bench.runner import TIMING_COLUMNS
 from prtv_bench.runner.config import load_run_config
+from prtv_bench.runner.runs import HARD_GRACE_S
 from prtv_bench.study import run_study
 
 from .batch_testkit import ROOT, record_lines, write_config
@@ -57,7 +59,9 @@ def test_timeout_of_a_planner_ignoring_its_deadline(tmp_path):
     res = run_study(cfg, out=tmp_path / "o", figures=False)
     assert [r["status"] for r in res.rows] == ["timeout", "timeout"]
     for r in res.rows:
-        assert 0.5 <= r["plan_time_s"] < 0.5 + 1.0, r
+        # layer 2: SIGALRM at limit + HARD_GRACE_S (layer 3 would be 10 s later); the
+        # handler runs within milliseconds when idle (tests/README.md: time bounds)
+        assert 0.5 <= r["plan_time_s"] < 0.5 + HARD_GRACE_S + wall_slack(0.125), r
         assert "did not stop" in r["reason"]
 
 
@@ -68,8 +72,10 @@ def test_cooperative_deadline_of_the_real_planner(tmp_path):
         workspaces=[str(ROOT / "workspaces" / "ws3_two_passages.yaml")], time_limit_s=0.3))
     (row,) = run_study(cfg, out=tmp_path / "o", figures=False).rows
     assert row["status"] == "timeout"
-    assert 0.3 <= row["plan_time_s"] < 0.3 + 1.0
-    assert row["wall_time_s"] < 0.3 + 5.0
+    # the deadline is checked often: < 0.05 s past it at 2.5x oversubscription
+    assert 0.3 <= row["plan_time_s"] < 0.3 + wall_slack(0.25)
+    # the worker's whole run (loading the world, planning, the plan file)
+    assert row["wall_time_s"] < 0.3 + wall_slack(1.25)
 
 
 def test_stuck_planner_is_killed_and_recorded_as_timeout(tmp_path, monkeypatch):
@@ -82,7 +88,7 @@ def test_stuck_planner_is_killed_and_recorded_as_timeout(tmp_path, monkeypatch):
     rows = _by_id(res.rows)
     stuck = rows["fake-stuck|open|c-|s0"]
     assert stuck["status"] == "timeout" and "worker killed" in stuck["reason"]
-    assert stuck["plan_time_s"] < 0.3 + 1.5 + 1.0
+    assert stuck["plan_time_s"] < 0.3 + 1.5 + wall_slack(0.25)   # the kill watchdog's timer
     assert rows["fake|open|c-|s0"]["status"] in ("solved", "failed")
     assert len(record_lines(tmp_path / "o")) == 2
 
@@ -194,11 +200,6 @@ def test_locomotion_columns_of_simulated_runs(tmp_path):
                                        seeds=[0], simulate=True, time_limit_s=30))
     (row,) = run_study(cfg, out=tmp_path / "o", figures=False).rows
     assert row["status"] == "solved"
-    try:
-        import prtv_bench.locomotion  # noqa: F401
-    except ImportError:  # pragma: no cover - locomotion not installed
-        assert row["locomotion_feasible"] is None
-        return
     assert row["locomotion_error"] == ""
     assert isinstance(row["locomotion_feasible"], bool)
     assert row["locomotion_time_s"] > 0 and row["locomotion_landings"] > 0
