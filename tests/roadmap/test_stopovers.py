@@ -3,7 +3,6 @@ synthetic d_min profiles with hand-known answers."""
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
@@ -68,7 +67,7 @@ def test_threshold_grows_with_clearance():
     (5.25, [0.0]),                               # 5 m apart < 5.25 m: none added
 ])
 def test_extrema_closer_than_threshold_are_not_added(threshold_min, expected):
-    params = dataclasses.replace(P, stopover_threshold_factor=1e-3,
+    params = P.replace(stopover_threshold_factor=1e-3,
                                  stopover_threshold_min_m=threshold_min)
     assert stopover_deltas(cosine, params) == expected
 
@@ -80,10 +79,10 @@ def zigzag(delta):
 
 def test_zigzag_below_threshold_adds_nothing():
     # extrema every sample (0.25 m) with smoothing off: every pair is closer than 1 m
-    params = dataclasses.replace(P, profile_smoothing_m=0.0)
+    params = P.replace(profile_smoothing_m=0.0)
     assert stopover_deltas(zigzag, params) == [0.0]
     # ... unless the threshold is below the spacing
-    tiny = dataclasses.replace(params, stopover_threshold_factor=1e-3,
+    tiny = params.replace(stopover_threshold_factor=1e-3,
                                stopover_threshold_min_m=0.2)
     assert len(stopover_deltas(zigzag, tiny)) > 100
 
@@ -102,7 +101,7 @@ def test_jitter_smaller_than_smoothing_window_gives_no_spurious_stopovers():
         assert abs(a - b) <= 0.5
     # the jitter is really there: without smoothing it moves/adds stopovers far from
     # every true extremum
-    raw = stopover_deltas(jittery, dataclasses.replace(P, profile_smoothing_m=0.0))
+    raw = stopover_deltas(jittery, P.replace(profile_smoothing_m=0.0))
     assert any(min(abs(r - c) for c in clean) > 0.5 for r in raw)
 
 
@@ -175,7 +174,7 @@ def test_desired_nominal_lengths_is_eq5_clamped():
 
 
 def test_desired_nominal_lengths_follows_alpha_and_limits():
-    params = dataclasses.replace(P, alpha=0.4, min_nominal_length_m=0.1,
+    params = P.replace(alpha=0.4, min_nominal_length_m=0.1,
                                  max_nominal_length_m=3.0)
     # 0.4 √3 = 0.692820
     got = desired_nominal_lengths(np.array([0.1, 1.0, 10.0]), params)
