@@ -20,6 +20,15 @@ from prtv_bench.workspace import Bounds, Circle, Rectangle, Workspace
 # this variable; the suite opts in here (tests/cli/test_plugins_opt_in.py unsets it).
 os.environ.setdefault("PRTV_BENCH_ALLOW_PLUGINS", "1")
 
+# Time bounds hold on a loaded machine (tests/README.md, "Time bounds"): every one must
+# hold at 4x oversubscription (2 cores, 8 busy processes: benchmarks/cpu_hog.py --procs 8).
+# Work ("quickly", "cheap") is measured in CPU time: wallclock.cpu_s(). A bound that is
+# wall-clock by nature (a time limit, a watchdog, a kill, a time-out against a hang) is
+# promised + wallclock.wall_slack(idle_s): 6 x the worst idle overrun (a process beside 8
+# busy ones on 2 cores runs 4.5-5.5x slower) x the load average over the cores (at least 1;
+# the formula of grace_s in tests/hostile/worlds.py), with the idle figure in a comment.
+# A time limit in a test that expects "solved" is >= 6x what the run takes idle.
+
 
 @pytest.fixture
 def params() -> PlannerParams:

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
-import time
 
 import numpy as np
 import pytest
 import shapely
 from plan_checks import make_sealed_goal, make_wall_with_gap
+from wallclock import cpu_s
 
 from prtv_bench.params import PlannerParams
 from prtv_bench.planners import run_planner
@@ -75,20 +74,20 @@ def test_empty_world_uses_the_direct_edge(empty_world):
 
 def test_sealed_goal_raises_no_roadmap_path_quickly():
     ws = make_sealed_goal()
-    t0 = time.perf_counter()
+    t0 = cpu_s()                      # work, not wall time (tests/README.md): ~0.015 s
     with pytest.raises(NoRoadmapPath, match="no roadmap path"):
         voronoi_path(ws, P)
-    assert time.perf_counter() - t0 < 1.0
+    assert cpu_s() - t0 < 1.0
 
 
 @pytest.mark.parametrize("planner", ["prt-v", "prt-stopover"])
 def test_sealed_goal_run_fails_with_no_roadmap_path(planner):
     """Without the reachability check the roadmap itself finds no way."""
     ws = make_sealed_goal()
-    t0 = time.perf_counter()
-    params = dataclasses.replace(P, check_reachability=False)
+    t0 = cpu_s()                      # work, not wall time: ~0.015 s, no search at all
+    params = P.replace(check_reachability=False)
     plan = run_planner(ws, planner, params, np.random.default_rng(0), seed=0, time_limit_s=30)
-    assert time.perf_counter() - t0 < 1.0
+    assert cpu_s() - t0 < 1.0
     assert plan.status == "failed"
     assert plan.reason == "no roadmap path"
     assert plan.success is False and plan.polygons == []
@@ -115,7 +114,7 @@ def test_prune_narrow_drops_a_gap_too_narrow_for_l_min():
 
 def test_prune_narrow_off_keeps_the_narrow_gap():
     ws = make_wall_with_gap(0.30)
-    literal = voronoi_path(ws, dataclasses.replace(P, prune_narrow=False))
+    literal = voronoi_path(ws, P.replace(prune_narrow=False))
     assert_path_clear(literal.path, ws)
     assert crosses_gap(literal.path, 0.30)
     assert literal.path[:, 1].max() < 12.0
@@ -124,7 +123,7 @@ def test_prune_narrow_off_keeps_the_narrow_gap():
 def test_prune_narrow_threshold_scales_with_l_min():
     # L̂_min = 0.05 m needs only 0.115 m of width: the 0.30 m gap is usable again
     ws = make_wall_with_gap(0.30)
-    small = voronoi_path(ws, dataclasses.replace(P, min_nominal_length_m=0.05))
+    small = voronoi_path(ws, P.replace(min_nominal_length_m=0.05))
     assert crosses_gap(small.path, 0.30)
 
 
@@ -140,7 +139,7 @@ def test_prune_narrow_seals_a_world_whose_only_gap_is_too_narrow():
     ws = make_wall_with_gap(0.30, wall_top=20.0)
     with pytest.raises(NoRoadmapPath):
         voronoi_path(ws, P)
-    assert crosses_gap(voronoi_path(ws, dataclasses.replace(P, prune_narrow=False)).path, 0.3)
+    assert crosses_gap(voronoi_path(ws, P.replace(prune_narrow=False)).path, 0.3)
 
 
 def test_resample_path_spacing_and_travel_distance():

@@ -10,10 +10,18 @@ import time
 from pathlib import Path
 
 import pandas as pd
+from wallclock import wall_slack
 
 from .batch_testkit import ROOT, cli_command, like_a_terminal, record_lines, write_config
 
 N_RUNS = 3 * 6  # open + dots c0, c1; seeds 0..5
+# time-outs that only guard against a hang (tests/README.md): idle, 4 records come ~3 s
+# after the start, the pipes of a killed batch close ~0.2 s after the kill (its workers
+# exit) and a resume takes ~4 s; the slack of 10, 2.5 and 20 s keeps the earlier 60, 15
+# and 120 s on a machine whose load average is low
+FIRST_RECORDS_S = wall_slack(10.0)
+KILLED_PIPES_S = wall_slack(2.5)
+RESUME_S = wall_slack(20.0)
 
 
 def _start(cfg: Path, out: Path, **popen) -> subprocess.Popen:
@@ -22,7 +30,8 @@ def _start(cfg: Path, out: Path, **popen) -> subprocess.Popen:
                             stderr=subprocess.PIPE, text=True, **popen)
 
 
-def _wait_for_records(out: Path, n: int, proc: subprocess.Popen, timeout: float = 60) -> int:
+def _wait_for_records(out: Path, n: int, proc: subprocess.Popen,
+                      timeout: float = FIRST_RECORDS_S) -> int:
     end = time.monotonic() + timeout
     while time.monotonic() < end:
         if (out / "runs.jsonl").exists():
@@ -49,14 +58,14 @@ def test_sigkill_then_resume_records_every_run_once(tmp_path):
     _wait_for_records(out, 4, proc)
     proc.send_signal(signal.SIGKILL)           # the batch process only, mid-run
     # its workers notice and exit at once: nothing holds the pipes open for long
-    proc.communicate(timeout=15)
+    proc.communicate(timeout=KILLED_PIPES_S)
     assert proc.returncode == -signal.SIGKILL
     done_before = len(record_lines(out))
     assert 4 <= done_before < N_RUNS
     with open(out / "runs.jsonl", "ab") as fh:  # and as if it died in the middle of a write
         fh.write(b'{"kind":"run","run_id":"fake-slow|open|c-|s5","status":"sol')
     again = _start(cfg, out)
-    stdout, stderr = again.communicate(timeout=120)
+    stdout, stderr = again.communicate(timeout=RESUME_S)
     assert again.returncode == 0, stderr
     _assert_each_run_once(out)
     meta = json.loads((out / "meta.json").read_text())
@@ -70,7 +79,7 @@ def test_ctrl_c_keeps_finished_runs_and_says_how_to_resume(tmp_path):
     proc = _start(cfg, out, start_new_session=True, preexec_fn=like_a_terminal)
     _wait_for_records(out, 3, proc)
     os.killpg(proc.pid, signal.SIGINT)         # what a terminal's Ctrl-C does
-    _stdout, stderr = proc.communicate(timeout=30)
+    _stdout, stderr = proc.communicate(timeout=KILLED_PIPES_S * 2)
     assert proc.returncode == 130, stderr
     assert "interrupted" in stderr and "resume" in stderr and "prtv-bench run" in stderr
     assert "Traceback" not in stderr
@@ -79,6 +88,6 @@ def test_ctrl_c_keeps_finished_runs_and_says_how_to_resume(tmp_path):
     assert all(r["status"] != "error" for r in kept)  # no run blamed for the Ctrl-C
     assert json.loads((out / "meta.json").read_text())["status"] == "interrupted"
     again = _start(cfg, out)
-    _, stderr = again.communicate(timeout=120)
+    _, stderr = again.communicate(timeout=RESUME_S)
     assert again.returncode == 0, stderr
     _assert_each_run_once(out)

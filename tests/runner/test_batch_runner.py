@@ -61,7 +61,7 @@ def test_timeout_of_a_planner_ignoring_its_deadline(tmp_path):
     for r in res.rows:
         # layer 2: SIGALRM at limit + HARD_GRACE_S (layer 3 would be 10 s later); the
         # handler runs within milliseconds when idle (tests/README.md: time bounds)
-        assert 0.5 <= r["plan_time_s"] < 0.5 + HARD_GRACE_S + wall_slack(0.125), r
+        assert 0.5 <= r["plan_time_s"] < 0.5 + HARD_GRACE_S + wall_slack(0.1), r
         assert "did not stop" in r["reason"]
 
 
@@ -73,9 +73,9 @@ def test_cooperative_deadline_of_the_real_planner(tmp_path):
     (row,) = run_study(cfg, out=tmp_path / "o", figures=False).rows
     assert row["status"] == "timeout"
     # the deadline is checked often: < 0.05 s past it at 2.5x oversubscription
-    assert 0.3 <= row["plan_time_s"] < 0.3 + wall_slack(0.25)
-    # the worker's whole run (loading the world, planning, the plan file)
-    assert row["wall_time_s"] < 0.3 + wall_slack(1.25)
+    assert 0.3 <= row["plan_time_s"] < 0.3 + wall_slack(0.2)
+    # the worker's whole run (loading the world, planning, the plan file): ~0.5 s idle
+    assert row["wall_time_s"] < 0.3 + wall_slack(0.85)
 
 
 def test_stuck_planner_is_killed_and_recorded_as_timeout(tmp_path, monkeypatch):
@@ -88,7 +88,7 @@ def test_stuck_planner_is_killed_and_recorded_as_timeout(tmp_path, monkeypatch):
     rows = _by_id(res.rows)
     stuck = rows["fake-stuck|open|c-|s0"]
     assert stuck["status"] == "timeout" and "worker killed" in stuck["reason"]
-    assert stuck["plan_time_s"] < 0.3 + 1.5 + wall_slack(0.25)   # the kill watchdog's timer
+    assert stuck["plan_time_s"] < 0.3 + 1.5 + wall_slack(0.2)   # the kill watchdog's timer
     assert rows["fake|open|c-|s0"]["status"] in ("solved", "failed")
     assert len(record_lines(tmp_path / "o")) == 2
 

@@ -14,6 +14,7 @@ import time
 import pandas as pd
 import pytest
 from click.testing import CliRunner
+from wallclock import wall_slack
 
 from prtv_bench.cli import cli
 from prtv_bench.errors import ConfigError
@@ -113,7 +114,9 @@ def test_hard_timeout_and_a_dying_worker(tmp_path, scheduler):
     for seed in (0, 1):
         hang = rows[f"fake-hang|open|c-|s{seed}"]
         assert hang["status"] == "timeout" and "did not stop" in hang["reason"]
-        assert 0.5 <= hang["plan_time_s"] < 0.5 + 1.5
+        # layer 2 on Dask: an asynchronous HardTimeout at limit + HARD_GRACE_S (the
+        # worker's thread must get the GIL back first)
+        assert 0.5 <= hang["plan_time_s"] < 0.5 + runner_module.HARD_GRACE_S + wall_slack(0.25)
     died = rows["fake-die|open|c-|s1"]
     assert died["status"] == "error" and "worker process died" in died["error"]
     assert "KilledWorker" in died["error"]
@@ -136,7 +139,9 @@ def test_a_run_stuck_in_c_code_is_abandoned(tmp_path, monkeypatch):
     stuck = rows["fake-stuck|open|c-|s0"]
     assert stuck["status"] == "timeout" and "abandoned" in stuck["reason"]
     assert rows["fake|open|c-|s0"]["status"] in ("solved", "failed")
-    assert took < 0.3 + 1.0 + 1.0 + 5.0
+    # recorded at limit + kill grace + parent grace, then the study's files: the parent
+    # never waits for the stuck thread (its sleep is 120 s)
+    assert took < 0.3 + 1.0 + 1.0 + wall_slack(1.0), took
     assert len(record_lines(tmp_path / "o")) == 2
 
 
@@ -181,17 +186,21 @@ def test_ctrl_c_on_dask_keeps_finished_runs_and_resumes(tmp_path, scheduler):
            "--no-figures", "-q"]
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, start_new_session=True, preexec_fn=like_a_terminal)
-    end = time.monotonic() + 60
+    # time-outs guarding against a hang (tests/README.md): wall_slack of 10, 5 and 20 s, the
+    # earlier 60, 30 and 120 s on a machine whose load average is low; idle this takes ~4 s
+    # to the first records, ~2 s to stop and ~5 s to resume
+    end = time.monotonic() + wall_slack(10.0)
     while not ((out / "runs.jsonl").exists() and len(record_lines(out)) >= 3):
         assert proc.poll() is None and time.monotonic() < end, proc.communicate()
         time.sleep(0.05)
     os.killpg(proc.pid, signal.SIGINT)
-    _, stderr = proc.communicate(timeout=30)
+    _, stderr = proc.communicate(timeout=wall_slack(5.0))
     assert proc.returncode == 130, stderr
     assert "resume" in stderr and "Traceback" not in stderr
     kept = record_lines(out)
     assert 3 <= len(kept) < 18 and all(r["status"] != "error" for r in kept)
-    again = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=120)
+    again = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True,
+                           timeout=wall_slack(20.0))
     assert again.returncode == 0, again.stderr
     ids = [r["run_id"] for r in record_lines(out)]
     assert len(ids) == 18 == len(set(ids))
