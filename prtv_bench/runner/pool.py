@@ -26,9 +26,11 @@ from __future__ import annotations
 
 import contextlib
 import json
+import logging
 import multiprocessing
 import os
 import signal
+import threading
 import time
 from collections import deque
 from collections.abc import Callable
@@ -40,6 +42,8 @@ from prtv_bench.plan import TIMEOUT
 from prtv_bench.runner.events import ProgressSink
 from prtv_bench.runner.runs import RunSpec, error_row, utc_now
 from prtv_bench.runner.worker import describe_error, execute_run, isolated_main, worker_init
+
+log = logging.getLogger(__name__)
 
 _THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
                 "BLIS_NUM_THREADS", "VECLIB_MAXIMUM_THREADS", "NUMEXPR_NUM_THREADS")
@@ -179,6 +183,7 @@ class LocalExecutor:
 
     def _shutdown(self) -> None:
         if self._executor is not None:
+            _quiet_manager_thread()
             with contextlib.suppress(Exception):
                 self._executor.shutdown(wait=False, kill_workers=True)
             self._executor = None
@@ -244,6 +249,29 @@ class LocalExecutor:
         if broken:
             self._shutdown()
         return sorted(suspects, key=lambda s: s.index)
+
+
+def _quiet_manager_thread() -> None:
+    """Killing loky's workers can race its manager thread, which then dies with a
+    ``KeyError`` for a call item the kill removed (seen in ~2 % of Ctrl-C stops by
+    benchmarks/fault_injection.py); Python prints that thread's traceback on stderr,
+    after the batch already recorded everything. Such an exception of that thread, after
+    we killed its pool, is logged at debug level instead; any other thread's exception is
+    printed as before."""
+    previous = threading.excepthook
+    if getattr(previous, "_prtv_bench_quiet", False):
+        return
+
+    def hook(args: threading.ExceptHookArgs) -> None:
+        name = getattr(args.thread, "name", "") or ""
+        if "ExecutorManagerThread" in name or type(args.thread).__name__ == \
+                "_ExecutorManagerThread":
+            log.debug("loky manager thread after shutdown: %r", args.exc_value)
+            return
+        previous(args)
+
+    hook._prtv_bench_quiet = True  # type: ignore[attr-defined]
+    threading.excepthook = hook
 
 
 __all__ = ["LocalExecutor", "run_isolated", "worker_env"]

@@ -91,3 +91,29 @@ def test_ctrl_c_keeps_finished_runs_and_says_how_to_resume(tmp_path):
     _, stderr = again.communicate(timeout=RESUME_S)
     assert again.returncode == 0, stderr
     _assert_each_run_once(out)
+
+
+def test_the_loky_manager_thread_dying_after_a_kill_prints_no_traceback():
+    """A KeyError of loky's manager thread after the batch killed its pool (a race seen in
+    ~2 % of Ctrl-C stops) is logged, not printed; other threads' errors still reach the
+    hook that was there before (Python's, which prints them)."""
+    import threading
+
+    from prtv_bench.runner.pool import _quiet_manager_thread
+
+    saved = threading.excepthook
+    seen = []
+    try:
+        threading.excepthook = lambda args: seen.append(args.thread.name)
+        _quiet_manager_thread()
+
+        def fail():
+            raise KeyError(7)
+
+        for name in ("ExecutorManagerThread", "someone-else"):
+            t = threading.Thread(target=fail, name=name)
+            t.start()
+            t.join()
+        assert seen == ["someone-else"]
+    finally:
+        threading.excepthook = saved
