@@ -168,31 +168,30 @@ def _in(module: str, layer: str) -> bool:
     return module == prefix or module.startswith(prefix + ".")
 
 
-def layering_violations(graph: ImportGraph, importer_layer: str | None = None
-                        ) -> list[tuple[str, str, str]]:
-    """(importer, imported, ``eager``/``lazy``) for every import of an outer layer by a
-    core module (of ``importer_layer`` only, when given)."""
+def forbidden_imports(graph: ImportGraph, importers: tuple[str, ...],
+                      forbidden: tuple[str, ...]) -> list[tuple[str, str, str]]:
+    """(importer, imported, ``eager``/``lazy``) for every import, lazy or not, of a module
+    of a ``forbidden`` layer by a module of an ``importers`` layer."""
     out = []
     for kind in ("eager", "lazy"):
         for module, deps in getattr(graph, kind).items():
-            layers = CORE if importer_layer is None else (importer_layer,)
-            if not any(_in(module, layer) for layer in layers):
-                continue
-            out += [(module, dep, kind) for dep in sorted(deps)
-                    if any(_in(dep, layer) for layer in OUTER)]
+            if any(_in(module, layer) for layer in importers):
+                out += [(module, dep, kind) for dep in sorted(deps)
+                        if any(_in(dep, layer) for layer in forbidden)]
     return sorted(out)
+
+
+def layering_violations(graph: ImportGraph, importer_layer: str | None = None
+                        ) -> list[tuple[str, str, str]]:
+    """Every import of an outer layer by a core module (of ``importer_layer`` only, when
+    given)."""
+    return forbidden_imports(graph, CORE if importer_layer is None else (importer_layer,),
+                             OUTER)
 
 
 def runner_violations(graph: ImportGraph) -> list[tuple[str, str, str]]:
-    """(importer, imported, ``eager``/``lazy``) for every import of a layer above the runner
-    (:data:`ABOVE_RUNNER`) by a module of ``runner``."""
-    out = []
-    for kind in ("eager", "lazy"):
-        for module, deps in getattr(graph, kind).items():
-            if _in(module, "runner"):
-                out += [(module, dep, kind) for dep in sorted(deps)
-                        if any(_in(dep, layer) for layer in ABOVE_RUNNER)]
-    return sorted(out)
+    """Every import of a layer above the runner (:data:`ABOVE_RUNNER`) by the runner."""
+    return forbidden_imports(graph, ("runner",), ABOVE_RUNNER)
 
 
 def _within(graph: ImportGraph, layer: str, *, lazy: bool = False) -> dict[str, set[str]]:

@@ -313,7 +313,7 @@ def current_rows(specs: list[RunSpec], records: Mapping[str, dict[str, Any]],
     """The recorded rows that are results of this config, in canonical order: stale rows
     not run again are left out; the display label and run index come from the config
     (they are not part of a run's identity), the record on disk is left as it is."""
-    stale = {s.run_id for s, _ in sorted_runs.stale} - {
+    stale = ({s.run_id for s, _ in sorted_runs.stale} | sorted_runs.stale_unselected) - {
         s.run_id for s in sorted_runs.pending}
     rows = []
     for spec in specs:

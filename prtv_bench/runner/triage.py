@@ -91,6 +91,8 @@ class Triage:
     stale: list[tuple[RunSpec, list[str]]] = field(default_factory=list)
     rerun: list[RunSpec] = field(default_factory=list)      # recorded, asked to run again
     excluded: list[RunSpec] = field(default_factory=list)   # not selected by --only
+    #: run ids among ``excluded`` whose record is stale (not a result of this config)
+    stale_unselected: set[str] = field(default_factory=set)
     rerun_stale: bool = False
 
     @property
@@ -145,6 +147,7 @@ def triage(specs: Iterable[RunSpec], records: Mapping[str, Mapping[str, Any]], *
                 out.stale.append((spec, reasons))
             else:
                 out.excluded.append(spec)
+                out.stale_unselected.add(spec.run_id)
         elif selected and (statuses.get(str(row.get("status"))) in wanted
                            or _plan_file_missing(row, spec)):
             out.rerun.append(spec)

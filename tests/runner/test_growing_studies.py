@@ -205,3 +205,13 @@ def test_cli_a_study_grown_by_one_seed_runs_only_the_new_runs(tmp_path):
     assert grown.exit_code == 0, grown.output
     assert "(3 run now, 3 already recorded)" in grown.output
     assert (out / "runs.jsonl").read_bytes().startswith(before)
+
+
+def test_a_stale_run_outside_only_is_neither_run_nor_shown(tmp_path):
+    out = tmp_path / "o"
+    run_study(_config(tmp_path, planners=TWO, seeds=[0]), out=out, figures=False)
+    changed = _config(tmp_path, "changed.yaml", seeds=[0],
+                      planners=[TWO[0], {**TWO[1], "parameters": {"alpha": 0.4}}])
+    res = run_study(changed, out=out, figures=False, only={"planner": {"a"}})
+    assert res.ran == 0
+    assert {r["planner"] for r in res.rows} == {"a"}        # b's stale rows are not results
