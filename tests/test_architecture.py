@@ -265,11 +265,8 @@ def test_the_dask_backend_imports_only_the_run_and_worker_modules_of_the_runner(
     "\n\ndef _late():\n    from prtv_bench import study  # noqa\n",
 ])
 def test_a_runner_import_of_plots_or_cli_is_caught(tmp_path, line):
-    copy = _package_copy(tmp_path)
-    target = copy / "runner" / "worker.py"
-    target.write_text(target.read_text() + line)
-    assert [v for v in runner_violations(import_graph(copy))
-            if v[0] == f"{ROOT}.runner.worker"]
+    graph = _graph_with(tmp_path, "runner/worker.py", line)
+    assert [v for v in runner_violations(graph) if v[0] == f"{ROOT}.runner.worker"]
 
 
 @pytest.mark.parametrize("layer", [
@@ -294,6 +291,14 @@ def _package_copy(tmp_path: Path) -> Path:
     copy = tmp_path / ROOT
     shutil.copytree(PACKAGE, copy, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
     return copy
+
+
+def _graph_with(tmp_path: Path, module: str, line: str) -> ImportGraph:
+    """The import graph of a copy of the package with ``line`` appended to ``module``."""
+    copy = _package_copy(tmp_path)
+    target = copy / module
+    target.write_text(target.read_text() + line)
+    return import_graph(copy)
 
 
 def test_a_module_level_cycle_is_caught(tmp_path):
@@ -322,10 +327,7 @@ def test_a_lazy_import_closes_no_cycle(tmp_path):
     "\nfrom ..report import html  # noqa\n",
 ])
 def test_a_core_import_of_an_outer_layer_is_caught(tmp_path, line):
-    copy = _package_copy(tmp_path)
-    target = copy / "search" / "nominal.py"
-    target.write_text(target.read_text() + line)
-    found = layering_violations(import_graph(copy), "search")
+    found = layering_violations(_graph_with(tmp_path, "search/nominal.py", line), "search")
     assert [v for v in found if v[0] == f"{ROOT}.search.nominal"], found
 
 
