@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from prtv_bench.locomotion.kernels import instant_metrics
 from prtv_bench.locomotion.params import LocomotionParams
 from prtv_bench.locomotion.trajectory import MOVING, PHASES, Trajectory
 from prtv_bench.locomotion.truss import (
@@ -37,6 +38,7 @@ from prtv_bench.locomotion.truss import (
     member_lengths,
     node_angles_deg,
     node_weights,
+    obstacle_boxes,
     obstacle_clearance,
     support_margin,
 )
@@ -157,7 +159,11 @@ def evaluate(traj: Trajectory, params: LocomotionParams, polygons: list[SupportP
     manip = np.empty(count)
     min_dist = np.empty(count)
     min_dist_at = np.empty(count, dtype=int)
-    for lo in range(0, count, _CHUNK):
+    compiled = instant_metrics(poses)
+    if compiled is not None:    # the same extremes from one compiled loop (.kernels)
+        (min_angle[:], min_angle_at[:], max_face[:], max_face_at[:], manip[:], min_dist[:],
+         min_dist_at[:]) = compiled
+    for lo in range(0, count if compiled is None else 0, _CHUNK):
         sl = slice(lo, lo + _CHUNK)
         angles = node_angles_deg(poses[sl])
         min_angle_at[sl] = angles.argmin(axis=1)
@@ -350,10 +356,11 @@ def _clearance(traj: Trajectory, workspace: Workspace | None) -> tuple[np.ndarra
         return clearance, at
     key = traj.step.astype(np.int64) * 8 + traj.phase
     cuts = np.nonzero(np.diff(key))[0] + 1
+    boxes = obstacle_boxes(workspace)
     for lo, hi in zip(np.r_[0, cuts], np.r_[cuts, count], strict=True):
         horizon = float(traj.support_length_m[lo:hi].max())
         clearance[lo:hi], at[lo:hi] = obstacle_clearance(traj.poses[lo:hi], workspace,
-                                                         horizon=horizon)
+                                                         horizon=horizon, boxes=boxes)
     return clearance, at
 
 

@@ -108,6 +108,7 @@ class KeyframeGait:
         # before it in the process
         self.shapes: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
         self.out = GaitOutput([], [], [], [], [], [], [], 0, 0, 0)
+        self._limits: dict[tuple, Limits] = {}  # Limits by (L̂, x_C margin, fraction)
         n = len(polygons)
         self.tri = [halfplanes(np.asarray(pl.feet, dtype=float)) for pl in polygons]
         # the shadow regions: hulls of the triangles in use, grown by the shadow margin
@@ -125,7 +126,11 @@ class KeyframeGait:
     # ----------------------------------------------------------------- helpers
     def _problem(self, base: np.ndarray, free: list[int], support, region, scale: float,
                  l_ref: float, com_margin_ratio: float, fraction: float | None = None):
-        limits = Limits.from_params(self.p, scale, com_margin_ratio, fraction)
+        key = (scale, com_margin_ratio, fraction)
+        limits = self._limits.get(key)
+        if limits is None:
+            limits = self._limits[key] = Limits.from_params(self.p, scale, com_margin_ratio,
+                                                            fraction)
         return KeyframeProblem(base, free, self.w, limits, support, region, scale, l_ref)
 
     def _keyframe(self, name: str, step: int, base: np.ndarray, free: list[int], support,

@@ -33,12 +33,14 @@ has no admissible pose; the caller reports it with the constraints named.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import minimize
 
+from prtv_bench.locomotion.kernels import keyframe_values, limit_vector
 from prtv_bench.locomotion.params import LocomotionParams
 from prtv_bench.locomotion.truss import (
     ANGLE_TRIPLES,
@@ -125,6 +127,27 @@ def convex_hull(points: np.ndarray) -> np.ndarray:
     return np.array(lower[:-1] + upper[:-1])
 
 
+@functools.lru_cache(maxsize=64)
+def _free_index(free: tuple[int, ...]) -> tuple[np.ndarray, ...]:
+    """The members, angle triples, face triples and member pairs with a free end (numbers
+    into MEMBERS, ANGLE_TRIPLES, NONADJACENT_PAIRS), then the kernel's arrays: members,
+    triples (n, 3), face flags, member pairs (n, 2), free nodes. They depend on the free
+    nodes alone, so they are computed once per set of free nodes (shared: never written).
+    """
+    is_free = np.zeros(N_NODES, dtype=bool)
+    is_free[list(free)] = True
+    members = np.nonzero(is_free[MEMBERS].any(axis=1))[0]
+    triples = np.nonzero(is_free[ANGLE_TRIPLES].any(axis=1))[0]
+    face_triples = triples[FACE_ANGLE_MASK[triples]]
+    pairs = np.nonzero(is_free[MEMBERS[NONADJACENT_PAIRS]].any(axis=(1, 2)))[0]
+    c = np.ascontiguousarray
+    out = (members, triples, face_triples, pairs, c(members, dtype=np.int64),
+           c(ANGLE_TRIPLES[triples], dtype=np.int64), c(FACE_ANGLE_MASK[triples]),
+           c(NONADJACENT_PAIRS[pairs], dtype=np.int64).reshape(-1, 2),
+           np.array(free, dtype=np.int64))
+    return out
+
+
 class KeyframeProblem:
     """The constraints ``g(x) ≥ 0`` of one keyframe (see the module docstring).
 
@@ -145,13 +168,8 @@ class KeyframeProblem:
         self.region = region
         self.scale = float(scale_m)
         self.l_ref = float(reference_length_m)
-        is_free = np.zeros(N_NODES, dtype=bool)
-        is_free[self.free] = True
-        self.members = np.nonzero(is_free[MEMBERS].any(axis=1))[0]
-        self.triples = np.nonzero(is_free[ANGLE_TRIPLES].any(axis=1))[0]
-        self.face_triples = self.triples[FACE_ANGLE_MASK[self.triples]]
-        pairs_free = is_free[MEMBERS[NONADJACENT_PAIRS]].any(axis=(1, 2))
-        self.pairs = np.nonzero(pairs_free)[0]
+        index = _free_index(tuple(int(i) for i in self.free))
+        self.members, self.triples, self.face_triples, self.pairs = index[:4]
         sizes = (2 * len(self.members), len(self.triples), len(self.face_triples), 1,
                  len(self.pairs), len(support[1]), len(region[1]) * len(self.free),
                  len(self.free))
@@ -161,12 +179,20 @@ class KeyframeProblem:
             self.block_slices[name] = slice(start, start + size)
             start += size
         self.size = start
+        # the same problem as flat arrays, for the compiled kernel (:mod:`.kernels`)
+        c = np.ascontiguousarray
+        self._kernel_args = (
+            *index[4:], c(self.weights, dtype=np.float64),
+            c(support[0], dtype=np.float64).reshape(-1, 2), c(support[1], dtype=np.float64),
+            c(region[0], dtype=np.float64).reshape(-1, 2), c(region[1], dtype=np.float64),
+            limit_vector(limits))
 
     # ----------------------------------------------------------------- poses
     def poses(self, x: np.ndarray) -> np.ndarray:
         """(K, 6, 3) poses for (K, 3·n_free) normalised free coordinates (×scale)."""
         x = np.atleast_2d(x)
-        poses = np.broadcast_to(self.base, (len(x), N_NODES, 3)).copy()
+        poses = np.empty((len(x), N_NODES, 3))
+        poses[:] = self.base
         poses[:, self.free, :] = x.reshape(len(x), len(self.free), 3) * self.scale
         return poses
 
@@ -176,7 +202,13 @@ class KeyframeProblem:
     # ----------------------------------------------------------------- g(x)
     def values(self, poses: np.ndarray) -> np.ndarray:
         """(K, size) constraint values of (K, 6, 3) poses; ≥ 0 where satisfied, in units
-        of L̂ for lengths."""
+        of L̂ for lengths (the compiled kernel of :mod:`.kernels` where numba is available,
+        else :meth:`values_numpy`; both give the same numbers up to rounding)."""
+        out = keyframe_values(poses, *self._kernel_args, self.scale, self.size)
+        return self.values_numpy(poses) if out is None else out
+
+    def values_numpy(self, poses: np.ndarray) -> np.ndarray:
+        """:meth:`values` in numpy (the reference implementation and the fallback)."""
         lim = self.limits
         s = self.scale
         vec = poses[:, MEMBERS[:, 1]] - poses[:, MEMBERS[:, 0]]
@@ -241,6 +273,24 @@ class KeyframeProblem:
         d = x - guess
         return (0.1 * ((q - 1.0) ** 2).sum(-1) + 100.0 * (np.maximum(q - 1.1, 0.0) ** 2).sum(-1)
                 + weight * (d * d).sum(-1))
+
+    def objective_gradient(self, x: np.ndarray, guess: np.ndarray,
+                           weight: float) -> np.ndarray:
+        """The exact gradient of :meth:`objective` at one point x (n,): with L the length
+        of a member with a free end and q = L/L_ref, ∂f/∂q = 0.2(q − 1) + 200·max(q −
+        1.1, 0) and ∂q/∂p_end = ±(p_end − p_other)/(L·L_ref); p = x·L̂ for a free node."""
+        pose = self.poses(x)[0]
+        ends = MEMBERS[self.members]
+        vec = pose[ends[:, 1]] - pose[ends[:, 0]]
+        length = np.sqrt((vec * vec).sum(-1))
+        q = length / self.l_ref
+        coef = (0.2 * (q - 1.0) + 200.0 * np.maximum(q - 1.1, 0.0)) / np.maximum(
+            length * self.l_ref, _EPS)
+        pull = coef[:, None] * vec
+        nodes = np.zeros((N_NODES, 3))
+        np.add.at(nodes, ends[:, 1], pull)
+        np.add.at(nodes, ends[:, 0], -pull)
+        return nodes[self.free].ravel() * self.scale + 2.0 * weight * (x - guess)
 
 
 def _project(problem: KeyframeProblem, accept: KeyframeProblem, x0: np.ndarray,
@@ -386,8 +436,7 @@ def solve_keyframe(problem: KeyframeProblem, guesses: list[np.ndarray],
             return float(problem.objective(x, x0, weight)[0])
 
         def fun_jac(x, x0=x0):
-            f = problem.objective(np.vstack([x, x + eye]), x0, weight)
-            return (f[1:] - f[0]) / step
+            return problem.objective_gradient(x, x0, weight)
 
         res = minimize(fun, x0, jac=fun_jac, method="SLSQP",
                        constraints=[{"type": "ineq", "fun": cons, "jac": cons_jac}],

@@ -263,15 +263,29 @@ def support_margin(point: np.ndarray, support: np.ndarray) -> np.ndarray:
     return best
 
 
+def obstacle_boxes(workspace: Workspace) -> np.ndarray:
+    """(n, 4) bounding boxes (xmin, ymin, xmax, ymax) of the workspace's obstacles, in
+    the order of ``workspace.obstacles`` (for :func:`obstacle_clearance`'s ``boxes``)."""
+    import shapely
+
+    if not workspace.obstacles:
+        return np.zeros((0, 4))
+    return np.asarray(shapely.bounds(workspace.geometries), dtype=float).reshape(-1, 4)
+
+
 def obstacle_clearance(pose: np.ndarray, workspace: Workspace | None,
-                       horizon: float = np.inf) -> tuple[np.ndarray, np.ndarray]:
+                       horizon: float = np.inf, boxes: np.ndarray | None = None
+                       ) -> tuple[np.ndarray, np.ndarray]:
     """Clearance of the members' ground projections to the obstacles, per pose.
 
     ``pose`` is (T, 6, 3). Returns ((T,) clearance, (T,) index of the closest member):
     0 when a projected member touches or crosses an obstacle, ``inf`` with no obstacle
     within ``horizon`` of the poses' bounding box (values above ``horizon`` are reported as
     ``inf`` too, so the result does not depend on how the poses were batched). Circles are
-    exact; other obstacles use shapely distances.
+    exact; other obstacles use shapely distances. With a finite horizon only the
+    obstacles whose bounding box comes within ``horizon`` of the poses' bounding box are
+    measured (``boxes``: :func:`obstacle_boxes`, computed here when not given; a caller
+    that checks many batches of one workspace passes it once).
     """
     import shapely  # local: only needed with obstacles
 
@@ -284,10 +298,13 @@ def obstacle_clearance(pose: np.ndarray, workspace: Workspace | None,
     xy = pose[..., :2]
     low = xy.reshape(-1, 2).min(axis=0)
     high = xy.reshape(-1, 2).max(axis=0)
-    box = shapely.box(low[0], low[1], high[0], high[1])
     if math.isfinite(horizon):
-        box = box.buffer(horizon)
-        candidates = workspace.tree.query(box, predicate="intersects")
+        if boxes is None:
+            boxes = obstacle_boxes(workspace)
+        # every point within horizon of the poses' box lies in the box grown by horizon
+        near = ((boxes[:, 0] <= high[0] + horizon) & (boxes[:, 2] >= low[0] - horizon)
+                & (boxes[:, 1] <= high[1] + horizon) & (boxes[:, 3] >= low[1] - horizon))
+        candidates = np.nonzero(near)[0]
     else:
         candidates = np.arange(len(workspace.obstacles))
     if len(candidates) == 0:

@@ -1,0 +1,413 @@
+"""Compiled inner loops of the keyframe gait: the constraint vector g(x) of a batch of poses.
+
+:meth:`KeyframeProblem.values <prtv_bench.locomotion.keyframes.KeyframeProblem.values>` is
+the innermost cost of rolling a plan: every SLSQP iteration, every finite-difference
+Jacobian and every check of a straight move evaluates it on a handful of 6×3 poses, where
+numpy spends most of its time in per-call overhead (~30 array operations per evaluation).
+:func:`keyframe_values` computes the same vector in one compiled loop (numba), so one call
+costs little more than its 12×12 eigenvalue problems (the manipulability).
+
+The formulas are those of the numpy code in :mod:`.keyframes`, term by term and in the same
+order, so the two agree to rounding (``tests/locomotion/test_kernels.py`` compares them on
+random poses). The numpy code stays the reference and the fallback:
+
+- numba is imported on first use only (it costs ~0.7 s), so commands that never roll a plan
+  do not pay for it;
+- ``PRTV_BENCH_NUMBA=0`` in the environment, a missing numba or a kernel that fails to
+  compile selects the numpy code (logged once); the compiled code is cached on disk next to
+  this module (numba's ``cache=True``) or, where that directory is read-only, compiled
+  anew in each process.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+
+import numpy as np
+
+log = logging.getLogger(__name__)
+
+#: Order of the scalar limits passed to the kernel (see :func:`limit_vector`).
+LIMIT_FIELDS = ("max_length_m", "min_length_m", "cos_min_angle", "cos_max_face",
+                "min_manipulability", "min_member_distance_m", "com_margin_m",
+                "min_height_m")
+
+_EPS = 1e-12
+_kernel = None          # the compiled function, once built
+_state = "unset"        # "unset" | "numba" | "numpy"
+
+
+def limit_vector(limits) -> np.ndarray:
+    """The fields of a :class:`~.keyframes.Limits` as a float array, in LIMIT_FIELDS order."""
+    return np.array([getattr(limits, name) for name in LIMIT_FIELDS], dtype=float)
+
+
+def backend() -> str:
+    """``"numba"`` when the compiled kernel is used, else ``"numpy"`` (decided on first
+    call, see the module docstring)."""
+    _ensure()
+    return _state
+
+
+def _ensure() -> None:
+    global _kernel, _state
+    if _state != "unset":
+        return
+    if os.environ.get("PRTV_BENCH_NUMBA", "1").strip().lower() in ("0", "false", "no", "off"):
+        _state = "numpy"
+        log.info("PRTV_BENCH_NUMBA=0: the keyframe constraints use the numpy code")
+        return
+    try:
+        _kernel = _build()
+        _state = "numba"
+    except Exception as err:  # noqa: BLE001 - any failure to import or compile: fall back
+        _state = "numpy"
+        log.warning("numba kernel unavailable (%s: %s); the keyframe constraints use the "
+                    "numpy code", type(err).__name__, err)
+
+
+def keyframe_values(poses: np.ndarray, members: np.ndarray, triples: np.ndarray,
+                    face: np.ndarray, pairs: np.ndarray, free: np.ndarray,
+                    weights: np.ndarray, support_n: np.ndarray, support_c: np.ndarray,
+                    region_n: np.ndarray, region_c: np.ndarray, limits: np.ndarray,
+                    scale: float, size: int) -> np.ndarray | None:
+    """(K, size) constraint values of (K, 6, 3) ``poses`` from the compiled kernel, or None
+    when the numpy code is in use (the caller then computes them itself).
+
+    ``members``: member numbers with a free end; ``triples``: (n, 3) angle triples (node,
+    end, end) with a free node; ``face``: which of them lie in a face; ``pairs``: (n, 2)
+    member numbers of the non-adjacent pairs with a free end; ``free``: free node numbers;
+    ``limits``: :func:`limit_vector`; ``scale``: L̂ of the problem (lengths are returned in
+    units of it).
+    """
+    _ensure()
+    if _kernel is None:
+        return None
+    out = np.empty((len(poses), size))
+    _kernel(np.ascontiguousarray(poses, dtype=np.float64), members, triples, face, pairs,
+            free, weights, support_n, support_c, region_n, region_c, limits, float(scale),
+            _SIGN, _MEMBER_ENDS, out)
+    return out
+
+
+def instant_metrics(poses: np.ndarray) -> tuple[np.ndarray, ...] | None:
+    """Per instant of (T, 6, 3) ``poses``: smallest node angle (deg) and its ANGLE_TRIPLES
+    index, largest face angle (deg) and its index, manipulability σ_min/σ_max, smallest
+    distance between non-adjacent members and its NONADJACENT_PAIRS index; None when the
+    numpy code is in use (the checks of :mod:`.checks` then compute them themselves)."""
+    _ensure()
+    if _metrics is None:
+        return None
+    count = len(poses)
+    out_f = np.empty((4, count))
+    out_i = np.empty((3, count), dtype=np.int64)
+    _metrics(np.ascontiguousarray(poses, dtype=np.float64), _TRIPLES, _FACE, _PAIRS, _SIGN,
+             _MEMBER_ENDS, out_f, out_i)
+    return out_f[0], out_i[0], out_f[1], out_i[1], out_f[2], out_f[3], out_i[2]
+
+
+def _sign_matrix() -> np.ndarray:
+    """±1/0 pattern of RRᵀ (12×12): +1 where two members share their first or their second
+    end, −1 where one's first end is the other's second (the numpy code's ``sign``)."""
+    from prtv_bench.locomotion.truss import MEMBERS
+
+    ends = MEMBERS
+    same_a = ends[:, 0][:, None] == ends[None, :, 0]
+    same_b = ends[:, 1][:, None] == ends[None, :, 1]
+    a_b = ends[:, 0][:, None] == ends[None, :, 1]
+    b_a = ends[:, 1][:, None] == ends[None, :, 0]
+    return np.ascontiguousarray(same_a.astype(float) + same_b - a_b - b_a)
+
+
+def _member_ends() -> np.ndarray:
+    from prtv_bench.locomotion.truss import MEMBERS
+
+    return np.ascontiguousarray(MEMBERS, dtype=np.int64)
+
+
+def _tables() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    from prtv_bench.locomotion.truss import ANGLE_TRIPLES, FACE_ANGLE_MASK, NONADJACENT_PAIRS
+
+    return (np.ascontiguousarray(ANGLE_TRIPLES, dtype=np.int64),
+            np.ascontiguousarray(FACE_ANGLE_MASK, dtype=np.bool_),
+            np.ascontiguousarray(NONADJACENT_PAIRS, dtype=np.int64))
+
+
+_SIGN = _sign_matrix()
+_MEMBER_ENDS = _member_ends()
+_TRIPLES, _FACE, _PAIRS = _tables()
+_metrics = None         # the compiled _metrics_py, once built
+
+
+def _build():
+    """Import numba and compile the kernel (cached on disk where the directory allows)."""
+    global _seg_jit
+    import numba
+
+    def jit(fn):
+        try:
+            return numba.njit(cache=True, nogil=True)(fn)
+        except RuntimeError:    # no cache locator (read-only directory): compile each time
+            return numba.njit(cache=False, nogil=True)(fn)
+
+    global _metrics
+    _seg_jit = jit(_segment_distance_py)
+    kernel = jit(_values_py)
+    _warm_up(kernel)
+    metrics = jit(_metrics_py)
+    metrics(np.zeros((1, 6, 3)), _TRIPLES, _FACE, _PAIRS, _SIGN, _MEMBER_ENDS,
+            np.empty((4, 1)), np.empty((3, 1), dtype=np.int64))
+    _metrics = metrics
+    return kernel
+
+
+#: the compiled _segment_distance_py, which the compiled _values_py calls (set by _build)
+_seg_jit = None
+
+
+def _values_py(poses, members, triples, face, pairs, free, weights, sup_n, sup_c, reg_n,
+           reg_c, lim, s, sign, ends, out):
+    n_pose = poses.shape[0]
+    n_mem = members.shape[0]
+    n_tri = triples.shape[0]
+    n_pair = pairs.shape[0]
+    n_free = free.shape[0]
+    max_len, min_len = lim[0], lim[1]
+    cos_min, cos_face = lim[2], lim[3]
+    min_manip, min_dist = lim[4], lim[5]
+    com_margin, min_height = lim[6], lim[7]
+    n_face = 0
+    for t in range(n_tri):
+        if face[t]:
+            n_face += 1
+    vec = np.empty((n_pose, 12, 3))
+    length = np.empty((n_pose, 12))
+    for k in range(n_pose):
+        for m in range(12):
+            i, j = ends[m, 0], ends[m, 1]
+            x = poses[k, j, 0] - poses[k, i, 0]
+            y = poses[k, j, 1] - poses[k, i, 1]
+            z = poses[k, j, 2] - poses[k, i, 2]
+            vec[k, m, 0] = x
+            vec[k, m, 1] = y
+            vec[k, m, 2] = z
+            length[k, m] = np.sqrt(x * x + y * y + z * z)
+    # member-distance pairs: the bounding-sphere bound for every pose, the exact
+    # distance for the pairs near in any pose of the batch (as the numpy code does)
+    bound = np.empty((n_pose, n_pair))
+    near = np.zeros(n_pair, dtype=np.bool_)
+    for k in range(n_pose):
+        for q in range(n_pair):
+            m1, m2 = pairs[q, 0], pairs[q, 1]
+            cx = 0.5 * (poses[k, ends[m1, 0], 0] + poses[k, ends[m1, 1], 0]) - 0.5 * (
+                poses[k, ends[m2, 0], 0] + poses[k, ends[m2, 1], 0])
+            cy = 0.5 * (poses[k, ends[m1, 0], 1] + poses[k, ends[m1, 1], 1]) - 0.5 * (
+                poses[k, ends[m2, 0], 1] + poses[k, ends[m2, 1], 1])
+            cz = 0.5 * (poses[k, ends[m1, 0], 2] + poses[k, ends[m1, 1], 2]) - 0.5 * (
+                poses[k, ends[m2, 0], 2] + poses[k, ends[m2, 1], 2])
+            b = np.sqrt(cx * cx + cy * cy + cz * cz) - 0.5 * (length[k, m1]
+                                                              + length[k, m2])
+            bound[k, q] = b
+            if b < min_dist + 0.25 * s:
+                near[q] = True
+    gram = np.empty((12, 12))
+    unit = np.empty((12, 3))
+    for k in range(n_pose):
+        col = 0
+        for q in range(n_mem):
+            out[k, col + q] = (max_len - length[k, members[q]]) / s
+        col += n_mem
+        for q in range(n_mem):
+            out[k, col + q] = (length[k, members[q]] - min_len) / s
+        col += n_mem
+        fcol = col + n_tri
+        f_at = 0
+        for t in range(n_tri):
+            o, a, b = triples[t, 0], triples[t, 1], triples[t, 2]
+            ax = poses[k, a, 0] - poses[k, o, 0]
+            ay = poses[k, a, 1] - poses[k, o, 1]
+            az = poses[k, a, 2] - poses[k, o, 2]
+            bx = poses[k, b, 0] - poses[k, o, 0]
+            by = poses[k, b, 1] - poses[k, o, 1]
+            bz = poses[k, b, 2] - poses[k, o, 2]
+            den = np.sqrt((ax * ax + ay * ay + az * az) * (bx * bx + by * by + bz * bz))
+            if den < 1e-12:
+                den = 1e-12
+            c = (ax * bx + ay * by + az * bz) / den
+            out[k, col + t] = cos_min - c
+            if face[t]:
+                out[k, fcol + f_at] = c - cos_face
+                f_at += 1
+        col = fcol + n_face
+        for m in range(12):
+            ln = length[k, m]
+            if ln < 1e-12:
+                ln = 1e-12
+            unit[m, 0] = vec[k, m, 0] / ln
+            unit[m, 1] = vec[k, m, 1] / ln
+            unit[m, 2] = vec[k, m, 2] / ln
+        for i in range(12):
+            for j in range(12):
+                gram[i, j] = (unit[i, 0] * unit[j, 0] + unit[i, 1] * unit[j, 1]
+                              + unit[i, 2] * unit[j, 2]) * sign[i, j]
+        eig = np.linalg.eigvalsh(gram)
+        lo = eig[0] if eig[0] > 0.0 else 0.0
+        hi = eig[11] if eig[11] > 1e-12 else 1e-12
+        out[k, col] = np.sqrt(lo / hi) - min_manip
+        col += 1
+        for q in range(n_pair):
+            if near[q]:
+                m1, m2 = pairs[q, 0], pairs[q, 1]
+                d = _seg_jit(poses[k, ends[m1, 0]], poses[k, ends[m1, 1]],
+                                      poses[k, ends[m2, 0]], poses[k, ends[m2, 1]])
+            else:
+                d = bound[k, q]
+            out[k, col + q] = (d - min_dist) / s
+        col += n_pair
+        gx = 0.0
+        gy = 0.0
+        for n in range(6):
+            gx += weights[n] * poses[k, n, 0]
+            gy += weights[n] * poses[k, n, 1]
+        for h in range(sup_c.shape[0]):
+            out[k, col + h] = (sup_c[h] - (gx * sup_n[h, 0] + gy * sup_n[h, 1])
+                               - com_margin) / s
+        col += sup_c.shape[0]
+        n_reg = reg_c.shape[0]
+        for f in range(n_free):
+            px = poses[k, free[f], 0]
+            py = poses[k, free[f], 1]
+            for h in range(n_reg):
+                out[k, col + f * n_reg + h] = (reg_c[h] - (px * reg_n[h, 0]
+                                                           + py * reg_n[h, 1])) / s
+        col += n_free * n_reg
+        for f in range(n_free):
+            out[k, col + f] = (poses[k, free[f], 2] - min_height) / s
+
+
+def _metrics_py(poses, triples, face, pairs, sign, ends, out_f, out_i):
+    """The per-instant metrics of :func:`instant_metrics` (truss.node_angles_deg,
+    truss.manipulability and truss.member_distances, reduced to their extremes)."""
+    unit = np.empty((12, 3))
+    gram = np.empty((12, 12))
+    for k in range(poses.shape[0]):
+        best_angle = np.inf
+        best_angle_at = 0
+        best_face = -np.inf
+        best_face_at = 0
+        for t in range(triples.shape[0]):
+            o, a, b = triples[t, 0], triples[t, 1], triples[t, 2]
+            ax = poses[k, a, 0] - poses[k, o, 0]
+            ay = poses[k, a, 1] - poses[k, o, 1]
+            az = poses[k, a, 2] - poses[k, o, 2]
+            bx = poses[k, b, 0] - poses[k, o, 0]
+            by = poses[k, b, 1] - poses[k, o, 1]
+            bz = poses[k, b, 2] - poses[k, o, 2]
+            den = np.sqrt(ax * ax + ay * ay + az * az) * np.sqrt(bx * bx + by * by + bz * bz)
+            if den < 1e-12:
+                den = 1e-12
+            c = (ax * bx + ay * by + az * bz) / den
+            c = -1.0 if c < -1.0 else (1.0 if c > 1.0 else c)
+            angle = np.degrees(np.arccos(c))
+            if angle < best_angle:
+                best_angle = angle
+                best_angle_at = t
+            if face[t] and angle > best_face:
+                best_face = angle
+                best_face_at = t
+        out_f[0, k] = best_angle
+        out_i[0, k] = best_angle_at
+        out_f[1, k] = best_face
+        out_i[1, k] = best_face_at
+        for m in range(12):
+            x = poses[k, ends[m, 1], 0] - poses[k, ends[m, 0], 0]
+            y = poses[k, ends[m, 1], 1] - poses[k, ends[m, 0], 1]
+            z = poses[k, ends[m, 1], 2] - poses[k, ends[m, 0], 2]
+            ln = np.sqrt(x * x + y * y + z * z)
+            if ln < 1e-12:
+                ln = 1e-12
+            unit[m, 0] = x / ln
+            unit[m, 1] = y / ln
+            unit[m, 2] = z / ln
+        for i in range(12):
+            for j in range(12):
+                gram[i, j] = (unit[i, 0] * unit[j, 0] + unit[i, 1] * unit[j, 1]
+                              + unit[i, 2] * unit[j, 2]) * sign[i, j]
+        eig = np.linalg.eigvalsh(gram)
+        lo = eig[0] if eig[0] > 0.0 else 0.0
+        hi = eig[11] if eig[11] > 1e-12 else 1e-12
+        out_f[2, k] = np.sqrt(lo / hi)
+        best_dist = np.inf
+        best_dist_at = 0
+        for q in range(pairs.shape[0]):
+            m1, m2 = pairs[q, 0], pairs[q, 1]
+            d = _seg_jit(poses[k, ends[m1, 0]], poses[k, ends[m1, 1]],
+                         poses[k, ends[m2, 0]], poses[k, ends[m2, 1]])
+            if d < best_dist:
+                best_dist = d
+                best_dist_at = q
+        out_f[3, k] = best_dist
+        out_i[2, k] = best_dist_at
+
+
+def _segment_distance_py(p1, q1, p2, q2):
+    # Ericson, Real-Time Collision Detection 5.1.9: truss.segment_distances, one pair
+    eps = 1e-12
+    d1x, d1y, d1z = q1[0] - p1[0], q1[1] - p1[1], q1[2] - p1[2]
+    d2x, d2y, d2z = q2[0] - p2[0], q2[1] - p2[1], q2[2] - p2[2]
+    rx, ry, rz = p1[0] - p2[0], p1[1] - p2[1], p1[2] - p2[2]
+    a = d1x * d1x + d1y * d1y + d1z * d1z
+    e = d2x * d2x + d2y * d2y + d2z * d2z
+    f = d2x * rx + d2y * ry + d2z * rz
+    c = d1x * rx + d1y * ry + d1z * rz
+    b = d1x * d2x + d1y * d2y + d1z * d2z
+    a_safe = a if a > eps else eps
+    e_safe = e if e > eps else eps
+    denom = a * e - b * b
+    ae = a * e if a * e > eps else eps
+    if denom > eps * ae:
+        sv = (b * f - c * e) / (denom if denom > eps else eps)
+        sv = 0.0 if sv < 0.0 else (1.0 if sv > 1.0 else sv)
+    else:
+        sv = 0.0
+    t = (b * sv + f) / e_safe
+    if t < 0.0:
+        sv = -c / a_safe
+        sv = 0.0 if sv < 0.0 else (1.0 if sv > 1.0 else sv)
+    elif t > 1.0:
+        sv = (b - c) / a_safe
+        sv = 0.0 if sv < 0.0 else (1.0 if sv > 1.0 else sv)
+    t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
+    if a <= eps:
+        sv = 0.0
+    if e <= eps:
+        t = 0.0
+    if a <= eps and e > eps:
+        t = f / e_safe
+        t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
+    if e <= eps and a > eps:
+        sv = -c / a_safe
+        sv = 0.0 if sv < 0.0 else (1.0 if sv > 1.0 else sv)
+    dx = (p1[0] + d1x * sv) - (p2[0] + d2x * t)
+    dy = (p1[1] + d1y * sv) - (p2[1] + d2y * t)
+    dz = (p1[2] + d1z * sv) - (p2[2] + d2z * t)
+    return np.sqrt(dx * dx + dy * dy + dz * dz)
+
+
+def _warm_up(kernel) -> None:
+    """Compile (or load from the cache) with the argument types of a real call."""
+    from prtv_bench.locomotion.truss import ANGLE_TRIPLES, FACE_ANGLE_MASK, NONADJACENT_PAIRS
+
+    poses = np.zeros((1, 6, 3))
+    members = np.arange(12, dtype=np.int64)
+    triples = np.ascontiguousarray(ANGLE_TRIPLES, dtype=np.int64)
+    face = np.ascontiguousarray(FACE_ANGLE_MASK, dtype=np.bool_)
+    pairs = np.ascontiguousarray(NONADJACENT_PAIRS, dtype=np.int64)
+    free = np.arange(3, 6, dtype=np.int64)
+    halfn = np.zeros((3, 2))
+    halfc = np.zeros(3)
+    size = 24 + len(triples) + int(face.sum()) + 1 + len(pairs) + 3 + 9 + 3
+    out = np.empty((1, size))
+    kernel(poses, members, triples, face, pairs, free, np.full(6, 1 / 6), halfn, halfc,
+           halfn, halfc, np.zeros(len(LIMIT_FIELDS)), 1.0, _SIGN, _MEMBER_ENDS, out)

@@ -1,0 +1,143 @@
+"""The compiled constraint kernels agree with the numpy reference, and the numpy fallback
+rolls plans on its own (issue: "a pure-Python fallback tested in CI")."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from prtv_bench.locomotion import LocomotionParams, kernels, simulate_plan
+from prtv_bench.locomotion.keyframes import KeyframeProblem, Limits, halfplanes
+from prtv_bench.locomotion.synthetic import make_plan, strip
+from prtv_bench.locomotion.truss import (
+    ANGLE_TRIPLES,
+    FACE_ANGLE_MASK,
+    manipulability,
+    member_distances,
+    node_angles_deg,
+    regular_octahedron,
+)
+
+needs_numba = pytest.mark.skipif(kernels.backend() != "numba",
+                                 reason="numba is not available (the numpy code is in use)")
+
+FREE_SETS = ([3, 4], [0, 5], [2, 3, 4], [1, 4, 5], [3, 4, 5])
+
+
+@pytest.fixture
+def numpy_only(monkeypatch):
+    """Force the numpy code, as a machine without numba (or PRTV_BENCH_NUMBA=0) runs."""
+    monkeypatch.setattr(kernels, "_state", "numpy")
+    monkeypatch.setattr(kernels, "_kernel", None)
+    monkeypatch.setattr(kernels, "_metrics", None)
+
+
+def _problem(free: list[int], scale: float) -> KeyframeProblem:
+    base = regular_octahedron(scale)
+    limits = Limits.from_params(LocomotionParams(), scale, 0.09)
+    feet = base[[0, 1, 2], :2]
+    support = halfplanes(feet)
+    region = halfplanes(np.vstack([feet, feet + [scale * 0.6, 0.0]]))
+    return KeyframeProblem(base, free, np.full(6, 1 / 6), limits, support, region, scale,
+                           scale)
+
+
+def _poses(seed: int, count: int, scale: float, spread: float) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    base = regular_octahedron(scale)
+    return base[None] + spread * scale * rng.standard_normal((count, 6, 3))
+
+
+@needs_numba
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(free=st.sampled_from(FREE_SETS), seed=st.integers(0, 2**32 - 1),
+       count=st.integers(1, 12), scale=st.sampled_from([0.2, 1.25, 2.5]),
+       spread=st.sampled_from([0.01, 0.2, 0.6]))
+def test_compiled_constraints_equal_the_numpy_reference(free, seed, count, scale, spread):
+    """Every entry of g(x), for batches of random poses (near-regular to badly distorted,
+    so both the bounding-sphere bound and the exact member distance are exercised)."""
+    problem = _problem(free, scale)
+    poses = _poses(seed, count, scale, spread)
+    np.testing.assert_allclose(problem.values(poses), problem.values_numpy(poses),
+                               rtol=1e-9, atol=1e-9)
+
+
+@needs_numba
+@settings(max_examples=30, deadline=None, derandomize=True)
+@given(seed=st.integers(0, 2**32 - 1), count=st.integers(1, 40),
+       spread=st.sampled_from([0.01, 0.2, 0.6]))
+def test_compiled_instant_metrics_equal_the_numpy_checks(seed, count, spread):
+    poses = _poses(seed, count, 1.0, spread)
+    (min_angle, min_at, max_face, face_at, manip, min_dist,
+     dist_at) = kernels.instant_metrics(poses)
+    angles = node_angles_deg(poses)
+    np.testing.assert_allclose(min_angle, angles.min(axis=1), atol=1e-7)
+    np.testing.assert_allclose(angles[np.arange(count), min_at], angles.min(axis=1),
+                               atol=1e-7)
+    faces = np.where(FACE_ANGLE_MASK, angles, -np.inf)
+    np.testing.assert_allclose(max_face, faces.max(axis=1), atol=1e-7)
+    assert FACE_ANGLE_MASK[face_at].all() and face_at.max() < len(ANGLE_TRIPLES)
+    np.testing.assert_allclose(manip, manipulability(poses), rtol=1e-9, atol=1e-12)
+    dist = member_distances(poses)
+    np.testing.assert_allclose(min_dist, dist.min(axis=1), atol=1e-12)
+    np.testing.assert_allclose(dist[np.arange(count), dist_at], dist.min(axis=1),
+                               atol=1e-12)
+
+
+@settings(max_examples=40, deadline=None, derandomize=True)
+@given(free=st.sampled_from(FREE_SETS), seed=st.integers(0, 2**32 - 1),
+       weight=st.sampled_from([0.0, 0.05, 2.0]), spread=st.sampled_from([0.05, 0.3]))
+def test_objective_gradient_matches_central_differences(free, seed, weight, spread):
+    problem = _problem(free, 1.25)
+    pose = _poses(seed, 1, 1.25, spread)[0]
+    x = problem.encode(pose)
+    guess = x + 0.1
+    grad = problem.objective_gradient(x, guess, weight)
+    h = 1e-6
+    eye = h * np.eye(len(x))
+    numeric = (problem.objective(x + eye, guess, weight)
+               - problem.objective(x - eye, guess, weight)) / (2 * h)
+    np.testing.assert_allclose(grad, numeric, rtol=1e-5, atol=1e-6)
+
+
+def _strip_plan():
+    return make_plan(strip([1.25] * 6 + [1.35, 1.45, 1.45, 1.3, 1.2], distortion=0.1, seed=3))
+
+
+def test_the_numpy_fallback_rolls_a_plan_like_the_compiled_code(numpy_only):
+    """Without numba the same plan rolls with no violation, in nearly the same time (the
+    optimiser may stop at a pose a rounding error away, so the paths can differ a little).
+    """
+    plan = _strip_plan()
+    assert kernels.backend() == "numpy"
+    fallback = simulate_plan(plan)
+    assert fallback.feasible, fallback.violations
+    assert fallback.metrics["locomotion_time_s"] > 0
+
+
+@needs_numba
+def test_both_backends_roll_the_same_plan_in_about_the_same_time(monkeypatch):
+    plan = _strip_plan()
+    compiled = simulate_plan(plan)
+    monkeypatch.setattr(kernels, "_state", "numpy")
+    monkeypatch.setattr(kernels, "_kernel", None)
+    monkeypatch.setattr(kernels, "_metrics", None)
+    fallback = simulate_plan(plan)
+    assert compiled.feasible and fallback.feasible
+    a, b = compiled.metrics["locomotion_time_s"], fallback.metrics["locomotion_time_s"]
+    assert abs(a - b) <= 0.02 * max(a, b)
+
+
+def test_prtv_bench_numba_0_selects_the_numpy_code():
+    env = {**os.environ, "PRTV_BENCH_NUMBA": "0"}
+    code = ("from prtv_bench.locomotion import kernels; import sys; "
+            "print(kernels.backend()); print('numba' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                         text=True, check=True).stdout.split()
+    assert out == ["numpy", "False"]
