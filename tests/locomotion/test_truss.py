@@ -198,6 +198,26 @@ def test_obstacle_clearance_of_projected_members():
     assert far[0] == np.inf  # nothing within the horizon
 
 
+@settings(max_examples=40, deadline=None, derandomize=True)
+@given(seed=st.integers(0, 2**32 - 1), horizon=st.sampled_from([0.3, 1.0, 2.5]))
+def test_obstacle_clearance_within_a_horizon_equals_the_full_measurement(seed, horizon):
+    """The bounding-box prefilter of a finite horizon drops only obstacles farther than the
+    horizon: within it the clearance equals the one measured against every obstacle."""
+    rng = np.random.default_rng(seed)
+    circles = tuple(Circle(tuple(rng.uniform(-6, 6, 2)), float(rng.uniform(0.1, 1.0)))
+                    for _ in range(12))
+    rects = tuple(Rectangle(tuple(lo), tuple(lo + rng.uniform(0.2, 1.5, 2)))
+                  for lo in rng.uniform(-6, 5, (3, 2)))
+    ws = Workspace(name="w", bounds=Bounds(-8, 8, -8, 8), start=(0, 0), goal=(7, 7),
+                   obstacles=circles + rects)
+    poses = (T.regular_octahedron(1.0)[None] + rng.uniform(-3, 3, (1, 1, 3)) * [1, 1, 0]
+             + 0.05 * rng.standard_normal((5, 6, 3)))
+    full, _ = T.obstacle_clearance(poses, ws)
+    near, _ = T.obstacle_clearance(poses, ws, horizon=horizon,
+                                   boxes=T.obstacle_boxes(ws))
+    expected = np.where(full > horizon, np.inf, full)
+    np.testing.assert_allclose(near, expected)
+
 # ---------------------------------------------------------------------------- checks
 def _violated(result) -> set[str]:
     return {name for name, count in result.violations.items() if count}
