@@ -6,17 +6,29 @@ Following Sec. III-B and docs/planner.md:
    along the *virtual border*: the convex hull of start, goal and the obstacles' bounding box
    padded by ``border_margin_m``, clipped to the workspace bounds (the robot can never use
    space outside the bounds, so the border never lies outside them).
-2. ``scipy.spatial.Voronoi`` on them; finite ridges with both ends inside the border and no
+2. In large worlds (over :data:`PRUNE_SITES_ABOVE` reference points) the points that are
+   nobody's nearest one anywhere the roadmap may go are left out of the diagram
+   (:func:`hidden_sites`: deep inside an obstacle, or far outside the border). This cannot
+   change a kept edge (proof there); it shrinks Qhull's input and the diagram by about a
+   third in random-circle worlds at the density of workspace 1.
+3. ``scipy.spatial.Voronoi`` on them; finite ridges with both ends inside the border and no
    intersection with an obstacle become graph edges weighted by their length.
-3. With ``prune_narrow`` the edges whose clearance is below what L̂_min needs under eq. (5),
+4. With ``prune_narrow`` the edges whose clearance is below what L̂_min needs under eq. (5),
    L̂_min / (α·√3), are dropped too, so Dijkstra routes around gaps the robot cannot pass.
-4. Start and goal connect to up to ``_CONNECT_K`` nearest vertices they see without crossing
+5. Start and goal connect to up to ``_CONNECT_K`` nearest vertices they see without crossing
    an obstacle; Dijkstra (networkx) gives the path. No path raises :class:`NoRoadmapPath`.
 
 Clearance d_min(V, Q) is the distance to the nearest obstacle, as in the paper; the
 workspace boundary is not an obstacle for eq. (5) (the virtual border already keeps the
 Voronoi path away from it, and the search keeps every foot inside the bounds). A world
-without obstacles has infinite clearance, so eq. (5) gives L̂_max.
+without obstacles has infinite clearance, so eq. (5) gives L̂_max. :func:`clearance`
+computes it with a KD-tree over the circle centres at every world size; its values are
+bit for bit those of the brute-force minimum over all circles
+(:meth:`Workspace.distance_to_obstacles`), see :class:`ClearanceIndex`.
+
+Cost per step (what it is linear in): reference points in the obstacles' perimeter; Qhull,
+the border test, the obstacle test (STRtree) and the graph in the number of ridges (about
+three per reference point); clearance in the ridges it is asked for times log(circles).
 """
 
 from __future__ import annotations
@@ -24,21 +36,34 @@ from __future__ import annotations
 import logging
 import math
 import time
+import weakref
 from dataclasses import dataclass
 
 import networkx as nx
 import numpy as np
 import shapely
-from scipy.spatial import QhullError, Voronoi
+from scipy.spatial import QhullError, Voronoi, cKDTree
 from shapely.geometry.base import BaseGeometry
 
 from prtv_bench.errors import PlanningError, PlanningTimeout
 from prtv_bench.params import PlannerParams
 from prtv_bench.workspace import Workspace
+from prtv_bench.workspace.model import CIRCLE_QUAD_SEGS, Circle
 
 log = logging.getLogger(__name__)
 
 _CONNECT_K = 8
+#: nearest circle centres a clearance query looks at first (then 4x as many, until sure):
+#: 4 is the fastest of 1-8 at 40 and at 400 circles (27 ms for the 15,000 Voronoi vertices
+#: of 400 circles, 59 ms with 16)
+_KDTREE_K = 4
+#: a shapely circle (``Circle.geometry``: ``4 · CIRCLE_QUAD_SEGS`` chords, vertices on the
+#: circle) contains the concentric disk of this fraction of its radius (its inscribed
+#: circle, r·cos(π / 128)), less a 1e-9 relative margin for the vertices' rounding
+INSCRIBED_FRACTION = math.cos(math.pi / (4 * CIRCLE_QUAD_SEGS)) * (1.0 - 1e-9)
+#: slack (m) for the rounding of reference points to 1e-9 m and of distances, in
+#: :func:`hidden_sites`
+_SITE_SLACK_M = 1e-6
 
 
 class NoRoadmapPath(PlanningError):
@@ -56,9 +81,106 @@ class Roadmap:
     border: BaseGeometry
 
 
+class ClearanceIndex:
+    """Exact d_min queries for one workspace.
+
+    Circles: for each point, the ``k`` nearest centres from a KD-tree (``k`` = 4 first),
+    and d = min over them of ``‖p - c‖ - r`` with the same numpy expression as the brute
+    force of :meth:`Workspace.distance_to_obstacles`. Any circle not among them is at least
+    ``dist_k - r_max`` away (``dist_k`` the k-th nearest centre distance), so when that
+    exceeds d (by 1e-9, for the tree's own rounding) d is the minimum over *all* circles,
+    the same float the brute force gives; otherwise the point is asked again with 4x as
+    many centres, up to all of them. A point costs O(k log n) instead of O(n): the brute
+    force over 160-200 circles (Voronoi vertices and ridge midpoints) was half of the
+    roadmap's time.
+
+    Other obstacles (rectangles, polygons): shapely's nearest-geometry query on an STRtree,
+    as the workspace does it.
+    """
+
+    def __init__(self, workspace: Workspace) -> None:
+        circles = [o for o in workspace.obstacles if isinstance(o, Circle)]
+        self.centers = np.array([c.center for c in circles], dtype=float).reshape(-1, 2)
+        self.radii = np.array([c.radius_m for c in circles], dtype=float)
+        self.r_max = float(self.radii.max()) if len(circles) else 0.0
+        self.tree = cKDTree(self.centers) if len(circles) else None
+        self.any_obstacle = bool(workspace.obstacles)
+        others = workspace.geometries[[not isinstance(o, Circle) for o in workspace.obstacles]] \
+            if workspace.obstacles else np.array([], dtype=object)
+        self.others = shapely.STRtree(others) if len(others) else None
+
+    def circle_signed_distance(self, pts: np.ndarray) -> np.ndarray:
+        """min over circles of ``‖p - c‖ - r`` per point (negative inside a circle; ``inf``
+        without circles): the brute force's value, found through the KD-tree."""
+        pts = np.atleast_2d(np.asarray(pts, dtype=float))
+        out = np.full(len(pts), np.inf)
+        m = len(self.radii)
+        if self.tree is None or not len(pts):
+            return out
+        todo = np.arange(len(pts))
+        k = min(_KDTREE_K, m)
+        while len(todo):
+            unsure = []
+            step = max(1, (1 << 20) // k)              # bound the (points, k, 2) temporary
+            for lo in range(0, len(todo), step):
+                rows = todo[lo:lo + step]
+                p = pts[rows]
+                dist, idx = self.tree.query(p, k=k)
+                dist, idx = dist.reshape(len(rows), k), idx.reshape(len(rows), k)
+                best = (np.linalg.norm(p[:, None, :] - self.centers[idx], axis=2)
+                        - self.radii[idx]).min(axis=1)
+                out[rows] = best
+                if k < m:
+                    unsure.append(rows[dist[:, -1] - self.r_max <= best + 1e-9])
+            todo = np.concatenate(unsure) if unsure else np.zeros(0, dtype=int)
+            k = min(4 * k, m)
+        return out
+
+    def distance(self, pts: np.ndarray, signed: np.ndarray | None = None) -> np.ndarray:
+        """d_min per point: 0 inside an obstacle, ``inf`` without obstacles. ``signed`` is
+        :meth:`circle_signed_distance` of ``pts`` when the caller has it already."""
+        pts = np.atleast_2d(np.asarray(pts, dtype=float))
+        out = np.full(len(pts), np.inf)
+        if not self.any_obstacle or not len(pts):
+            return out
+        if self.tree is not None:
+            if signed is None:
+                signed = self.circle_signed_distance(pts)
+            out = np.maximum(signed, 0.0)
+        if self.others is not None:
+            idx, dist = self.others.query_nearest(shapely.points(pts), return_distance=True,
+                                                  all_matches=False)
+            d_other = np.full(len(pts), np.inf)
+            np.minimum.at(d_other, idx[0], dist)
+            out = np.minimum(out, d_other)
+        return out
+
+    def surely_inside_circle(self, signed: np.ndarray) -> np.ndarray:
+        """Points (given by their :meth:`circle_signed_distance`) that lie inside the
+        inscribed disk of some circle's polygon, hence inside that obstacle's geometry."""
+        return signed < -self.r_max * (1.0 - INSCRIBED_FRACTION)
+
+    def circle_depth(self, signed: np.ndarray) -> np.ndarray:
+        """A lower bound of each point's distance to the boundary of a circle polygon it
+        lies in (0 or negative when it lies in none): the depth in the inscribed disk of the
+        nearest-edged circle, r_j·f - ‖p - c_j‖ >= -(‖p - c_j‖ - r_j) - r_max (1 - f)."""
+        return -signed - self.r_max * (1.0 - INSCRIBED_FRACTION)
+
+
+_INDEXES: weakref.WeakKeyDictionary[Workspace, ClearanceIndex] = weakref.WeakKeyDictionary()
+
+
+def clearance_index(workspace: Workspace) -> ClearanceIndex:
+    """The :class:`ClearanceIndex` of ``workspace`` (built once, dropped with it)."""
+    index = _INDEXES.get(workspace)
+    if index is None:
+        index = _INDEXES[workspace] = ClearanceIndex(workspace)
+    return index
+
+
 def clearance(workspace: Workspace, points: np.ndarray) -> np.ndarray:
     """d_min(p, Q): distance of each point to the nearest obstacle (see module doc)."""
-    return workspace.distance_to_obstacles(np.atleast_2d(np.asarray(points, dtype=float)))
+    return clearance_index(workspace).distance(points)
 
 
 def virtual_border(workspace: Workspace, margin_m: float) -> BaseGeometry:
@@ -75,17 +197,57 @@ def virtual_border(workspace: Workspace, margin_m: float) -> BaseGeometry:
     return border
 
 
-def _boundary_samples(geom: BaseGeometry, spacing: float) -> np.ndarray:
-    """Points every ``spacing`` metres along the boundary of ``geom`` (at least 8)."""
-    boundary = geom.boundary
-    length = boundary.length
-    n = max(8, math.ceil(length / spacing))
-    dists = np.linspace(0.0, length, n, endpoint=False)
-    return shapely.get_coordinates(shapely.line_interpolate_point(boundary, dists))
-
-
-#: more reference points than this make Qhull's run time unbounded by any deadline
+#: more reference points than this make Qhull's run time unbounded by any deadline (the
+#: border and the obstacles together; checked before any point is sampled)
 MAX_REFERENCE_POINTS = 400_000
+#: above this many reference points, :func:`voronoi_path` leaves the :func:`hidden_sites`
+#: out (every shipped workspace has at most 1,263: their plans stay bit for bit the same;
+#: 400 random circles have ~8,000, a third of them hidden: the roadmap is 1.2x faster)
+PRUNE_SITES_ABOVE = 2_000
+
+
+def _boundary_samples(geoms: np.ndarray, spacing: float) -> tuple[np.ndarray, int]:
+    """Points every ``spacing`` metres along the boundary of each geometry (at least 8 per
+    geometry), in order, and their number. One shapely call for all geometries; the
+    points are those of sampling each boundary on its own (the same distances
+    ``linspace(0, length, n, endpoint=False)``, the same GEOS interpolation)."""
+    boundaries = shapely.boundary(geoms)
+    lengths = shapely.length(boundaries)
+    counts = np.maximum(8, np.ceil(lengths / spacing)).astype(int)
+    total = int(counts.sum())
+    if total > MAX_REFERENCE_POINTS:
+        raise NoRoadmapPath(f"workspace too detailed for the roadmap (over "
+                            f"{MAX_REFERENCE_POINTS:,} reference points at "
+                            f"{spacing:g} m spacing)")
+    dists = np.concatenate([np.linspace(0.0, length, n, endpoint=False)
+                            for length, n in zip(lengths.tolist(), counts.tolist(),
+                                                 strict=True)])
+    pts = shapely.line_interpolate_point(np.repeat(boundaries, counts), dists)
+    return shapely.get_coordinates(pts), total
+
+
+def _single_ring(geoms: np.ndarray) -> bool:
+    """Every geometry is a polygon without holes: its boundary is one closed ring, so the
+    samples of :func:`_boundary_samples` leave no gap longer than the spacing on it."""
+    return bool(((shapely.get_type_id(geoms) == 3)
+                 & (shapely.get_num_interior_rings(geoms) == 0)).all())
+
+
+def sample_reference_points(workspace: Workspace, border: BaseGeometry, spacing_m: float, *,
+                            margin_m: float = 2.0) -> tuple[np.ndarray, bool]:
+    """:func:`reference_points`, and whether every sampled boundary (border and clipped
+    obstacles) was a single ring (what :func:`hidden_sites` needs to prune safely)."""
+    region = workspace.bounds.polygon.buffer(margin_m + 4 * spacing_m, join_style="mitre")
+    shapely.prepare(region)
+    geoms = np.asarray(workspace.geometries, dtype=object).copy()
+    if len(geoms):
+        for i in np.flatnonzero(~shapely.contains(region, geoms)):
+            geoms[i] = shapely.intersection(geoms[i], region)
+        geoms = geoms[~shapely.is_empty(geoms)]
+    sampled = np.concatenate([np.array([border], dtype=object), geoms])
+    pts, _ = _boundary_samples(sampled, spacing_m)
+    single = _single_ring(sampled)
+    return np.unique(np.round(pts, 9), axis=0), single
 
 
 def reference_points(workspace: Workspace, border: BaseGeometry,
@@ -96,24 +258,48 @@ def reference_points(workspace: Workspace, border: BaseGeometry,
     robot never leaves the bounds, and an obstacle kilometres long outside them would
     otherwise put millions of collinear points into Qhull (minutes, past any deadline).
     Obstacles inside that region, i.e. every shipped workspace, are sampled unchanged.
+    The points are rounded to 1e-9 m and sorted (duplicates dropped).
     """
-    region = workspace.bounds.polygon.buffer(margin_m + 4 * spacing_m, join_style="mitre")
-    shapely.prepare(region)
-    chunks = [_boundary_samples(border, spacing_m)]
-    total = len(chunks[0])
-    for g in workspace.geometries:
-        if not shapely.contains(region, g):
-            g = shapely.intersection(g, region)
-            if g.is_empty:
-                continue
-        total += max(8, math.ceil(g.boundary.length / spacing_m))
-        if total > MAX_REFERENCE_POINTS:
-            raise NoRoadmapPath(f"workspace too detailed for the roadmap (over "
-                                f"{MAX_REFERENCE_POINTS:,} reference points at "
-                                f"{spacing_m:g} m spacing)")
-        chunks.append(_boundary_samples(g, spacing_m))
-    pts = np.concatenate(chunks)
-    return np.unique(np.round(pts, 9), axis=0)
+    return sample_reference_points(workspace, border, spacing_m, margin_m=margin_m)[0]
+
+
+def hidden_sites(points: np.ndarray, workspace: Workspace, border: BaseGeometry,
+                 spacing_m: float) -> np.ndarray:
+    """Mask of the reference points that cannot shape any edge the roadmap keeps.
+
+    Kept edges lie in G = border minus the obstacles' interiors (both ends inside the
+    convex border, no contact with an obstacle). A reference point x is *hidden* when a
+    lower bound of its distance to G exceeds half the spacing (+1e-6 m of slack):
+
+    - x lies in a circle more than ``spacing_m / 2`` from that circle polygon's boundary
+      (bound: the depth in its inscribed disk, :meth:`ClearanceIndex.circle_depth`);
+      the points of overlapping circles' boundaries buried in a neighbour, 25-34 % of all
+      in random-circle worlds (``tests/roadmap/test_site_pruning.py`` counts them);
+    - or x lies more than ``spacing_m / 2`` outside the border (parts of obstacles
+      sticking out of it).
+
+    Why removing them changes no kept edge, provided every sampled boundary is a single
+    ring (the caller checks; otherwise nothing is hidden): take y in G and a hidden x; the
+    segment x→y enters G at a point z of G's boundary, which lies on the border or on an
+    obstacle boundary inside the bounds, hence on a sampled ring. The samples along that
+    ring are at most one spacing s apart, so one sample a lies within s/2 of z, and a is
+    not hidden (its distance to G is at most |a - z| <= s/2). Then
+    |x - y| = |x - z| + |z - y| > s/2 + |z - y| >= |a - y|: a kept point is strictly
+    nearer to y than x. So every point of G has the same nearest reference points with or
+    without the hidden ones, the Voronoi diagram restricted to G is the same, and so are
+    the kept edges, their vertices and the graph (its vertex numbering aside). Only the
+    ridges inside obstacles, which the roadmap drops anyway, change.
+    """
+    pts = np.asarray(points, dtype=float)
+    bound = np.zeros(len(pts))
+    index = clearance_index(workspace)
+    if index.tree is not None:
+        bound = np.maximum(bound, index.circle_depth(index.circle_signed_distance(pts)))
+    outside = ~shapely.contains_xy(border, pts[:, 0], pts[:, 1])
+    if outside.any():
+        bound[outside] = np.maximum(bound[outside],
+                                    shapely.distance(border, shapely.points(pts[outside])))
+    return bound > 0.5 * spacing_m + _SITE_SLACK_M
 
 
 def _check_deadline(deadline: float | None, stage: str) -> None:
@@ -122,11 +308,31 @@ def _check_deadline(deadline: float | None, stage: str) -> None:
 
 
 def voronoi_path(workspace: Workspace, params: PlannerParams, *,
-                 deadline: float | None = None) -> Roadmap:
-    """VoronoiPath(Q): the shortest start-goal path on the pruned Voronoi graph."""
+                 deadline: float | None = None, prune_sites: bool | None = None) -> Roadmap:
+    """VoronoiPath(Q): the shortest start-goal path on the pruned Voronoi graph.
+
+    ``prune_sites`` leaves the :func:`hidden_sites` out of Qhull's input (True), or not
+    (False); by default (None) it does so above :data:`PRUNE_SITES_ABOVE` reference points.
+    The kept edges are the same either way, but Qhull computes a vertex from a different
+    insertion order, so its coordinates may differ in the last bits (measured on the path:
+    at most 5e-14 m on ws1 conditions 0-2, 5e-13 m on 400 circles), and an exact tie
+    between two shortest paths may be broken the other way; small worlds therefore keep
+    every point and give bit for bit the plans of the code before this pruning.
+
+    The obstacle test of a ridge is skipped when an end lies surely inside a circle
+    (:meth:`ClearanceIndex.surely_inside_circle`: it intersects that obstacle), and
+    clearance is computed only where it is used (ends and midpoints of ridges still
+    kept); both give the same kept and removed edges as testing everything.
+    """
     border = virtual_border(workspace, params.border_margin_m)
-    points = reference_points(workspace, border, params.boundary_spacing_m,
-                              margin_m=params.border_margin_m)
+    points, single = sample_reference_points(workspace, border, params.boundary_spacing_m,
+                                             margin_m=params.border_margin_m)
+    shapely.prepare(border)
+    n_all = len(points)
+    if prune_sites is None:
+        prune_sites = n_all > PRUNE_SITES_ABOVE
+    if prune_sites and single and len(points):
+        points = points[~hidden_sites(points, workspace, border, params.boundary_spacing_m)]
     _check_deadline(deadline, "roadmap reference points")
     if len(points) < 4:
         raise NoRoadmapPath("too few reference points for a Voronoi diagram")
@@ -137,32 +343,42 @@ def voronoi_path(workspace: Workspace, params: PlannerParams, *,
         raise NoRoadmapPath(f"Voronoi diagram failed: {first}") from None
     _check_deadline(deadline, "Voronoi diagram")
     verts = vor.vertices
-    ridges = np.array([r for r in vor.ridge_vertices if -1 not in r], dtype=int).reshape(-1, 2)
-    shapely.prepare(border)
+    ridges = np.asarray(vor.ridge_vertices, dtype=int).reshape(-1, 2)
+    ridges = ridges[(ridges >= 0).all(axis=1)]              # finite ridges, Qhull's order
     inside = shapely.contains_xy(border, verts[:, 0], verts[:, 1])
-    keep = inside[ridges[:, 0]] & inside[ridges[:, 1]]
-    ridges = ridges[keep]
+    ridges = ridges[inside[ridges[:, 0]] & inside[ridges[:, 1]]]
     segs = verts[ridges]                                    # (m, 2, 2)
-    lines = shapely.linestrings(segs)
+    index = clearance_index(workspace)
     bad = np.zeros(len(ridges), dtype=bool)
+    ends = np.unique(ridges)
+    signed = np.full(len(verts), np.inf)
+    if index.tree is not None and len(ends):
+        signed[ends] = index.circle_signed_distance(verts[ends])
+        buried = index.surely_inside_circle(signed)
+        bad = buried[ridges[:, 0]] | buried[ridges[:, 1]]
     if len(workspace.geometries) and len(ridges):
-        hit, _ = workspace.tree.query(lines, predicate="intersects")
-        bad[np.unique(hit)] = True
+        test = np.flatnonzero(~bad)
+        hit, _ = workspace.tree.query(shapely.linestrings(segs[test]), predicate="intersects")
+        bad[test[np.unique(hit)]] = True
     _check_deadline(deadline, "Voronoi pruning")
-    vert_clear = clearance(workspace, verts)
     if params.prune_narrow:
         need = params.min_nominal_length_m / (params.alpha * math.sqrt(3.0))
-        mid_clear = clearance(workspace, segs.mean(axis=1))
-        edge_clear = np.minimum(np.minimum(vert_clear[ridges[:, 0]], vert_clear[ridges[:, 1]]),
-                                mid_clear)
-        bad |= edge_clear < need
+        test = np.flatnonzero(~bad)
+        ends = np.unique(ridges[test])
+        vert_clear = np.full(len(verts), np.inf)
+        vert_clear[ends] = index.distance(verts[ends], signed[ends]
+                                          if index.tree is not None else None)
+        mid_clear = index.distance(segs[test].mean(axis=1))
+        edge_clear = np.minimum(np.minimum(vert_clear[ridges[test, 0]],
+                                           vert_clear[ridges[test, 1]]), mid_clear)
+        bad[test[edge_clear < need]] = True
     removed = segs[bad]
     ridges = ridges[~bad]
     lengths = np.linalg.norm(segs[~bad, 1] - segs[~bad, 0], axis=1)
 
     graph = nx.Graph()
-    graph.add_weighted_edges_from(
-        (int(a), int(b), float(w)) for (a, b), w in zip(ridges, lengths, strict=True))
+    graph.add_weighted_edges_from(zip(ridges[:, 0].tolist(), ridges[:, 1].tolist(),
+                                      lengths.tolist(), strict=True))
     used = np.unique(ridges)
     _connect(graph, "start", np.asarray(workspace.start, float), used, verts, workspace)
     _connect(graph, "goal", np.asarray(workspace.goal, float), used, verts, workspace)
@@ -183,8 +399,8 @@ def voronoi_path(workspace: Workspace, params: PlannerParams, *,
         raise NoRoadmapPath("no roadmap path from start to goal") from None
     path = np.array([workspace.start if n == "start" else workspace.goal if n == "goal"
                      else verts[n] for n in nodes], dtype=float)
-    log.debug("Voronoi: %d points, %d vertices, %d edges kept, path of %d nodes",
-              len(points), len(used), len(ridges), len(path))
+    log.debug("Voronoi: %d of %d reference points, %d vertices, %d edges kept, path of "
+              "%d nodes", len(points), n_all, len(used), len(ridges), len(path))
     return Roadmap(vertices=verts, edges=ridges, removed_edges=removed, path=path,
                    border=border)
 
