@@ -4,6 +4,10 @@ Feet are stored as (..., 3, 2) arrays. Edge ``e`` of a polygon joins feet ``e`` 
 ``(e + 1) % 3``; its opposite vertex is ``(e + 2) % 3``. A child made on edge ``e`` keeps
 those two feet bit-identical (the same floats, copied) and puts its new foot last, so the
 child's edge 0 is the edge it was entered by.
+
+The search loop works on one polygon at a time, where numpy's per-call overhead dominated
+(issue 13). It uses the scalar twins of these functions (:mod:`.scalar`, bit-identical) and
+``CollisionChecker.free_xy``, whose analytic obstacle tests live in :mod:`.obstacle_tests`.
 """
 
 from __future__ import annotations
@@ -13,11 +17,26 @@ import math
 import numpy as np
 import shapely
 
+from prtv_bench.search.obstacle_tests import (
+    _BAND_M,
+    _FREE,
+    _HIT,
+    _UNSURE,
+    _box_verdict,
+    _box_verdict_points,
+    _convex_verdict,
+    _describe,
+    _hull,
+    _Obstacle,
+    _point_hull_sq,
+)
+from prtv_bench.search.scalar import (
+    EDGE_A,
+    EDGE_B,
+    EDGE_OPP,
+    Feet,
+)
 from prtv_bench.workspace import Workspace
-
-EDGE_A = np.array([0, 1, 2])
-EDGE_B = np.array([1, 2, 0])
-EDGE_OPP = np.array([2, 0, 1])
 
 
 def make_foots(feet: np.ndarray, nominal_length: np.ndarray | float) -> tuple[np.ndarray,
@@ -130,6 +149,14 @@ class CollisionChecker:
     convex hull of its parent's feet and its own, grown by the clearance of the larger of
     the two: the keyframe gait keeps every node and member shadow of the roll from parent
     to child inside that hull, so the obstacle limit holds by construction.
+
+    :meth:`free_xy` (the search loop's) decides most candidates without shapely: a grid
+    over the obstacles' bounding boxes names the few near the footprint, and each is
+    tested analytically: circles against the two radii between which their polygonised
+    ring lies, boxes and convex polygons by separating axes and vertex-edge distances.
+    A candidate whose distance to some obstacle falls within ``_BAND_M`` of the clearance
+    (or of the ring's two radii), or that nears an obstacle of another shape, gets the
+    shapely query of :meth:`free`: the verdict is GEOS's in every case.
     """
 
     def __init__(self, workspace: Workspace, clearance_ratio: float,
@@ -139,8 +166,38 @@ class CollisionChecker:
         self.rolling_footprint = rolling_footprint
         self._low = workspace.bounds.low
         self._high = workspace.bounds.high
+        self._lx, self._ly = float(self._low[0]), float(self._low[1])
+        self._hx, self._hy = float(self._high[0]), float(self._high[1])
         self._has_obstacles = len(workspace.geometries) > 0
         self.checks = 0
+        #: candidates :meth:`free_xy` passed to shapely (near an obstacle it cannot test)
+        self.shapely_checks = 0
+        self._grid: dict[tuple[int, int], tuple[int, ...]] = {}
+        self._obstacles: list[_Obstacle] = []
+        if self._has_obstacles:
+            self._index_obstacles()
+
+    def _index_obstacles(self) -> None:
+        """A uniform grid (64 cells across the larger side of the obstacles' extent)
+        from cell to the obstacles whose bounding box meets it."""
+        self._obstacles = [_describe(o, g) for o, g in
+                           zip(self.workspace.obstacles, self.workspace.geometries,
+                               strict=True)]
+        boxes = np.array([o.box for o in self._obstacles], dtype=float)
+        self._gx, self._gy = float(boxes[:, 0].min()), float(boxes[:, 1].min())
+        extent = max(float(boxes[:, 2].max()) - self._gx,
+                     float(boxes[:, 3].max()) - self._gy, 1e-6)
+        self._cell = extent / 64.0
+        cells: dict[tuple[int, int], list[int]] = {}
+        for k, (bx0, by0, bx1, by1) in enumerate(boxes.tolist()):
+            for i in range(self._cell_of(bx0, self._gx), self._cell_of(bx1, self._gx) + 1):
+                for j in range(self._cell_of(by0, self._gy),
+                               self._cell_of(by1, self._gy) + 1):
+                    cells.setdefault((i, j), []).append(k)
+        self._grid = {key: tuple(v) for key, v in cells.items()}
+
+    def _cell_of(self, v: float, origin: float) -> int:
+        return math.floor((v - origin) / self._cell)
 
     def free(self, feet: np.ndarray, nominal_length: float,
              parent_feet: np.ndarray | None = None, parent_length: float = 0.0) -> bool:
@@ -150,6 +207,10 @@ class CollisionChecker:
             return False
         if not self._has_obstacles:
             return True
+        return self._shapely_free(feet, nominal_length, parent_feet, parent_length)
+
+    def _shapely_free(self, feet: np.ndarray, nominal_length: float,
+                      parent_feet: np.ndarray | None, parent_length: float) -> bool:
         if self.rolling_footprint and parent_feet is not None:
             shape = shapely.MultiPoint(np.vstack([parent_feet, feet])).convex_hull
             length = max(nominal_length, parent_length)
@@ -159,3 +220,133 @@ class CollisionChecker:
         hits = self.workspace.tree.query(shape, predicate="dwithin",
                                          distance=self.clearance_ratio * length)
         return hits.size == 0
+
+    def always_hits(self, ax: float, ay: float, reach_m: float, nominal_length: float,
+                    parent_length: float = 0.0) -> bool:
+        """True when every polygon whose new foot lies within ``reach_m`` of (ax, ay) is
+        certainly not free (:meth:`free_xy` would say so): the whole disc of feet lies
+        outside one side of the bounds, or within the clearance of one circle or box
+        (deeper inside it than ``reach_m`` minus the clearance). The footprint contains
+        the foot, so it is then within the clearance too. ``nominal_length``/
+        ``parent_length`` set the clearance as in :meth:`free_xy`. The search uses this
+        to skip an alternative it keeps picking: the verdict is the same for every
+        objective point, so skipping the check changes nothing but the time."""
+        out = reach_m + _BAND_M
+        if (ax + out < self._lx or ax - out > self._hx
+                or ay + out < self._ly or ay - out > self._hy):
+            return True
+        if not self._has_obstacles:
+            return False
+        length = max(nominal_length, parent_length) if self.rolling_footprint \
+            else nominal_length
+        need = reach_m - self.clearance_ratio * length + _BAND_M  # depth that suffices
+        gx, gy, cell = self._gx, self._gy, self._cell
+        ids = self._grid.get((math.floor((ax - gx) / cell), math.floor((ay - gy) / cell)))
+        if not ids:
+            return False
+        for k in ids:
+            ob = self._obstacles[k]
+            if ob.kind == "circle":
+                cx, cy, r_in, _ = ob.data
+                if r_in - math.sqrt((ax - cx) * (ax - cx) + (ay - cy) * (ay - cy)) >= need:
+                    return True
+            elif ob.kind == "box":
+                x0, y0, x1, y1 = ob.data
+                # inside the box, the smallest of these is the depth (outside, it is not
+                # the distance: hence inside only)
+                if min(ax - x0, x1 - ax, ay - y0, y1 - ay) >= max(need, 0.0):
+                    return True
+        return False
+
+    def free_xy(self, feet: Feet, nominal_length: float, parent_feet: Feet | None = None,
+                parent_length: float = 0.0) -> bool:
+        """:meth:`free` on flat feet tuples, the same verdict."""
+        self.checks += 1
+        x0, y0, x1, y1, x2, y2 = feet
+        lx, ly, hx, hy = self._lx, self._ly, self._hx, self._hy
+        if (x0 < lx or x1 < lx or x2 < lx or y0 < ly or y1 < ly or y2 < ly
+                or x0 > hx or x1 > hx or x2 > hx or y0 > hy or y1 > hy or y2 > hy):
+            return False
+        if not self._has_obstacles:
+            return True
+        px0 = x0 if x0 < x1 else x1
+        px1 = x1 if x0 < x1 else x0
+        py0 = y0 if y0 < y1 else y1
+        py1 = y1 if y0 < y1 else y0
+        px0, px1 = (x2 if x2 < px0 else px0), (x2 if x2 > px1 else px1)
+        py0, py1 = (y2 if y2 < py0 else py0), (y2 if y2 > py1 else py1)
+        pts = [(x0, y0), (x1, y1), (x2, y2)]
+        if self.rolling_footprint and parent_feet is not None:
+            for i in (0, 2, 4):
+                qx, qy = parent_feet[i], parent_feet[i + 1]
+                pts.append((qx, qy))
+                px0, px1 = (qx if qx < px0 else px0), (qx if qx > px1 else px1)
+                py0, py1 = (qy if qy < py0 else py0), (qy if qy > py1 else py1)
+            length = max(nominal_length, parent_length)
+        else:
+            length = nominal_length
+        c = self.clearance_ratio * length
+        reach = c + 2.0 * _BAND_M
+        bx0, bx1, by0, by1 = px0 - reach, px1 + reach, py0 - reach, py1 + reach
+        gx, gy, cell, grid = self._gx, self._gy, self._cell, self._grid
+        i0, i1 = math.floor((bx0 - gx) / cell), math.floor((bx1 - gx) / cell)
+        j0, j1 = math.floor((by0 - gy) / cell), math.floor((by1 - gy) / cell)
+        if i0 == i1 and j0 == j1:
+            near = grid.get((i0, j0), ())
+        else:
+            found: set[int] = set()
+            for i in range(i0, i1 + 1):
+                for j in range(j0, j1 + 1):
+                    ids = grid.get((i, j))
+                    if ids:
+                        found.update(ids)
+            near = found
+        hull = None
+        unsure = False
+        for k in near:
+            ob = self._obstacles[k]
+            ox0, oy0, ox1, oy1 = ob.box
+            if ox0 > bx1 or ox1 < bx0 or oy0 > by1 or oy1 < by0:
+                continue
+            kind = ob.kind
+            if kind == "circle":
+                cx, cy, r_in, r_out = ob.data
+                # bounds on the centre's distance to the footprint: to its bounding box
+                # (below) and to its nearest vertex (above)
+                ddx = px0 - cx if cx < px0 else (cx - px1 if cx > px1 else 0.0)
+                ddy = py0 - cy if cy < py0 else (cy - py1 if cy > py1 else 0.0)
+                if math.sqrt(ddx * ddx + ddy * ddy) - r_out > c + _BAND_M:
+                    continue
+                up = min((qx - cx) * (qx - cx) + (qy - cy) * (qy - cy) for qx, qy in pts)
+                if math.sqrt(up) - r_in < c - _BAND_M:
+                    return False
+                if hull is None:
+                    hull = _hull(pts)
+                d = math.sqrt(_point_hull_sq(cx, cy, hull))
+                if d - r_in < c - _BAND_M:
+                    return False
+                verdict = _FREE if d - r_out > c + _BAND_M else _UNSURE
+            elif kind == "box":
+                verdict = _box_verdict_points(pts, px0, px1, py0, py1, ob.data, c)
+                if verdict == _UNSURE:
+                    if hull is None:
+                        hull = _hull(pts)
+                    verdict = _box_verdict(hull, ob.data, c)
+            elif kind == "convex":
+                if hull is None:
+                    hull = _hull(pts)
+                verdict = _convex_verdict(hull, ob.data, c)
+            else:
+                unsure = True
+                continue
+            if verdict == _HIT:
+                return False
+            if verdict == _UNSURE:
+                unsure = True
+        if not unsure:
+            return True
+        self.shapely_checks += 1
+        child = np.array(feet, dtype=float).reshape(3, 2)
+        parent = None if parent_feet is None else \
+            np.array(parent_feet, dtype=float).reshape(3, 2)
+        return self._shapely_free(child, nominal_length, parent, parent_length)

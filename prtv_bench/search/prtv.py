@@ -7,6 +7,17 @@ initial polygon, and after ``max_resets`` resets the search goes back to the pre
 stopover and re-plans that segment (last paragraph of Sec. III-C). An alternative that
 produced a polygon is closed (expanding it again would only add a near-copy of that
 polygon); an alternative that collided stays open, as in the paper.
+
+How the loop is made fast without changing a plan (issue 13): the objective points are
+drawn a window of iterations ahead (:class:`_ObjectiveDraws`, the same doubles in the same
+order), so the nearest-alternative queries of the window are answered by one batched
+KD-tree query plus running bests (:class:`~prtv_bench.search.tree.OpenAlternatives`); the
+geometry runs on Python floats through bit-identical scalar twins (polygons.py); and two
+kinds of iteration skip the polygon they would only find colliding: an alternative every
+foot of whose distortion disc collides (``CollisionChecker.always_hits``), and an
+alternative whose polygon toward the goal point already collided (the goal recurs, and the
+same alternative and objective give the same polygon). Such an alternative stays open and
+the iteration still counts. tests/search/test_pinned_plans.py pins plans bit for bit.
 """
 
 from __future__ import annotations
@@ -35,14 +46,8 @@ from prtv_bench.search.adaptive import (
     step_band,
 )
 from prtv_bench.search.nominal import SegmentSchedule
-from prtv_bench.search.polygons import (
-    CollisionChecker,
-    contains_point,
-    distort_foot,
-    edge_outward_normal,
-    initial_polygon,
-    make_polygon,
-)
+from prtv_bench.search.polygons import CollisionChecker, contains_point, initial_polygon
+from prtv_bench.search.scalar import contains_xy, distort_foot_xy, edge_outward_normal_xy
 from prtv_bench.search.tree import PolygonTree
 from prtv_bench.workspace import Workspace
 
@@ -288,6 +293,72 @@ def _frozen(times: dict[str, float]) -> Mapping[str, float]:
     return MappingProxyType(dict(times))
 
 
+#: iterations whose objective points are drawn (and whose nearest-alternative queries
+#: are planned) at once
+_WINDOW = 1024
+
+
+class _ObjectiveDraws:
+    """The doubles the search's ``rng.random()`` calls return, drawn ahead in blocks.
+
+    Algorithm 3 draws, per iteration, one double for the mixing test (lines 6-10) and, for
+    a random objective point, two more (``rng.uniform(low, high)`` is ``low + (high - low)
+    * random()`` per coordinate, bit for bit). Which doubles an iteration takes depends on
+    the doubles alone, so the objective points of many iterations can be known before the
+    tree is: the search plans its nearest-alternative queries a window at a time. Drawing
+    ahead does not change which doubles the iterations get; :meth:`sync` puts the
+    generator where one-at-a-time drawing would have left it.
+    """
+
+    def __init__(self, rng: np.random.Generator, mixing: float):
+        self._rng = rng
+        self._state = rng.bit_generator.state
+        self._mixing = mixing
+        self._doubles: list[float] = []
+        self._next = 0              # first double not yet parsed into an iteration
+        self._used = 0              # doubles taken by the iterations run so far
+        self._records: list[tuple[float, float] | None] = []   # parsed, not yet run
+        self._first = 0
+
+    def peek(self, n: int) -> list[tuple[float, float] | None]:
+        """The next ``n`` iterations' draws: (u_x, u_y) of a random objective point, or
+        None for the goal."""
+        while len(self._records) - self._first < n:
+            if len(self._doubles) - self._next < 3:
+                rest = self._doubles[self._next:]
+                self._doubles = rest + self._rng.random(3 * max(n, 256)).tolist()
+                self._next = 0
+            u = self._doubles[self._next]
+            if u >= self._mixing:
+                self._records.append((self._doubles[self._next + 1],
+                                      self._doubles[self._next + 2]))
+                self._next += 3
+            else:
+                self._records.append(None)
+                self._next += 1
+        return self._records[self._first: self._first + n]
+
+    def take(self, n: int) -> None:
+        """The next ``n`` peeked iterations ran."""
+        for rec in self._records[self._first: self._first + n]:
+            self._used += 1 if rec is None else 3
+        self._first += n
+        if self._first > 4096:
+            del self._records[: self._first]
+            self._first = 0
+
+    def sync(self) -> None:
+        """Leave the generator as if the iterations run had drawn their doubles one by
+        one (and nothing more)."""
+        self._rng.bit_generator.state = self._state
+        if self._used:
+            self._rng.random(self._used)
+        self._state = self._rng.bit_generator.state
+        self._used = 0
+        self._doubles, self._next = [], 0
+        self._records, self._first = [], 0
+
+
 class _PolygonSearch:
     """Algorithm 3 (PolygonSearch) with resets and backtracking."""
 
@@ -318,6 +389,15 @@ class _PolygonSearch:
         pairs the first segment restarts from, in turn, when it exhausts its resets (None:
         the paper's loop, retrying until the budgets end it)."""
         # segment_paths[i]: polygons of segment i, its root first (the previous end)
+        self._draws = _ObjectiveDraws(self.rng, self.p.mixing_factor)
+        try:
+            return self._run(root, l_init, targets, l_des, l_des_start, restarts)
+        finally:
+            self._draws.sync()
+
+    def _run(self, root: np.ndarray, l_init: float, targets: np.ndarray,
+             l_des: np.ndarray, l_des_start: float, restarts: list | None
+             ) -> list[tuple[np.ndarray, float]]:
         segment_paths: list[list[tuple[np.ndarray, float]]] = []
         sizes: list[int] = []
         tried = [l_init]
@@ -359,8 +439,9 @@ class _PolygonSearch:
         return out
 
     def _next_length_fn(self, schedule: SegmentSchedule | None, fixed: float):
+        """NextNominalLength for the tree: the schedule's, or the fixed length itself."""
         if schedule is None:
-            return lambda _l, _c: fixed
+            return float(fixed)
         return schedule.next_nominal_length
 
     def _segment(self, root: np.ndarray, root_len: float, target: np.ndarray, l_des_i: float,
@@ -386,7 +467,6 @@ class _PolygonSearch:
         dist = float(np.hypot(*(root.mean(axis=0) - target)))
         scale = min(root_len, l_des_i) if self.variable else root_len
         max_iter = int(max(p.max_iterations_min, p.max_iterations_per_length * dist / scale))
-        rng, mixing = self.rng, p.mixing_factor
         low, high = self.low, self.high
         if self.profile is not None and p.va_sampling_margin_ratio > 0:
             # prt-va: objective points near this segment's stretch of the Voronoi path
@@ -396,44 +476,95 @@ class _PolygonSearch:
                 self.profile.length_m[lo_i: hi_i + 1].max())
             low = np.maximum(window.min(axis=0) - pad, self.low)
             high = np.minimum(window.max(axis=0) + pad, self.high)
+        # the loop works on Python floats and flat feet tuples: the scalar twins of the
+        # geometry (polygons.py) give the same floats as the array versions, and
+        # rng.random() per coordinate gives exactly rng.uniform(low, high)'s values
+        lx, ly = float(low[0]), float(low[1])
+        sx, sy = float(high[0]) - lx, float(high[1]) - ly
+        tx, ty = float(target[0]), float(target[1])
+        margin_ratio = p.distortion_margin_ratio
+        inward_ratio = p.max_inward_distortion_ratio
+        executable = self.step_limits is not None
+        free = self.checker.free_xy
+        draws = self._draws
         for _attempt in range(p.max_resets + 1):
             tree = PolygonTree(root, root_len, next_len, root_entered_by_edge0=root_entered,
                                back_when_resized=self.profile is not None
                                and p.va_in_place_steps)
-            for it in range(max_iter):
-                self.iterations += 1
-                if it % _DEADLINE_EVERY == 0:
-                    self._check_budgets()
-                # lines 6-10: objective point
-                if rng.random() >= mixing:
-                    obj = rng.uniform(low, high)
-                else:
-                    obj = target
-                k = tree.nearest_alternative(obj)          # lines 11-16
-                if k < 0:
-                    break                                  # every alternative used: reset
-                parent, edge = divmod(k, 3)
-                length = float(tree.child_length[parent])
-                if self.step_limits is None:
-                    foot = distort_foot(tree.alts[k], obj, p.distortion_margin_ratio * length)
-                elif length < float(tree.length[parent]) * (1 - 1e-12):
-                    foot = tree.alts[k].copy()  # a shrink step: the undistorted apex
-                else:                  # sideways or a little inward, never outward
-                    foot = distort_foot(tree.alts[k], obj, p.distortion_margin_ratio * length,
-                                        edge_outward_normal(tree.feet[parent], edge),
-                                        p.max_inward_distortion_ratio * length)
-                feet = make_polygon(tree.feet[parent], edge, foot)   # line 17
-                if self.checker.free(feet, length, tree.feet[parent],
-                                     float(tree.length[parent])):     # line 18
-                    tree.alt_open[k] = False
-                    if len(tree) >= p.max_tree_size:
-                        break
-                    idx = tree.add(feet, length, parent)              # line 19
-                    if contains_point(feet, target):                  # lines 20-21
-                        path = [(tree.feet[j].copy(), float(tree.length[j]))
-                                for j in tree.path_to(idx)]
-                        path[0] = (root, root_len)   # the root itself, bit-identical
-                        return path, len(tree)
+            feet_of, length_of, child_length = tree.feet, tree.length, tree.child_length
+            alt_x, alt_y = tree.alt_x, tree.alt_y
+            # verdicts known without building the polygon (nothing but time is saved):
+            # doomed[k] 1: every foot alternative k can produce collides (always_hits),
+            # 2: not known; goal_blocked: alternatives whose polygon toward the goal point
+            # (an objective that recurs, the same polygon each time) collided
+            doomed = bytearray()
+            goal_blocked: set[int] = set()
+            it = 0
+            stop = False                    # every alternative used, or the tree is full
+            while it < max_iter and not stop:
+                # lines 6-10, for a window of iterations: their objective points
+                records = draws.peek(min(_WINDOW, max_iter - it))
+                qx = [tx if r is None else lx + sx * r[0] for r in records]
+                qy = [ty if r is None else ly + sy * r[1] for r in records]
+                tree.plan_queries(np.array(qx), np.array(qy), [r is None for r in records])
+                ran = 0
+                try:
+                    for j in range(len(records)):
+                        self.iterations += 1
+                        if it % _DEADLINE_EVERY == 0:
+                            self._check_budgets()
+                        it += 1
+                        ran += 1
+                        ox, oy = qx[j], qy[j]
+                        k = tree.next_nearest()                 # lines 11-16
+                        if k < 0:
+                            stop = True                         # reset
+                            break
+                        to_goal = records[j] is None
+                        if to_goal and k in goal_blocked:
+                            continue                            # collides, as before
+                        parent, edge = divmod(k, 3)
+                        length = child_length[parent]
+                        parent_length = length_of[parent]
+                        ax, ay = alt_x[k], alt_y[k]
+                        if k >= len(doomed):
+                            doomed.extend(bytes(len(alt_x) - len(doomed)))
+                        if not doomed[k]:
+                            shrink = executable and length < parent_length * (1 - 1e-12)
+                            reach = 0.0 if shrink else margin_ratio * length
+                            doomed[k] = 1 if self.checker.always_hits(
+                                ax, ay, reach, length, parent_length) else 2
+                        if doomed[k] == 1:
+                            continue                            # line 18 would fail
+                        parent_feet = feet_of[parent]
+                        if not executable:
+                            fx, fy = distort_foot_xy(ax, ay, ox, oy, margin_ratio * length)
+                        elif length < parent_length * (1 - 1e-12):
+                            fx, fy = ax, ay     # a shrink step: the undistorted apex
+                        else:          # sideways or a little inward, never outward
+                            fx, fy = distort_foot_xy(
+                                ax, ay, ox, oy, margin_ratio * length,
+                                edge_outward_normal_xy(parent_feet, edge),
+                                inward_ratio * length)
+                        a, b = 2 * edge, 2 * ((edge + 1) % 3)      # line 17: MakePolygon
+                        feet = (parent_feet[a], parent_feet[a + 1], parent_feet[b],
+                                parent_feet[b + 1], fx, fy)
+                        if not free(feet, length, parent_feet, parent_length):  # line 18
+                            if to_goal:
+                                goal_blocked.add(k)
+                        else:
+                            tree.close(k)
+                            if len(tree) >= p.max_tree_size:
+                                stop = True
+                                break
+                            idx = tree.add(feet, length, parent)              # line 19
+                            if contains_xy(feet, tx, ty):                     # lines 20-21
+                                path = [(tree.feet_array(i), length_of[i])
+                                        for i in tree.path_to(idx)]
+                                path[0] = (root, root_len)  # the root, bit-identical
+                                return path, len(tree)
+                finally:
+                    draws.take(ran)
             self.resets += 1
             log.debug("segment to %s: reset after %d iterations", target, max_iter)
         return None

@@ -15,11 +15,19 @@ from prtv_bench.search.polygons import (
     CollisionChecker,
     contains_point,
     distort_foot,
+    edge_outward_normal,
     initial_polygon,
     make_foots,
     make_polygon,
 )
-from prtv_bench.workspace import Bounds, Circle, Rectangle, Workspace
+from prtv_bench.search.scalar import (
+    contains_xy,
+    distort_foot_xy,
+    dot2,
+    edge_outward_normal_xy,
+    foot_alternatives,
+)
+from prtv_bench.workspace import Bounds, Circle, PolygonObstacle, Rectangle, Workspace
 
 SQ3 = math.sqrt(3.0)
 
@@ -234,3 +242,160 @@ def test_collision_checker_bounds_and_clearance_margin():
     assert check.free(near_rect - [0.1, 0.0], L)
     # the margin scales with L̂: 0.15 m is too close for L̂ = 2 (margin 0.2)
     assert not check.free(gap_15, 2.0)
+
+
+# ---------------------------------------------------------------- scalar twins (issue 13)
+# The search loop uses scalar versions of the functions above; each must give the array
+# version's floats to the last bit, or the same seed would no longer give the same plan.
+def flat(feet: np.ndarray) -> tuple[float, ...]:
+    return tuple(float(v) for v in np.asarray(feet, dtype=float).reshape(6))
+
+
+def same_bits(a, b) -> bool:
+    return np.array_equal(np.asarray(a, dtype=float).view(np.int64),
+                          np.asarray(b, dtype=float).view(np.int64))
+
+
+@settings(max_examples=300, deadline=None)
+@given(tri=triangles(), scale=st.floats(0.3, 3.0))
+def test_foot_alternatives_are_make_foots_bit_for_bit(tri, scale):
+    feet, L = tri
+    L = L * scale                       # some edges longer than 2 L̂: invalid ones too
+    alts, valid = make_foots(feet[None], L)
+    got = foot_alternatives(flat(feet), L)
+    assert same_bits([g[:2] for g in got], alts[0])
+    assert [g[2] for g in got] == valid[0].tolist()
+    assert foot_alternatives(flat(feet), L, 1) == got[1:]
+
+
+def test_dot2_is_numpys_two_vector_product_bit_for_bit():
+    rng = np.random.default_rng(5)
+    a = rng.normal(size=(20000, 2)) * rng.uniform(1e-6, 100, size=(20000, 1))
+    b = rng.normal(size=(20000, 2))
+    a[:50, 1] = 0.0                     # the zero cases take numpy's own product
+    want = np.array([x @ y for x, y in zip(a, b, strict=True)])
+    got = np.array([dot2(*x, *y) for x, y in zip(a.tolist(), b.tolist(), strict=True)])
+    assert same_bits(got, want)
+
+
+@settings(max_examples=500, deadline=None)
+@given(ax=st.floats(-20, 20), ay=st.floats(-20, 20), ox=st.floats(-30, 30),
+       oy=st.floats(-30, 30), margin=st.floats(0.0, 0.5), angle=st.floats(0, 2 * math.pi),
+       inward=st.floats(0.0, 0.3), executable=st.booleans())
+def test_distort_foot_xy_is_distort_foot_bit_for_bit(ax, ay, ox, oy, margin, angle, inward,
+                                                     executable):
+    alt, obj = np.array([ax, ay]), np.array([ox, oy])
+    if executable:
+        out = np.array([math.cos(angle), math.sin(angle)])
+        want = distort_foot(alt, obj, margin, out, inward * margin)
+        got = distort_foot_xy(ax, ay, ox, oy, margin, (float(out[0]), float(out[1])),
+                              inward * margin)
+    else:
+        want = distort_foot(alt, obj, margin)
+        got = distort_foot_xy(ax, ay, ox, oy, margin)
+    assert same_bits(got, want)
+
+
+def test_distort_foot_xy_on_the_slab_edges_is_bit_for_bit():
+    # objectives whose disc point lies on (or a rounding away from) the slab's sides,
+    # where the plain products and numpy's fused one could disagree
+    rng = np.random.default_rng(8)
+    for _ in range(3000):
+        alt = rng.uniform(-10, 10, 2)
+        angle = rng.uniform(0, 2 * math.pi)
+        out = np.array([math.cos(angle), math.sin(angle)])
+        along = np.array([-out[1], out[0]])
+        margin, inward = rng.uniform(0.01, 0.3), rng.uniform(0.0, 0.1)
+        depth = rng.choice([0.0, -inward * margin, 1e-17, -1e-17])
+        obj = alt + depth * out + rng.uniform(-1, 1) * margin * along
+        want = distort_foot(alt, obj, margin, out, inward * margin)
+        got = distort_foot_xy(*alt.tolist(), *obj.tolist(), margin,
+                              (float(out[0]), float(out[1])), inward * margin)
+        assert same_bits(got, want)
+
+
+@settings(max_examples=300, deadline=None)
+@given(tri=triangles(), edge=st.integers(0, 2))
+def test_edge_normal_and_contains_twins_are_bit_for_bit(tri, edge):
+    feet, _ = tri
+    assert same_bits(edge_outward_normal_xy(flat(feet), edge),
+                     edge_outward_normal(feet, edge))
+    for p in (feet.mean(axis=0), feet[0], 0.5 * (feet[0] + feet[1]), feet[0] + 7.0):
+        assert contains_xy(flat(feet), float(p[0]), float(p[1])) == contains_point(feet, p)
+
+
+def mixed_workspace() -> Workspace:
+    """One obstacle of every kind the fast check knows, and a non-convex polygon it
+    leaves to shapely."""
+    return Workspace(
+        name="mixed", bounds=Bounds(0, 12, 0, 12), start=(1.0, 1.0), goal=(11.0, 11.0),
+        obstacles=(Circle((3.0, 3.0), 1.0), Circle((3.0, 8.0), 0.4),
+                   Rectangle((6.0, 1.0), (7.5, 4.0)),
+                   PolygonObstacle(((8.0, 6.0), (10.0, 6.5), (9.0, 8.5))),
+                   PolygonObstacle(((5.0, 7.0), (7.0, 7.0), (6.0, 8.0), (7.0, 9.0),
+                                    (5.0, 9.0)))))
+
+
+@pytest.mark.parametrize("rolling", [False, True])
+def test_free_xy_agrees_with_the_shapely_check_near_every_obstacle(rolling):
+    ws = mixed_workspace()
+    fast = CollisionChecker(ws, 0.1, rolling_footprint=rolling)
+    rng = np.random.default_rng(17 + rolling)
+    hits = frees = 0
+    centres = [(3.0, 3.0), (3.0, 8.0), (6.75, 2.5), (9.0, 7.0), (6.0, 8.0), (7.5, 4.0)]
+    for _ in range(4000):
+        cx, cy = centres[rng.integers(len(centres))]
+        base = np.array([cx, cy]) + rng.normal(scale=1.2, size=2)
+        L = rng.uniform(0.15, 1.5)
+        parent = initial_polygon(base, L, base + rng.normal(size=2))
+        edge = int(rng.integers(3))
+        alts, _ = make_foots(parent[None], L)
+        foot = alts[0, edge] + rng.normal(scale=0.1 * L, size=2)
+        child = make_polygon(parent, edge, foot)
+        want = fast.free(child, L, parent, L)
+        got = fast.free_xy(flat(child), L, flat(parent), L)
+        assert got == want
+        hits += not want
+        frees += want
+    assert hits > 500 and frees > 500
+    assert fast.shapely_checks < 0.5 * fast.checks    # most decided without shapely
+
+
+def test_free_xy_agrees_with_shapely_at_the_clearance_distance():
+    # triangles whose distance to the circle's ring or to the box is the clearance to
+    # within 1e-12 m: the fast check must hand these to GEOS, not guess
+    ws = mixed_workspace()
+    check = CollisionChecker(ws, 0.1)
+    L = 1.0
+    tip_right = np.array([[0.0, -0.5], [0.0, 0.5], [SQ3 / 2, 0.0]])
+    ring = ws.geometries[0]
+    box = ws.geometries[2]
+    for shift in np.linspace(-1e-9, 1e-9, 41):
+        tri = tip_right + [2.0 - 0.1 - SQ3 / 2 + shift, 3.0]
+        assert check.free_xy(flat(tri), L) == check.free(tri, L)
+        d = shapely.Polygon(tri).distance(ring)
+        assert abs(d - 0.1) < 1e-8
+        tri = tip_right + [6.0 - 0.1 - SQ3 / 2 + shift, 2.5]
+        assert check.free_xy(flat(tri), L) == check.free(tri, L)
+        assert abs(shapely.Polygon(tri).distance(box) - 0.1) < 1e-8
+
+
+def test_always_hits_only_for_alternatives_whose_every_foot_collides():
+    ws = mixed_workspace()
+    check = CollisionChecker(ws, 0.1, rolling_footprint=True)
+    rng = np.random.default_rng(4)
+    certain = 0
+    for _ in range(3000):
+        alt = rng.uniform(-1, 13, 2)
+        L = rng.uniform(0.15, 1.0)
+        reach = 0.12 * L
+        if not check.always_hits(*alt.tolist(), reach, L, L):
+            continue
+        certain += 1
+        parent = initial_polygon(alt + [0.0, -0.8 * L], L, alt)
+        for _ in range(5):           # feet anywhere in the disc: every one collides
+            r, a = reach * math.sqrt(rng.random()), rng.uniform(0, 2 * math.pi)
+            foot = alt + r * np.array([math.cos(a), math.sin(a)])
+            child = make_polygon(parent, 0, foot)
+            assert not check.free(child, L, parent, L)
+    assert certain > 300

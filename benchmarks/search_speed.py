@@ -1,0 +1,113 @@
+"""Polygon-search speed of PRT (the fixed 0.2 m planner), issue 13 item 1 ("Search").
+
+Usage: python benchmarks/search_speed.py [--seeds 5] [--conditions 5] [--repeat 1]
+                                         [--plain-rng]
+
+Runs ``prt`` in this process (one core) on workspace 3 (workspaces/ws3_two_passages.yaml)
+for seeds 0..seeds-1 and on workspace 1 (workspaces/ws1_random_circles.yaml) for conditions
+0..conditions-1 with seed 0, and prints for each run ``plan_time_s`` (wall clock, what a
+plan records) and the CPU seconds of the run, then the median and the worst of each
+workspace and the target verdicts:
+
+- workspace 3: median ``plan_time_s`` <= 0.5 s and worst <= 2 s.
+
+Each run's generator is the batch runner's (:func:`prtv_bench.seeding.run_generator` with
+root seed 0), so the plans are the rows a Table I study records; ``--plain-rng`` uses
+``numpy.random.default_rng(seed)`` instead. With ``--repeat N`` every run is repeated N
+times and its median time is reported. The load average is printed before and after: on
+a shared machine wall-clock times grow with the load while CPU times do not.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+
+from prtv_bench.params import PlannerParams
+from prtv_bench.planners import run_planner
+from prtv_bench.seeding import run_generator, spawn_key_for
+from prtv_bench.workspace import Workspace
+from prtv_bench.workspace.loader import load_workspace
+
+ROOT = Path(__file__).resolve().parent.parent
+PLANNER = "prt"
+TARGET_MEDIAN_S = 0.5
+TARGET_WORST_S = 2.0
+
+
+def _rng(ws: Workspace, seed: int, plain: bool) -> np.random.Generator:
+    if plain:
+        return np.random.default_rng(seed)
+    return run_generator(0, spawn_key_for(PLANNER, ws.name, ws.condition, seed))
+
+
+def run_once(ws: Workspace, seed: int, plain: bool) -> tuple[float, float, str, int]:
+    """(plan_time_s, CPU seconds, status, iterations) of one PRT run."""
+    cpu0 = time.process_time()
+    plan = run_planner(ws, PLANNER, PlannerParams(), _rng(ws, seed, plain), seed=seed)
+    return plan.plan_time_s, time.process_time() - cpu0, plan.status, plan.iterations
+
+
+def measure(label: str, ws: Workspace, seed: int, repeat: int, plain: bool
+            ) -> tuple[float, float]:
+    """Run ``repeat`` times, print the run's line, return its median (wall, CPU) time."""
+    walls, cpus = [], []
+    status, iterations = "", 0
+    for _ in range(repeat):
+        wall, cpu, status, iterations = run_once(ws, seed, plain)
+        walls.append(wall)
+        cpus.append(cpu)
+    wall, cpu = statistics.median(walls), statistics.median(cpus)
+    print(f"  {label:28s} {status:8s} {iterations:7d} it  plan_time_s {wall:7.3f}  "
+          f"cpu {cpu:7.3f}", flush=True)
+    return wall, cpu
+
+
+def summary(name: str, walls: list[float], cpus: list[float]) -> tuple[float, float]:
+    med, worst = statistics.median(walls), max(walls)
+    print(f"  {name}: plan_time_s median {med:.3f} s, worst {worst:.3f} s "
+          f"(cpu median {statistics.median(cpus):.3f} s, worst {max(cpus):.3f} s)")
+    return med, worst
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=5, help="workspace 3 seeds 0..N-1")
+    ap.add_argument("--conditions", type=int, default=5,
+                    help="workspace 1 conditions 0..N-1 (seed 0)")
+    ap.add_argument("--repeat", type=int, default=1, help="repeats per run (median)")
+    ap.add_argument("--plain-rng", action="store_true",
+                    help="numpy.random.default_rng(seed) instead of the batch streams")
+    args = ap.parse_args()
+    print(f"PRT search speed, one core, load average {os.getloadavg()[0]:.2f}")
+    ws3 = load_workspace(ROOT / "workspaces" / "ws3_two_passages.yaml")
+    print("workspace 3 (two passages):")
+    w3 = [measure(f"seed {s}", ws3, s, args.repeat, args.plain_rng)
+          for s in range(args.seeds)]
+    med3 = worst3 = float("nan")
+    if w3:
+        med3, worst3 = summary("workspace 3", [w for w, _ in w3], [c for _, c in w3])
+    print("workspace 1 (random circles), seed 0:")
+    w1 = []
+    for c in range(args.conditions):
+        ws1 = load_workspace(ROOT / "workspaces" / "ws1_random_circles.yaml", condition=c)
+        w1.append(measure(f"condition {c}", ws1, 0, args.repeat, args.plain_rng))
+    if w1:
+        summary("workspace 1", [w for w, _ in w1], [c for _, c in w1])
+    print(f"load average after: {os.getloadavg()[0]:.2f}")
+    if not w3:
+        print("targets: workspace 3 not run")
+        return
+    print(f"target workspace 3 median <= {TARGET_MEDIAN_S} s: "
+          f"{'met' if med3 <= TARGET_MEDIAN_S else 'NOT met'} ({med3:.3f} s)")
+    print(f"target workspace 3 worst  <= {TARGET_WORST_S} s: "
+          f"{'met' if worst3 <= TARGET_WORST_S else 'NOT met'} ({worst3:.3f} s)")
+
+
+if __name__ == "__main__":
+    main()
