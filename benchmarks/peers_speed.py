@@ -1,18 +1,32 @@
-"""PRT-V beside OMPL RRT-Connect, in one run on the same workspaces (issue 6).
+"""PRT-V beside OMPL RRT-Connect, in one run on the same workspaces (issues 6 and 13).
 
-Usage: python benchmarks/peers_speed.py [--conditions 10] [--seeds 3] [--time-limit 60]
+Usage: python benchmarks/peers_speed.py [--conditions 5] [--seeds 5] [--time-limit 60]
+                                        [--checker both|field|shapely]
+                                        [--simplify ompl|shortcut|none]
                                         [--disk-radius prtv|default] [--out DIR]
 
 For every instance (workspace 1 conditions 0..N-1, workspaces 2 and 3) and seed it runs
-PRT-V and then OMPL RRT-Connect in this process (one core), with the same run generator
-``numpy.random.default_rng([seed, condition])``. The disk robot's radius is by default the
-issue's: the circumradius of the smallest support polygon that PRT-V run used plus its
-clearance margin (``--disk-radius default``: the L̂_min disk, 0.1355 m, for every run).
+PRT-V and then OMPL RRT-Connect with each selected state checker, in this process (one
+core), with the same run generator ``numpy.random.default_rng([seed, condition])``:
+``field`` (the clearance field, the default) and ``shapely`` (the exact check per state, as
+before issue 13); ``--checker both`` measures both in one run. Each OMPL run is planned
+twice with the same seed (the same path): once as in a batch, for the plan time, and once
+with ``time_callbacks=True``, for the share of its plan time spent inside the Python checks
+(timing every call costs about 0.1 µs a call, so it is kept out of the plan times).
 
-Prints per workspace and overall: runs, solved, median plan time of each planner, and the
-ratio median(PRT-V) / median(RRT-Connect) over the runs both made. ``--out DIR`` also writes
-a results folder (runs.parquet, runs.csv, meta.json, figures/) that ``prtv-bench report`` and
-``prtv-bench export`` read. Needs the ompl extra.
+The disk robot's radius is by default the issue's: the circumradius of the smallest support
+polygon that PRT-V run used plus its clearance margin (``--disk-radius default``: the L̂_min
+disk, 0.1355 m, for every run); the output states the radii used. The clearance field is
+built once per workspace and radius in the process (as the workspace's STRtree is), and the
+run that builds it counts the build in its plan time; its median is printed too.
+
+Prints per checker, per workspace and overall: runs, solved, the median plan time of each
+planner and the ratio median(PRT-V) / median(RRT-Connect) over the runs both made, and for
+RRT-Connect the median share of its plan time inside the Python checks, the checks per run
+(states looked up / checked exactly / motions checked in one call). ``--out DIR`` also
+writes a results folder (runs.parquet, runs.csv, meta.json, figures/) that ``prtv-bench
+report`` and ``prtv-bench export`` read (the shapely runs as planner
+``ompl-rrtconnect[shapely]``). Needs the ompl extra.
 """
 
 from __future__ import annotations
@@ -37,9 +51,17 @@ from prtv_bench.workspace.loader import load_workspace
 
 ROOT = Path(__file__).resolve().parent.parent
 WORKSPACES = ("ws1_random_circles", "ws2_zigzag", "ws3_two_passages")
+PEER = "ompl-rrtconnect"
+
+
+def peer_name(checker: str) -> str:
+    """The planner column of a peer run: the field runs are the peer itself."""
+    return PEER if checker == "field" else f"{PEER}[{checker}]"
 
 
 def row_of(plan, time_limit: float) -> dict:
+    """The result row of one plan (the columns of a results folder, plus the peer's
+    check counters)."""
     d = plan.to_dict()
     row = {k: d.get(k) for k in ("planner", "workspace", "condition", "seed", "status",
                                  "success", "plan_time_s", "steps", "iterations",
@@ -50,21 +72,33 @@ def row_of(plan, time_limit: float) -> dict:
                disk_radius_m=getattr(plan, "disk_radius_m", None))
     for name in ("alpha", "mixing_factor", "min_nominal_length_m", "clearance_margin_ratio"):
         row[name] = plan.parameters.get(name)
+    for name in ("disk_radius_m", "ompl_checker", "ompl_simplify", "ompl_field_cell_m"):
+        if name in plan.parameters:  # as the runner names them (param_*)
+            row[f"param_{name}"] = plan.parameters[name]
+    stages = d.get("stage_times_s") or {}
+    row.update(validity_checks=d.get("validity_checks"), exact_checks=d.get("exact_checks"),
+               motion_checks=d.get("motion_checks"), field_s=stages.get("field"),
+               field_built=d.get("field_built"), description=d.get("description"))
     return row
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--conditions", type=int, default=10, help="conditions of workspace 1")
-    ap.add_argument("--seeds", type=int, default=3, help="planner seeds per instance")
+    ap.add_argument("--conditions", type=int, default=5, help="conditions of workspace 1")
+    ap.add_argument("--seeds", type=int, default=5, help="planner seeds per instance")
     ap.add_argument("--time-limit", type=float, default=60.0)
+    ap.add_argument("--checker", choices=("both", "field", "shapely"), default="both",
+                    help="the OMPL state checker(s) to measure")
+    ap.add_argument("--simplify", choices=("ompl", "shortcut", "none"), default="ompl",
+                    help="the OMPL peer's path simplification (default: OMPL's own)")
     ap.add_argument("--disk-radius", choices=("prtv", "default"), default="prtv")
     ap.add_argument("--out", type=Path, default=None, help="also write a results folder")
     args = ap.parse_args()
     if not ompl_available():
         sys.exit("the ompl package is not installed: pip install 'prtv-bench[ompl]'")
+    checkers = ("shapely", "field") if args.checker == "both" else (args.checker,)
     params = PlannerParams()
-    rows = []
+    rows, timed = [], []
     t_start = time.perf_counter()
     for ws_name in WORKSPACES:
         conditions = range(args.conditions) if ws_name.startswith("ws1") else [None]
@@ -79,30 +113,75 @@ def main() -> None:
                 if args.disk_radius == "prtv" and prtv.success:
                     radius = disk_radius_for(float(prtv.nominal_lengths.min()),
                                              params.clearance_margin_ratio)
-                peer = plan_ompl(ws, "ompl-rrtconnect", params, np.random.default_rng(key),
-                                 seed=seed, time_limit_s=args.time_limit,
-                                 ompl_params=OmplParams(disk_radius_m=radius))
-                rows.append(row_of(peer, args.time_limit))
+                for checker in checkers:
+                    op = OmplParams(disk_radius_m=radius, checker=checker,
+                                    simplify=args.simplify)
+                    peer = plan_ompl(ws, PEER, params, np.random.default_rng(key),
+                                     seed=seed, time_limit_s=args.time_limit, ompl_params=op)
+                    row = row_of(peer, args.time_limit)
+                    row["planner"] = peer_name(checker)
+                    again = plan_ompl(ws, PEER, params, np.random.default_rng(key),
+                                      seed=seed, time_limit_s=args.time_limit,
+                                      ompl_params=op, time_callbacks=True)
+                    row["callback_share"] = (again.callback_time_s / again.plan_time_s
+                                             if again.plan_time_s > 0 else float("nan"))
+                    row["same_path_timed"] = bool(np.array_equal(again.waypoints,
+                                                                 peer.waypoints))
+                    rows.append(row)
+                    timed.append(row)
     wall = time.perf_counter() - t_start
     runs = pd.DataFrame(rows)
+    peers = runs[runs.planner.str.startswith(PEER)]
     print(f"PRT-V vs OMPL RRT-Connect: workspace 1 x {args.conditions} conditions, workspaces "
-          f"2 and 3; {args.seeds} seeds; one core; disk radius: {args.disk_radius}; "
+          f"2 and 3; {args.seeds} seeds; one core; OMPL simplify: {args.simplify}; "
           f"ompl {_ompl_version()}")
-    print(f"{'workspace':20s} {'runs':>5s} {'PRT-V ok':>9s} {'RRTC ok':>8s} "
-          f"{'PRT-V med s':>12s} {'RRTC med s':>11s} {'ratio':>7s}")
-    for ws_name in [*WORKSPACES, None]:
-        c = compare_planners(runs, workspace=ws_name)
-        label = ws_name or "all"
-        print(f"{label:20s} {c.matched_runs:5d} {c.solved_a:9d} {c.solved_b:8d} "
-              f"{c.median_a_s:12.4f} {c.median_b_s:11.4f} {c.ratio:7.3f}")
-    c = compare_planners(runs)
-    r = runs[runs.planner == "ompl-rrtconnect"]
-    print(f"median plan time PRT-V / OMPL RRT-Connect = {c.median_a_s:.4f} s / "
-          f"{c.median_b_s:.4f} s = {c.ratio:.3f}  ({c.matched_runs} runs each; disk radius "
-          f"{r.disk_radius_m.min():.3f}-{r.disk_radius_m.max():.3f} m; wall {wall:.1f} s)")
+    print(f"disk robot of the OMPL peer: {args.disk_radius} radius, "
+          f"r = {_radii(peers)} (L_min/sqrt(3) + {params.clearance_margin_ratio:g} L_min"
+          + (" of each PRT-V run's smallest polygon)" if args.disk_radius == "prtv" else
+             f", L_min = {params.min_nominal_length_m:g} m)"))
+    for checker in checkers:
+        name = peer_name(checker)
+        sub = runs[(runs.planner == "prt-v") | (runs.planner == name)]
+        print(f"\n[checker {checker}] {'workspace':20s} {'runs':>5s} {'PRT-V ok':>9s} "
+              f"{'RRTC ok':>8s} {'PRT-V med s':>12s} {'RRTC med s':>11s} {'ratio':>7s} "
+              f"{'in Python':>9s} {'checks':>8s} {'exact':>7s} {'motions':>7s}")
+        for ws_name in [*WORKSPACES, None]:
+            comp = compare_planners(sub, b=name, workspace=ws_name)
+            mine = sub[(sub.planner == name)
+                       & ((sub.workspace == ws_name) if ws_name else True)]
+            label = ws_name or "all"
+            print(f"{'':17s}{label:20s} {comp.matched_runs:5d} {comp.solved_a:9d} "
+                  f"{comp.solved_b:8d} {comp.median_a_s:12.4f} {comp.median_b_s:11.4f} "
+                  f"{comp.ratio:7.3f} {mine.callback_share.median():9.0%} "
+                  f"{mine.validity_checks.median():8.0f} {mine.exact_checks.median():7.0f} "
+                  f"{mine.motion_checks.median():7.0f}")
+        comp = compare_planners(sub, b=name)
+        built = runs[(runs.planner == name) & runs.field_built.eq(True)]
+        field = (f"; field built {len(built)} times, median {built.field_s.median():.4f} s "
+                 "(in those runs' plan time)" if len(built) else "")
+        print(f"median plan time PRT-V / OMPL RRT-Connect ({checker}) = {comp.median_a_s:.4f} "
+              f"s / {comp.median_b_s:.4f} s = {comp.ratio:.3f} ({comp.matched_runs} runs "
+              f"each); median share of RRT-Connect's plan time in the Python checks "
+              f"{runs[runs.planner == name].callback_share.median():.0%}{field}")
+    if len(checkers) == 2:
+        a, b = (runs[runs.planner == peer_name(ck)].reset_index() for ck in checkers)
+        same = [np.isclose(x, y) for x, y in zip(a.path_length_m, b.path_length_m,
+                                                  strict=True)]
+        print(f"\nfield vs shapely: same path length in {sum(same)} of {len(same)} runs; "
+              f"median RRT-Connect plan time shapely / field = "
+              f"{a.plan_time_s.median() / b.plan_time_s.median():.1f}x")
+    print(f"timed re-runs gave the same path in {sum(r['same_path_timed'] for r in timed)} of "
+          f"{len(timed)}; wall {wall:.1f} s")
     if args.out is not None:
         write_folder(args, runs, wall)
         print(f"results folder: {args.out}")
+
+
+def _radii(peers: pd.DataFrame) -> str:
+    """The disk radii of the peer runs, as one value or a range."""
+    r = peers.disk_radius_m.astype(float)
+    lo, hi = r.min(), r.max()
+    return f"{lo:.4f} m" if hi - lo < 1e-12 else f"{lo:.4f}-{hi:.4f} m (median {r.median():.4f})"
 
 
 def _ompl_version() -> str:
@@ -122,8 +201,12 @@ def write_folder(args: argparse.Namespace, runs: pd.DataFrame, wall: float) -> N
     meta = {"config": {"name": "peers-speed", "time_limit_s": args.time_limit,
                        "seeds": list(range(args.seeds)), "conditions": args.conditions,
                        "planners": [{"name": "prt-v"},
-                                    {"name": "ompl-rrtconnect",
-                                     "disk_radius": args.disk_radius}],
+                                    *({"name": peer_name(ck), "checker": ck,
+                                       "simplify": args.simplify,
+                                       "disk_radius": args.disk_radius}
+                                      for ck in (("shapely", "field")
+                                                 if args.checker == "both"
+                                                 else (args.checker,)))],
                        "workspaces": [f"workspaces/{w}.yaml" for w in WORKSPACES]},
             "version": __version__, "seeds": list(range(args.seeds)),
             "machine": {"hostname": platform.node(), "platform": platform.platform(),
@@ -134,9 +217,10 @@ def write_folder(args: argparse.Namespace, runs: pd.DataFrame, wall: float) -> N
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.5))
     for ax, col, label in ((axes[0], "plan_time_s", "plan time (s)"),
                            (axes[1], "path_length_m", "path length (m)")):
-        data = [runs[(runs.planner == p) & runs.success][col] for p in ("prt-v",
-                                                                         "ompl-rrtconnect")]
-        ax.boxplot(data, tick_labels=["PRT-V", "OMPL RRT-Connect"])
+        names = list(dict.fromkeys(runs.planner))
+        data = [runs[(runs.planner == p) & runs.success][col] for p in names]
+        ax.boxplot(data, tick_labels=[p.replace("ompl-rrtconnect", "RRT-Connect")
+                                      for p in names])
         ax.set_ylabel(label)
         if col == "plan_time_s":
             ax.set_yscale("log")

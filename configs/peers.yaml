@@ -16,9 +16,9 @@
 # The disk robot (prtv_bench/peers/ompl.py): its radius is the circumradius of the smallest
 # support polygon, edge L_min = min_nominal_length_m (0.2 m), plus its clearance margin
 # clearance_margin_ratio x L_min: 0.2/sqrt(3) + 0.02 = 0.1355 m. steps = waypoints of the
-# shortcut path, path_length_m its length; no locomotion simulation (a disk-robot plan has
-# no support polygons; simulate: lists the truss planners). OMPL's own parameters
-# (disk_radius_m, range_m, check_resolution_m, simplify, max_time_s:
+# simplified path, path_length_m its length; no locomotion simulation (a disk-robot plan
+# has no support polygons; simulate: lists the truss planners). OMPL's own parameters
+# (disk_radius_m, range_m, check_resolution_m, simplify, max_time_s, checker, field_cell_m:
 # prtv_bench.peers.ompl.OmplParams) keep their documented defaults here; an ompl-* planner's
 # `parameters:` takes them beside the PlannerParams names, e.g.
 #   - {name: rrtc-r03, base: ompl-rrtconnect, parameters: {disk_radius_m: 0.3}}

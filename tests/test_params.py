@@ -298,8 +298,9 @@ def test_to_dict_keeps_the_fingerprinted_form():
     assert d["ratio_band"] == [0.75, 1.25]
     assert LocomotionParams().to_dict()["member_masses_kg"] == [1.0] * 12
     assert OmplParams().to_dict() == {"disk_radius_m": None, "range_m": None,
-                                      "check_resolution_m": 0.05, "simplify": "shortcut",
-                                      "max_time_s": 1200.0}
+                                      "check_resolution_m": 0.05, "simplify": "ompl",
+                                      "max_time_s": 1200.0, "checker": "field",
+                                      "field_cell_m": 0.1}
 
 
 def test_every_field_is_described():

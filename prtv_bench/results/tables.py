@@ -172,6 +172,22 @@ def with_keys(runs: pd.DataFrame) -> pd.DataFrame:
     return df
 
 
+def _peer_label(sub: pd.DataFrame) -> str:
+    """The planner's label; a disk-robot peer's (an OMPL planner or a variant of one: the
+    runs that record ``param_disk_radius_m``) with the disk radius it planned for, which
+    the comparison with the truss planners depends on."""
+    label = str(sub["planner_label"].iloc[0])
+    if "param_disk_radius_m" not in sub:
+        return label
+    radius = pd.to_numeric(sub["param_disk_radius_m"], errors="coerce").dropna()
+    if radius.empty:
+        return label
+    lo, hi = float(radius.min()), float(radius.max())
+    if hi - lo < 1e-12:
+        return f"{label} (disk r = {lo:.4f} m)"
+    return f"{label} (disk r = {lo:.4f}-{hi:.4f} m)"
+
+
 def summarize(df: pd.DataFrame, *, sweep: bool | None = None) -> pd.DataFrame:
     """One row per (workspace, planner), or per (grid point, planner) for a sweep, in the
     order of first appearance (the config's order when ``df`` is in canonical order)."""
@@ -192,7 +208,7 @@ def summarize(df: pd.DataFrame, *, sweep: bool | None = None) -> pd.DataFrame:
             row["workspace"] = wss[0] if len(wss) == 1 else "+".join(map(str, wss))
         else:
             row["grid_point"] = ""
-        row["label"] = str(sub["planner_label"].iloc[0])
+        row["label"] = _peer_label(sub)
         row.update({k: v for k, v in run_stats(sub).items() if k in SUMMARY_COLUMNS})
         rows.append(row)
     return pd.DataFrame(rows, columns=SUMMARY_COLUMNS)

@@ -37,7 +37,8 @@ Parameter precedence for one run: defaults (the paper's) < ``parameters`` < the 
 
 OMPL peers (planners whose base starts with ``ompl-``)
     take the :class:`~prtv_bench.peers.ompl.OmplParams` names (``disk_radius_m``,
-    ``range_m``, ``check_resolution_m``, ``simplify``, ``max_time_s``) beside the
+    ``range_m``, ``check_resolution_m``, ``simplify``, ``max_time_s``, ``checker``,
+    ``field_cell_m``) beside the
     PlannerParams names, in their own ``parameters``, in the top-level ``parameters`` (which
     then apply to the OMPL planners only) and in a sweep grid (``disk_radius_m: [0.15,
     0.3]``; the truss planners of the config ignore an OMPL grid parameter, i.e. they run

@@ -89,7 +89,7 @@ def test_batch_rows_of_ompl_runs(tmp_path):
     rrtc = df[df["planner"] == "ompl-rrtconnect"]
     assert rrtc["param_disk_radius_m"].between(0.135, 0.136).all()
     assert rrtc["param_ompl_disk_radius_m"].isna().all()
-    assert set(rrtc["param_ompl_simplify"]) == {"shortcut"}
+    assert set(rrtc["param_ompl_simplify"]) == {"ompl"}
     assert df.loc[df.planner == "prt-v", "param_disk_radius_m"].isna().all()
     # no simulation for the disk robot, and no error for it either
     assert ompl["locomotion_feasible"].isna().all() and (ompl["locomotion_error"] == "").all()
@@ -101,7 +101,9 @@ def test_batch_rows_of_ompl_runs(tmp_path):
     assert (tmp_path / "o" / "figures" / "plan_ws2_zigzag.png").is_file()
     # Table I: the OMPL rows beside PRT-V
     table = (tmp_path / "o" / "table1.md").read_text()
-    assert "| PRT-V | OMPL RRT-Connect | OMPL RRT (r 0.3 m) |" in table
+    # a peer's column names the disk radius it planned for (the user's label is kept)
+    assert ("| PRT-V | OMPL RRT-Connect (disk r = 0.1355 m) | OMPL RRT (r 0.3 m) (disk r = "
+            "0.3000 m) |") in table
 
 
 def test_sweep_over_the_disk_radius(tmp_path):

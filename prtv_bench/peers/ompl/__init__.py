@@ -27,7 +27,9 @@ module                 concern
 =====================  ===================================================================
 :mod:`.catalog`        the peers (:data:`OMPL_PLANNERS`), whether ``ompl`` is installed
 :mod:`.params`         :class:`OmplParams`, the disk radius (:func:`disk_radius_for`)
-:mod:`.validity`       state validity of the disk, motion and path checks, shortcutting
+:mod:`.validity`       the exact state validity of the disk, path checks, shortcutting
+:mod:`.field`          the clearance field: the same answers by one lookup, and the
+                       motion validator (the default ``checker: field``)
 :mod:`.plan`           :class:`OmplPlan`, the disk robot's plan in the result columns
 :mod:`.solve`          :func:`plan_ompl` (problem, seeding, solve, statuses) and
                        :class:`OmplPlannerFunc`, the registry's ``plan`` of one peer
@@ -40,6 +42,7 @@ from __future__ import annotations
 import logging
 
 from prtv_bench.errors import ConfigError
+from prtv_bench.params import PlannerParams
 from prtv_bench.peers.ompl.catalog import (
     INSTALL_HINT,
     OMPL_PLANNERS,
@@ -48,15 +51,27 @@ from prtv_bench.peers.ompl.catalog import (
     ompl_planner_info,
     ompl_version,
 )
-from prtv_bench.peers.ompl.params import SIMPLIFY_MODES, OmplParams, disk_radius_for
+from prtv_bench.peers.ompl.field import (
+    ClearanceField,
+    FieldValidity,
+    build_clearance_field,
+    clearance_field,
+)
+from prtv_bench.peers.ompl.params import (
+    CHECKERS,
+    SIMPLIFY_MODES,
+    OmplParams,
+    disk_radius_for,
+)
 from prtv_bench.peers.ompl.plan import OmplPlan
 from prtv_bench.peers.ompl.solve import OmplPlannerFunc, derive_ompl_seed, plan_ompl
 from prtv_bench.peers.ompl.validity import DiskValidity, resample_polyline, shortcut_path
 
 __all__ = [
-    "INSTALL_HINT", "OMPL_PLANNERS", "SIMPLIFY_MODES", "DiskValidity", "OmplParams",
+    "CHECKERS", "INSTALL_HINT", "OMPL_PLANNERS", "SIMPLIFY_MODES", "ClearanceField",
+    "DiskValidity", "FieldValidity", "OmplParams", "build_clearance_field", "clearance_field",
     "OmplPlan", "OmplPlannerFunc", "OmplPlannerInfo", "check_ompl_planner",
-    "derive_ompl_seed", "disk_radius_for", "ompl_available", "ompl_planner_info",
+    "derive_ompl_seed", "disk_radius_for", "disk_robot_text", "ompl_available", "ompl_planner_info",
     "ompl_version", "plan_ompl", "planner_entries", "register_ompl_planners",
     "resample_polyline", "shortcut_path",
 ]
@@ -72,9 +87,21 @@ def planner_entries(ompl_params: OmplParams | None = None) -> list:
     :data:`OMPL_PLANNERS`, planning with ``ompl_params`` when a run gives none."""
     from prtv_bench.planners import PlannerEntry  # local: the registry imports us lazily
 
-    return [PlannerEntry(info.name, info.description, "peer",
+    robot = disk_robot_text(ompl_params)
+    return [PlannerEntry(info.name, f"{info.description}; {robot}", "peer",
                          OmplPlannerFunc(info.name, ompl_params), param_set="ompl")
             for info in OMPL_PLANNERS.values()]
+
+
+def disk_robot_text(ompl_params: OmplParams | None = None) -> str:
+    """The disk robot the peers plan for, for a planner's description: its radius, or the
+    rule it is taken by when the run's parameters decide it."""
+    radius = None if ompl_params is None else ompl_params.disk_radius_m
+    if radius is not None:
+        return f"disk robot of radius {radius:.4f} m"
+    default = OmplParams().resolve_disk_radius(PlannerParams())
+    return ("disk robot of radius disk_radius_m, default L_min/sqrt(3) + "
+            f"clearance_margin_ratio L_min ({default:.4f} m with the default parameters)")
 
 
 def check_ompl_planner(name: str) -> None:

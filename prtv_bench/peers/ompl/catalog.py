@@ -18,30 +18,40 @@ INSTALL_HINT = "pip install 'prtv-bench[ompl]'"
 
 @dataclass(frozen=True)
 class OmplPlannerInfo:
-    """One OMPL planner offered as a peer."""
+    """One OMPL planner offered as a peer.
+
+    ``python_motions``: the planner (and OMPL's PathSimplifier) only ever calls
+    ``checkMotion(s1, s2)``, the one overload the bindings let Python override, so the
+    clearance field's motion validator may replace OMPL's discrete one (one Python call
+    per motion). The KPIECE family also calls ``checkMotion(s1, s2, lastValid)``, which a
+    Python validator cannot answer; they keep OMPL's discrete validator (one Python call
+    per state). tests/peers/test_ompl_field.py checks that the paths are the same.
+    """
 
     name: str
     ompl_class: str
     reproducible: bool
     has_range: bool
     description: str
+    python_motions: bool = False
 
 
 OMPL_PLANNERS: dict[str, OmplPlannerInfo] = {
     info.name: info for info in (
         OmplPlannerInfo("ompl-rrtconnect", "RRTConnect", True, True,
-                        "OMPL RRT-Connect (bidirectional RRT), disk robot"),
-        OmplPlannerInfo("ompl-rrt", "RRT", True, True, "OMPL RRT, disk robot"),
+                        "OMPL RRT-Connect (bidirectional RRT)", True),
+        OmplPlannerInfo("ompl-rrt", "RRT", True, True, "OMPL RRT", True),
         OmplPlannerInfo("ompl-prm", "PRM", False, False,
-                        "OMPL PRM (multi-query roadmap; roadmap grown in a second thread)"),
+                        "OMPL PRM (multi-query roadmap; roadmap grown in a second thread)",
+                        True),
         OmplPlannerInfo("ompl-kpiece1", "KPIECE1", True, True,
-                        "OMPL KPIECE1 (projection-grid exploration), disk robot"),
+                        "OMPL KPIECE1 (projection-grid exploration)"),
         OmplPlannerInfo("ompl-bkpiece1", "BKPIECE1", True, True,
-                        "OMPL bidirectional KPIECE1, disk robot"),
+                        "OMPL bidirectional KPIECE1"),
         OmplPlannerInfo("ompl-lbkpiece1", "LBKPIECE1", True, True,
-                        "OMPL lazy bidirectional KPIECE1, disk robot"),
+                        "OMPL lazy bidirectional KPIECE1"),
         OmplPlannerInfo("ompl-fmt", "FMT", True, False,
-                        "OMPL FMT* (batch of 1000 samples; stops at its first solution)"),
+                        "OMPL FMT* (batch of 1000 samples; stops at its first solution)", True),
     )
 }
 

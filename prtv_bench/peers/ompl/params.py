@@ -21,8 +21,11 @@ from prtv_bench.messages import problem
 from prtv_bench.overrides import ParamsModel, int_digits
 from prtv_bench.params import PlannerParams
 
-#: ``OmplParams.simplify``: greedy vectorised shortcutting, OMPL's simplifyMax, or none
+#: ``OmplParams.simplify``: the project's greedy vectorised shortcutting, OMPL's own
+#: PathSimplifier (simplifyMax, the default), or none
 SIMPLIFY_MODES = ("shortcut", "ompl", "none")
+#: ``OmplParams.checker``: the clearance field (default) or the exact shapely check per state
+CHECKERS = ("field", "shapely")
 
 
 def disk_radius_for(nominal_length_m: float, clearance_margin_ratio: float) -> float:
@@ -57,8 +60,16 @@ def _positive_number(value: Any, *, allow_none: bool) -> float | None:
     return number
 
 
+def _checker(value: Any) -> str:
+    """A checker of :data:`CHECKERS`."""
+    if not isinstance(value, str) or value not in CHECKERS:
+        raise problem(f"must be one of {', '.join(CHECKERS)}, got {_shown(value)}", phase=0)
+    return value
+
+
 def _simplify(value: Any) -> str:
-    """A mode of :data:`SIMPLIFY_MODES`; YAML true / false mean shortcut / none."""
+    """A mode of :data:`SIMPLIFY_MODES`; YAML true / false mean shortcut / none (what they
+    meant when shortcut was the default, so that older configs keep their meaning)."""
     if isinstance(value, bool):
         return "shortcut" if value else "none"
     if not isinstance(value, str) or value not in SIMPLIFY_MODES:
@@ -76,6 +87,7 @@ PositiveNumber = Annotated[
 SimplifyMode = Annotated[
     str, BeforeValidator(_simplify),
     WithJsonSchema({"anyOf": [{"enum": list(SIMPLIFY_MODES)}, {"type": "boolean"}]})]
+CheckerName = Annotated[str, BeforeValidator(_checker), WithJsonSchema({"enum": list(CHECKERS)})]
 
 
 class OmplParams(ParamsModel):
@@ -96,13 +108,23 @@ class OmplParams(ParamsModel):
         0.05, description="δ, spacing of the states checked along a motion; valid states "
         "keep δ/2 extra clearance, which makes every checked motion collision-free.")
     simplify: SimplifyMode = Field(
-        "shortcut", description="shortcut (default; greedy, vectorised, deterministic, "
-        "15-40 ms), ompl (OMPL's simplifyMax: vertex reduction and random shortcuts through "
-        "the per-state Python checker, 0.2-0.3 s on the paper's worlds) or none (the raw "
-        "planner path); true / false mean shortcut / none.")
+        "ompl", description="ompl (default; OMPL's own PathSimplifier, "
+        "SimpleSetup.simplifySolution: simplifyMax, through the run's checker), shortcut "
+        "(the project's greedy vectorised shortcutting, deterministic, kept for comparison "
+        "with older runs) or none (the raw planner path); true / false mean shortcut / "
+        "none.")
     max_time_s: PositiveNumber = Field(
         1200.0, description="Time limit of solve() when the run has none (20 min, the "
         "paper's failure bound).")
+    checker: CheckerName = Field(
+        "field", description="State validity check: field (default; a precomputed "
+        "clearance field answers by one lookup, the exact check only within one cell "
+        "half-diagonal of the boundary: the same answers, 10-40 times faster) or shapely "
+        "(the exact distance query for every state, as before).")
+    field_cell_m: PositiveNumber = Field(
+        0.1, description="Finest cell of the clearance field (checker field): smaller "
+        "cells leave fewer states to the exact check and cost more to build (once per "
+        "workspace and radius in a process; 20-40 ms at 0.1 m on the paper's worlds).")
 
     @classmethod
     def from_mapping(cls, mapping: Mapping[str, Any] | None, *,

@@ -2,9 +2,21 @@
 returns its :class:`~prtv_bench.peers.ompl.plan.OmplPlan`; :class:`OmplPlannerFunc` is that
 call as the planner registry's ``plan`` of one peer.
 
-``plan_time_s`` is the wall time of the whole call (building the problem, solving,
-simplifying), the same span PRT-V's ``plan_time_s`` covers. The time limit goes to
+``plan_time_s`` is the wall time of planning: building the problem (and the clearance
+field, in the run that builds it), solving and simplifying, the span PRT-V's
+``plan_time_s`` covers. Reading the planner's tree size and the final dense clearance check
+of the returned path (``min_clearance_m``) come after the clock stops: they are this
+project's bookkeeping, not planning (``stage_times_s["verify"]``). The time limit goes to
 ``solve()``; without one, ``max_time_s``.
+
+Checks: with ``checker: field`` (default) OMPL's state validity checker is
+:class:`~prtv_bench.peers.ompl.field.FieldValidity` and, for the planners whose
+:attr:`~prtv_bench.peers.ompl.catalog.OmplPlannerInfo.python_motions` is set, so is the
+motion validator (one Python call per motion instead of one per state); ``checker:
+shapely`` keeps the exact per-state check and OMPL's discrete motion validator. Both give
+the same answers, so the same seed plans the same path with either. ``time_callbacks=True``
+also times every call into Python (``callback_time_s`` of the plan; it costs about 0.1 µs a
+call, so plan times measured with it are a little longer).
 
 Reproducibility
 ---------------
@@ -45,6 +57,7 @@ from prtv_bench.peers.ompl.catalog import (
     ompl_planner_info,
     ompl_version,
 )
+from prtv_bench.peers.ompl.field import FieldValidity, clearance_field, motion_validator
 from prtv_bench.peers.ompl.params import OmplParams
 from prtv_bench.peers.ompl.plan import OmplPlan
 from prtv_bench.peers.ompl.validity import DiskValidity, shortcut_path
@@ -88,13 +101,15 @@ def _reseed(ou, seed: int) -> None:
 def plan_ompl(workspace: Workspace, planner_name: str, params: PlannerParams,
               rng: np.random.Generator, *, seed: int | None = None,
               time_limit_s: float | None = None,
-              ompl_params: OmplParams | None = None) -> OmplPlan:
+              ompl_params: OmplParams | None = None,
+              time_callbacks: bool = False) -> OmplPlan:
     """Plan the disk robot from ``workspace.start`` to ``workspace.goal`` with the OMPL
     planner ``planner_name`` (``ompl-rrtconnect``, ...).
 
     Like :func:`prtv_bench.planners.run_planner` it does not raise for a run that merely
     fails: the plan says ``solved``, ``timeout`` or ``failed`` with a reason. Unknown names
-    and a missing ``ompl`` package raise :class:`ConfigError`.
+    and a missing ``ompl`` package raise :class:`ConfigError`. ``time_callbacks`` times the
+    Python checks (``callback_time_s``).
     """
     info = ompl_planner_info(planner_name)
     modules = import_ompl()
@@ -109,43 +124,73 @@ def plan_ompl(workspace: Workspace, planner_name: str, params: PlannerParams,
     plan = OmplPlan(planner=planner_name, workspace=workspace.name, seed=seed, success=False,
                     status=FAILED, plan_time_s=0.0, workspace_spec=workspace.to_spec(),
                     parameters=parameters, condition=workspace.condition,
-                    disk_radius_m=radius, ompl_seed=ompl_seed)
+                    disk_radius_m=radius, ompl_seed=ompl_seed,
+                    disk_radius_rule=radius_rule(op, params))
     with _OMPL_LOCK:
-        _solve(modules, info, workspace, op, radius, ompl_seed, limit, t0, plan)
-    plan.plan_time_s = time.perf_counter() - t0
+        _solve(modules, info, workspace, op, radius, ompl_seed, limit, t0, plan,
+               bool(time_callbacks))
+    if plan.plan_time_s == 0.0:  # stopped before planning ended
+        plan.plan_time_s = time.perf_counter() - t0
     plan.success = plan.status == SOLVED
-    log.info("%s on %s: %s in %.3f s, %d waypoints, %.2f m (disk r=%.3f m, ompl seed %d)",
-             planner_name, workspace.name, plan.status, plan.plan_time_s, plan.steps,
-             plan.path_length_m, radius, ompl_seed)
+    log.info("%s on %s: %s in %.3f s, %d waypoints, %.2f m (disk r=%.4f m, %s; checker %s, "
+             "simplify %s; ompl seed %d)", planner_name, workspace.name, plan.status,
+             plan.plan_time_s, plan.steps, plan.path_length_m, radius, plan.disk_radius_rule,
+             op.checker, op.simplify, ompl_seed)
     return plan
 
 
+def radius_rule(op: OmplParams, params: PlannerParams) -> str:
+    """Where the run's disk radius comes from, for the plan's description."""
+    if op.disk_radius_m is not None:
+        return "disk_radius_m"
+    return (f"L_min/sqrt(3) + {params.clearance_margin_ratio:g} L_min, "
+            f"L_min = {params.min_nominal_length_m:g} m")
+
+
+def _checks(info: OmplPlannerInfo, workspace: Workspace, op: OmplParams,
+            exact: DiskValidity, plan: OmplPlan, timed: bool) -> DiskValidity | FieldValidity:
+    """The run's state checks: the exact ones, or the clearance field's (built or reused;
+    its build time is the plan's ``field`` stage)."""
+    if op.checker == "shapely":
+        return exact
+    t = time.perf_counter()
+    field, built = clearance_field(workspace, exact.required_m, exact.low, exact.high,
+                                   op.field_cell_m)
+    plan.stage_times_s["field"] = time.perf_counter() - t
+    plan.field_built = built
+    return FieldValidity(field, exact.low, exact.high, exact.point_valid, timed=timed)
+
+
 def _solve(modules, info: OmplPlannerInfo, workspace: Workspace, op: OmplParams,
-           radius: float, ompl_seed: int, limit: float, t0: float, plan: OmplPlan) -> None:
+           radius: float, ompl_seed: int, limit: float, t0: float, plan: OmplPlan,
+           timed: bool) -> None:
     ob, og, ou = modules
     ou.setLogLevel(_ompl_log_level(ou))
     delta = op.check_resolution_m
-    validity = DiskValidity(workspace, radius, delta / 2.0)
-    if validity.low[0] >= validity.high[0] or validity.low[1] >= validity.high[1]:
+    exact = DiskValidity(workspace, radius, delta / 2.0, timed=timed)
+    if exact.low[0] >= exact.high[0] or exact.low[1] >= exact.high[1]:
         plan.reason = f"the workspace is too small for a disk of radius {radius:.3f} m"
         return
     for what, point in (("start", workspace.start), ("goal", workspace.goal)):
-        if not validity.point_valid(*point):
+        if not exact.point_valid(*point):
             plan.reason = (f"{what} {list(point)} is not free for a disk of radius "
                            f"{radius:.3f} m (+{delta / 2:.3f} m check margin)")
             return
+    checks = _checks(info, workspace, op, exact, plan, timed)
 
     _reseed(ou, ompl_seed)  # before any OMPL object of this run exists
     space = ob.RealVectorStateSpace(2)
     bounds = ob.RealVectorBounds(2)
     for i in range(2):
-        bounds.setLow(i, validity.low[i])
-        bounds.setHigh(i, validity.high[i])
+        bounds.setLow(i, exact.low[i])
+        bounds.setHigh(i, exact.high[i])
     space.setBounds(bounds)
     ss = og.SimpleSetup(space)
-    ss.setStateValidityChecker(validity)
+    ss.setStateValidityChecker(checks.state_valid)
     si = ss.getSpaceInformation()
     si.setStateValidityCheckingResolution(delta / space.getMaximumExtent())
+    if isinstance(checks, FieldValidity) and info.python_motions:
+        si.setMotionValidator(motion_validator(ob, si, space, checks))
     start, goal = space.allocState(), space.allocState()
     start[0], start[1] = float(workspace.start[0]), float(workspace.start[1])
     goal[0], goal[1] = float(workspace.goal[0]), float(workspace.goal[1])
@@ -156,21 +201,39 @@ def _solve(modules, info: OmplPlannerInfo, workspace: Workspace, op: OmplParams,
     ss.setPlanner(planner)
     ss.setup()
     t_setup = time.perf_counter()
+    plan.stage_times_s["setup"] = t_setup - t0
     remaining = limit - (t_setup - t0)
     if remaining <= 0:
         plan.status, plan.reason = TIMEOUT, "time limit exceeded"
         return
     status = ss.solve(remaining)
     t_solve = time.perf_counter()
-    plan.stage_times_s = {"setup": t_setup - t0, "solve": t_solve - t_setup}
+    plan.stage_times_s["solve"] = t_solve - t_setup
+    code = status.getStatus()
+    kind = ob.PlannerStatus.PlannerStatusType
+    solved = code == kind.EXACT_SOLUTION and ss.haveExactSolutionPath()
+    if solved and op.simplify == "ompl":
+        ss.simplifySolution()  # duration 0: simplifyMax, deterministic, runs to completion
+    if solved:
+        path = ss.getSolutionPath()
+        waypoints = np.array([[s[0], s[1]] for s in path.getStates()],
+                             dtype=float).reshape(-1, 2)
+        if op.simplify == "shortcut":
+            waypoints = shortcut_path(waypoints, exact, delta)
+        plan.waypoints = waypoints
+        if op.simplify != "none":
+            plan.stage_times_s["simplify"] = time.perf_counter() - t_solve
+    # the clock stops here: what follows is bookkeeping and verification
+    t_planned = time.perf_counter()
+    plan.plan_time_s = t_planned - t0
+    _finish_counts(plan, checks, exact, timed)
+    for error in (checks.error, exact.error):
+        if error is not None:
+            raise error
     pd = ob.PlannerData(si)
     ss.getPlannerData(pd)
     plan.tree_size = int(pd.numVertices())
-    code = status.getStatus()
-    kind = ob.PlannerStatus.PlannerStatusType
-    if validity.error is not None:
-        raise validity.error
-    if code != kind.EXACT_SOLUTION or not ss.haveExactSolutionPath():
+    if not solved:
         text = status.asString()
         if code in (kind.TIMEOUT, kind.APPROXIMATE_SOLUTION) or t_solve - t_setup >= remaining:
             plan.status = TIMEOUT
@@ -178,21 +241,9 @@ def _solve(modules, info: OmplPlannerInfo, workspace: Workspace, op: OmplParams,
                 " (approximate solution only)" if code == kind.APPROXIMATE_SOLUTION else "")
         else:
             plan.status, plan.reason = FAILED, f"OMPL: {text}"
-        _finish_counts(plan, validity)
         return
-    if op.simplify == "ompl":
-        ss.simplifySolution()  # duration 0: simplifyMax, deterministic, runs to completion
-    path = ss.getSolutionPath()
-    waypoints = np.array([[s[0], s[1]] for s in path.getStates()], dtype=float).reshape(-1, 2)
-    if op.simplify == "shortcut":
-        waypoints = shortcut_path(waypoints, validity, delta)
-    if op.simplify != "none":
-        plan.stage_times_s["simplify"] = time.perf_counter() - t_solve
-    plan.waypoints = waypoints
-    _finish_counts(plan, validity)
-    if validity.error is not None:
-        raise validity.error
-    clearance, inside = validity.path_min_clearance(plan.waypoints, delta / 4.0)
+    clearance, inside = exact.path_min_clearance(plan.waypoints, delta / 4.0)
+    plan.stage_times_s["verify"] = time.perf_counter() - t_planned
     plan.min_clearance_m = clearance
     if clearance <= radius or not inside:  # cannot happen (see the module notes)
         plan.status = FAILED
@@ -202,9 +253,15 @@ def _solve(modules, info: OmplPlannerInfo, workspace: Workspace, op: OmplParams,
     plan.status, plan.reason = SOLVED, ""
 
 
-def _finish_counts(plan: OmplPlan, validity: DiskValidity) -> None:
-    plan.validity_checks = validity.calls
-    plan.iterations = validity.calls
+def _finish_counts(plan: OmplPlan, checks: DiskValidity | FieldValidity,
+                   exact: DiskValidity, timed: bool) -> None:
+    """Copy the run's check counters (and with ``timed`` the callback time) to the plan."""
+    plan.validity_checks = checks.calls
+    plan.iterations = checks.calls
+    plan.exact_checks = checks.exact_calls
+    plan.motion_checks = checks.motions
+    if timed:
+        plan.callback_time_s = checks.callback_s
 
 
 class OmplPlannerFunc:

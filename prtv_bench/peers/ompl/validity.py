@@ -1,26 +1,36 @@
-"""Where the disk robot may be: OMPL's state validity checker and the vectorised path checks.
+"""Where the disk robot may be: the exact state validity check and the vectorised path checks.
 
 State space: R², bounds = workspace bounds shrunk by ``r`` (the disk stays inside them).
 A state is valid when its centre is inside those bounds and
 ``Workspace.distance_to_obstacles(centre) > r + δ/2``, δ = ``check_resolution_m``.
-Motions are checked by OMPL's discrete motion validator at spacing ≤ δ (state validity
-checking resolution δ / maximum extent). Because the distance to the obstacles is
-1-Lipschitz, every point of a checked motion lies within δ/2 of a checked state and so at
-more than ``r`` from every obstacle: the continuous motion is collision-free, not just its
-samples (at the price of δ/2 extra clearance; δ = 0.05 m by default). The returned path is
-checked again, vectorised, at spacing δ/4 (``min_clearance_m`` of the plan).
+Motions are checked at spacing ≤ δ (OMPL's discrete motion validator, state validity
+checking resolution δ / maximum extent, or the field's motion validator, which gives its
+answers for the same states). Because the distance to the obstacles is 1-Lipschitz, every point of a
+checked motion lies within δ/2 of a checked state and so at more than ``r`` from every
+obstacle: the continuous motion is collision-free, not just its samples (at the price of
+δ/2 extra clearance; δ = 0.05 m by default). The returned path is checked again,
+vectorised, at spacing δ/4 (``min_clearance_m`` of the plan; not part of the plan time).
 
-By default the planner's path is simplified by :func:`shortcut_path`: candidate points every
-0.5 m along it, and from each kept point a straight, checked motion to the farthest candidate
-it reaches (deterministic, vectorised, 15-40 ms on the paper's worlds). OMPL's own
-``simplifyMax`` (``simplify: ompl``) gives paths 0-3 % shorter there but costs 0.2-0.3 s,
-ten times RRT-Connect's solve, through the per-state Python checker; ``simplify: none``
-keeps the raw path.
+:class:`DiskValidity` is the exact check (``checker: shapely``: one
+``distance_to_obstacles`` query, analytic for circles and shapely for the other obstacles,
+per state, 10-40 µs). The default ``checker: field``
+(:class:`~prtv_bench.peers.ompl.field.FieldValidity`) answers the same, state by state,
+from a precomputed clearance field and calls this exact check only near the boundary.
+
+Simplification: by default OMPL's own ``PathSimplifier`` (``simplify: ompl``:
+``SimpleSetup.simplifySolution()``, i.e. ``PathSimplifier::simplifyMax``, OMPL's standard
+post-processing, through the run's checks). ``simplify: shortcut`` keeps the
+project's earlier step, :func:`shortcut_path`: candidate points every 0.5 m along the path,
+and from each kept point a straight, checked motion to the farthest candidate it reaches
+(deterministic, vectorised); it was the default while every OMPL check went through
+shapely and made simplifyMax cost ten times RRT-Connect's solve. ``simplify: none`` keeps
+the raw path.
 """
 
 from __future__ import annotations
 
 import math
+import time
 from typing import Any
 
 import numpy as np
@@ -31,12 +41,15 @@ from prtv_bench.workspace import Workspace
 class DiskValidity:
     """Validity of a disk robot's centre in ``workspace``.
 
-    ``__call__(state)`` is OMPL's state validity checker (centre in the shrunk bounds and
-    ``distance_to_obstacles > radius + margin``); :meth:`clearance` and
-    :meth:`path_min_clearance` are the vectorised checks used on whole paths.
+    ``__call__(state)`` is OMPL's state validity checker with ``checker: shapely`` (centre
+    in the shrunk bounds and ``distance_to_obstacles > radius + margin``);
+    :meth:`point_valid` is the same check on coordinates (the field's fallback), and
+    :meth:`points_clear`, :meth:`segment_valid` and :meth:`path_min_clearance` are the
+    vectorised checks used on many states and whole paths.
     """
 
-    def __init__(self, workspace: Workspace, radius_m: float, margin_m: float):
+    def __init__(self, workspace: Workspace, radius_m: float, margin_m: float, *,
+                 timed: bool = False):
         self.workspace = workspace
         self.radius_m = float(radius_m)
         self.required_m = float(radius_m) + float(margin_m)
@@ -44,24 +57,56 @@ class DiskValidity:
         self.low = (b.x_min + self.radius_m, b.y_min + self.radius_m)
         self.high = (b.x_max - self.radius_m, b.y_max - self.radius_m)
         self.calls = 0
+        #: time spent inside :meth:`__call__` (with ``timed``; 0 otherwise)
+        self.callback_s = 0.0
+        self.timed = bool(timed)
         self.error: BaseException | None = None
 
     def point_valid(self, x: float, y: float) -> bool:
+        """The exact check: ``(x, y)`` inside the shrunk bounds and
+        ``distance_to_obstacles > required_m``."""
         if not (self.low[0] <= x <= self.high[0] and self.low[1] <= y <= self.high[1]):
             return False
         d = self.workspace.distance_to_obstacles(np.array([[x, y]], dtype=float))[0]
         return bool(d > self.required_m)
 
+    def points_clear(self, points: np.ndarray) -> np.ndarray:
+        """``distance_to_obstacles > required_m`` for each of the (n, 2) ``points`` (no
+        bounds test), one vectorised query: the exact check of many states at once."""
+        return self.workspace.distance_to_obstacles(points) > self.required_m
+
     def __call__(self, state: Any) -> bool:
+        """OMPL's state validity checker (exact); counts calls, optionally times them."""
         self.calls += 1
+        t = time.perf_counter() if self.timed else 0.0
         try:
             return self.point_valid(state[0], state[1])
         except BaseException as err:  # never let an exception cross into OMPL's C++
             if self.error is None:
                 self.error = err
             return False
+        finally:
+            if self.timed:
+                self.callback_s += time.perf_counter() - t
+
+    @property
+    def state_valid(self) -> DiskValidity:
+        """The callable to give OMPL as state validity checker (this object)."""
+        return self
+
+    @property
+    def exact_calls(self) -> int:
+        """States checked exactly: all of them."""
+        return self.calls
+
+    @property
+    def motions(self) -> int:
+        """Motions checked in Python: none (OMPL's discrete motion validator calls
+        :meth:`__call__` per state)."""
+        return 0
 
     def inside_bounds(self, points: np.ndarray) -> np.ndarray:
+        """Mask of the (n, 2) ``points`` inside the shrunk bounds."""
         p = np.atleast_2d(points)
         return ((p[:, 0] >= self.low[0]) & (p[:, 0] <= self.high[0])
                 & (p[:, 1] >= self.low[1]) & (p[:, 1] <= self.high[1]))
@@ -74,7 +119,6 @@ class DiskValidity:
             return math.inf, True
         d = self.workspace.distance_to_obstacles(dense)
         return float(d.min()), bool(self.inside_bounds(dense).all())
-
 
     def segment_valid(self, a: np.ndarray, b: np.ndarray, spacing_m: float) -> bool:
         """The straight motion a -> b, checked as OMPL checks one (states at spacing <=
