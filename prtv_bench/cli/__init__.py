@@ -7,7 +7,6 @@ no traceback reaches the user for bad input.
 
 from __future__ import annotations
 
-import logging
 import sys
 
 import click
@@ -40,6 +39,8 @@ class GuardedGroup(click.Group):
 @click.option("-v", "--verbose", count=True, help="Log more (-v info, -vv debug).")
 def cli(verbose: int) -> None:
     """Benchmark PRT, PRT with stopovers and PRT-V path planning for the VTT robot."""
+    import logging  # here, not at the top: `prtv-bench --help` never configures logging
+
     level = logging.WARNING - 10 * min(verbose, 2)
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s",
                         stream=sys.stderr)

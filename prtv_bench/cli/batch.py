@@ -3,8 +3,6 @@
 
 from __future__ import annotations
 
-import json
-import shlex
 import sys
 from pathlib import Path
 
@@ -79,6 +77,8 @@ def _batch_options(func):
 
 
 def _resume_hint(out_dir: Path) -> str:
+    import shlex
+
     args = list(sys.argv[1:])
     if "--out" not in args and "-o" not in args:
         args += ["--out", str(out_dir)]
@@ -350,6 +350,8 @@ def schema_command(kind, output):
     With the YAML language server, start a file with
     `# yaml-language-server: $schema=prtv-bench-config.schema.json`.
     """
+    import json
+
     if output:
         from prtv_bench.fileio import check_output_file
 

@@ -9,7 +9,6 @@ Exit 0 when the candidate is not significantly worse on a ``--fail-on`` metric, 
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 
 import click
@@ -22,6 +21,8 @@ def check_output_path(path: Path) -> None:
     """Prove that ``path`` can be written before any work: its nearest existing folder is
     a folder in which a file can be made (nothing is created); ConfigError naming ``path``
     otherwise."""
+    import tempfile
+
     if path.is_dir():
         raise ConfigError("is a folder; give a file name", file=str(path))
     existing = path.parent

@@ -4,7 +4,6 @@ ConfigError (exit 2)."""
 
 from __future__ import annotations
 
-import shlex
 from pathlib import Path
 
 import click
@@ -26,6 +25,8 @@ def export_command(results: Path, ompl_log: Path, experiments: str) -> None:
     OMPL's `ompl_benchmark_statistics -d db.sqlite LOG...` (installed with the ompl package)
     turns them into a Planner Arena database with one row per run.
     """
+    import shlex
+
     from prtv_bench.export.ompl_log import export_ompl_log
     from prtv_bench.fileio import check_output_file
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from contextlib import contextmanager
 
 import click
@@ -35,6 +34,8 @@ def simulate(plan_file: str, report_path: str | None, gif_path: str | None, fram
     Exit code 0 whether or not the plan is locomotion-feasible (the report says so); 2 for
     a plan file that cannot be read or simulated.
     """
+    import json
+
     from prtv_bench.errors import InputError, PlanFileError, SimulationError
     from prtv_bench.fileio import atomic_write_text, check_output_file
     from prtv_bench.locomotion import LocomotionParams, simulate_plan, workspace_of
