@@ -277,3 +277,40 @@ def test_table1_prt_plan_whose_last_transfer_swept_members_through_each_other_ro
     res = simulate_plan(plan, workspace=ws)
     assert res.feasible, (res.violations, res.metrics["infeasible_steps"])
     assert res.metrics["liftoffs_replaced"] >= 1
+
+
+def _steady_time_per_metre(plan) -> float:
+    """Locomotion time per metre of polygon-centre advance over the plan's steady steps
+    (no size change)."""
+    traj = roll(list(plan.polygons), DEFAULTS)
+    centres = np.array([np.mean(p.feet, axis=0) for p in plan.polygons])
+    lengths = np.array([p.nominal_length_m for p in plan.polygons])
+    dt = np.diff(traj.time_s)
+    step = traj.step[1:]
+    time = advance = 0.0
+    for k in range(len(plan.polygons) - 1):
+        if abs(lengths[k + 1] / lengths[k] - 1.0) < 1e-3:
+            time += float(dt[step == k].sum())
+            advance += float(np.linalg.norm(centres[k + 1] - centres[k]))
+    return time / advance
+
+
+def test_steady_steps_of_a_size_changing_plan_roll_as_fast_as_a_fixed_size_plan():
+    """Steady steps take their template from steady steps only: a template solved at a
+    size change was stretched for them and, meeting every limit, was passed on from step
+    to step (PRT-V's steady steps on this world cost 54.5 s/m against PRT's 50.0)."""
+    from pathlib import Path
+
+    from prtv_bench.params import PlannerParams
+    from prtv_bench.planners import run_planner
+    from prtv_bench.workspace.loader import load_workspace
+
+    world = load_workspace(Path(__file__).resolve().parents[2] / "workspaces"
+                           / "ws1_random_circles.yaml", condition=2)
+    plans = {name: run_planner(world, name, PlannerParams(),
+                               np.random.default_rng([0, 2]), seed=0)
+             for name in ("prt", "prt-v")}
+    assert all(plan.success for plan in plans.values())
+    fixed = _steady_time_per_metre(plans["prt"])
+    variable = _steady_time_per_metre(plans["prt-v"])
+    assert variable <= 1.02 * fixed, (variable, fixed)
