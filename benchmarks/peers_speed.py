@@ -78,7 +78,8 @@ def row_of(plan, time_limit: float) -> dict:
     stages = d.get("stage_times_s") or {}
     row.update(validity_checks=d.get("validity_checks"), exact_checks=d.get("exact_checks"),
                motion_checks=d.get("motion_checks"), field_s=stages.get("field"),
-               field_built=d.get("field_built"), description=d.get("description"))
+               field_built=getattr(plan, "field_built", None),
+               description=d.get("description"))
     return row
 
 

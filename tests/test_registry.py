@@ -45,7 +45,9 @@ def test_polygon_planners_and_ompl_peers_are_entries_of_the_one_registry():
         entry = planner_entry(name)
         assert isinstance(entry, PlannerEntry) and entry.name == name
         assert entry.kind == "peer" and entry.param_set == "ompl"
-        assert entry.description == OMPL_PLANNERS[name].description
+        # the registry's description of a peer adds the disk robot it plans for
+        assert entry.description.startswith(OMPL_PLANNERS[name].description)
+        assert "disk robot of radius" in entry.description
         assert takes_ompl_params(name)
     assert planner_names("polygon") == ["prt", "prt-stopover", "prt-v", "prt-va"]
     assert planner_names("peer") == list(OMPL_PLANNERS)

@@ -6,8 +6,11 @@ roadmap, ``iterations`` the number of state-validity checks (OMPL has no common 
 counter; with the clearance field, every state decided, the states of the motions its
 motion validator checks included). ``exact_checks`` counts the states checked exactly (all
 of them with ``checker: shapely``), ``motion_checks`` the motions checked in one Python
-call, ``callback_time_s`` the time spent inside the Python checks (timed runs only), and
-``field_built`` whether this run built the clearance field (null: no field). The disk
+call and ``callback_time_s`` the time spent inside the Python checks (timed runs only).
+``field_built`` (whether this run built the clearance field, or reused the one its process
+had built for an earlier run) is kept in memory only, not in the plan file: it depends on
+what ran before in the process, and a plan file must not (the same run gives the same file
+on any backend, with any number of jobs). The disk
 robot's radius is stated in the plan (``description``, ``robot.radius_m`` and
 ``disk_radius_rule``, where it comes from) and in its ``parameters`` (``disk_radius_m``,
 hence ``param_disk_radius_m`` of the run row). Nominal lengths, stopovers, resets and
@@ -73,7 +76,6 @@ class OmplPlan(Plan):
         out["motion_checks"] = int(self.motion_checks)
         out["callback_time_s"] = (None if self.callback_time_s is None
                                   else float(self.callback_time_s))
-        out["field_built"] = self.field_built
         out["min_clearance_m"] = (None if self.min_clearance_m is None
                                   else float(self.min_clearance_m))
         return out
@@ -92,5 +94,4 @@ class OmplPlan(Plan):
                    disk_radius_rule=str(data.get("disk_radius_rule") or ""),
                    exact_checks=int(data.get("exact_checks") or 0),
                    motion_checks=int(data.get("motion_checks") or 0),
-                   callback_time_s=data.get("callback_time_s"),
-                   field_built=data.get("field_built"))
+                   callback_time_s=data.get("callback_time_s"))
