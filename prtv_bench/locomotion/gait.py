@@ -36,7 +36,6 @@ Templates: a keyframe's solution is kept in the frame of its shared edge (origin
 midpoint, axes along the edge and toward the new foot, lengths in units of L̂) and is the
 first guess for the next keyframe of the same kind; most steps of a plan are close enough
 in shape that the guess already satisfies every tightened bound and no solve is needed.
-Steady steps (no size change) are guessed from steady steps only (``STEADY_TEMPLATES``).
 """
 
 from __future__ import annotations
@@ -370,28 +369,21 @@ class KeyframeGait:
         inward /= max(float(np.linalg.norm(inward)), 1e-300)
         target = 0.5 * (pa + pb) + inward * (p.touchdown_margin_ratio + 0.04) * l_old
         shape = shape_key(frame, base[[r, f], :2], pa, l_old, l_new)
-        # a steady step takes its template from steady steps only (see STEADY_TEMPLATES)
-        steady = abs(l_new / l_old - 1.0) < STEADY_RATIO_TOL
-        kind = STEADY_TEMPLATES if steady else ""
         guesses = (self._cached("touchdown", shape, frame, base, [t1, t2])
-                   + self._template("touchdown" + kind, frame, base, [t1, t2])
+                   + self._template("touchdown", frame, base, [t1, t2])
                    + [balanced_guess(base, (t1, t2), self.w, target, spread, 0.45 * l_old)])
         touch = self._keyframe("touchdown", k, base, [t1, t2], self.tri[k], hull, l_span,
                                l_ref, p.touchdown_margin_ratio, guesses)
         self._keep("touchdown", frame, touch, [t1, t2], shape)
-        if steady:
-            self.templates["touchdown" + STEADY_TEMPLATES] = self.templates["touchdown"]
         hover = touch.copy()
         hover[f, 2] = p.hover_height_ratio * l_old
         target = 0.5 * (pa + pb) - inward * (p.liftoff_margin_ratio + 0.04) * l_new
         guesses = (self._cached("liftoff", shape, frame, touch, [t1, t2])
-                   + self._template("liftoff" + kind, frame, touch, [t1, t2])
+                   + self._template("liftoff", frame, touch, [t1, t2])
                    + [balanced_guess(touch, (t1, t2), self.w, target, spread, 0.45 * l_new)])
         lift = self._keyframe("lift-off", k, touch, [t1, t2], self.tri[k + 1], hull, l_span,
                               l_ref, p.liftoff_margin_ratio, guesses)
         self._keep("liftoff", frame, lift, [t1, t2], shape)
-        if steady:
-            self.templates["liftoff" + STEADY_TEMPLATES] = self.templates["liftoff"]
         return _Contacts(a, b, r, f, t1, t2, touch, hover, lift, l_old, l_new, l_span)
 
     def _roll_step(self, k: int, c: _Contacts, pose: np.ndarray, nxt: _Contacts | None,
@@ -521,15 +513,6 @@ class _Contacts:
     l_span: float
 
 
-#: key suffix of the templates kept from steady steps (size ratio within STEADY_RATIO_TOL
-#: of 1). A steady step is guessed from the last steady step only, and the plan's first
-#: steady step is solved afresh: a template solved at a size change is stretched for a
-#: steady step, yet meets every limit there, so it was taken as it is and passed on from
-#: step to step (measured on PRT-V's plan of workspace 1, condition 2, seed 0: steady steps
-#: 54.5 s/m against PRT's 50.0 on the same world, 49.3 s/m with this rule; median over
-#: conditions 0-9, seed 0: 56.4 -> 55.4 s/m). A plan of one size (PRT) rolls as before.
-STEADY_TEMPLATES = "/steady"
-STEADY_RATIO_TOL = 1e-3
 #: heights (× L̂) of the arches tried on a move that dips below a limit (see _arch)
 ARCH_HEIGHTS = (0.05, 0.15, 0.3)
 #: a guess is taken without solving when it meets the limits tightened by this fraction of
