@@ -152,7 +152,9 @@ def _build():
             return numba.njit(cache=False, nogil=True)(fn)
 
     global _metrics
+    global _manip_jit
     _seg_jit = jit(_segment_distance_py)
+    _manip_jit = jit(_manipulability_py)
     kernel = jit(_values_py)
     _warm_up(kernel)
     metrics = jit(_metrics_py)
@@ -162,8 +164,10 @@ def _build():
     return kernel
 
 
-#: the compiled _segment_distance_py, which the compiled _values_py calls (set by _build)
+#: the compiled _segment_distance_py and _manipulability_py, which the compiled kernels
+#: call (set by _build)
 _seg_jit = None
+_manip_jit = None
 
 
 def _values_py(poses, members, triples, face, pairs, free, weights, sup_n, sup_c, reg_n,
@@ -247,14 +251,7 @@ def _values_py(poses, members, triples, face, pairs, free, weights, sup_n, sup_c
             unit[m, 0] = vec[k, m, 0] / ln
             unit[m, 1] = vec[k, m, 1] / ln
             unit[m, 2] = vec[k, m, 2] / ln
-        for i in range(12):
-            for j in range(12):
-                gram[i, j] = (unit[i, 0] * unit[j, 0] + unit[i, 1] * unit[j, 1]
-                              + unit[i, 2] * unit[j, 2]) * sign[i, j]
-        eig = np.linalg.eigvalsh(gram)
-        lo = eig[0] if eig[0] > 0.0 else 0.0
-        hi = eig[11] if eig[11] > 1e-12 else 1e-12
-        out[k, col] = np.sqrt(lo / hi) - min_manip
+        out[k, col] = _manip_jit(unit, sign, gram) - min_manip
         col += 1
         for q in range(n_pair):
             if near[q]:
@@ -330,14 +327,7 @@ def _metrics_py(poses, triples, face, pairs, sign, ends, out_f, out_i):
             unit[m, 0] = x / ln
             unit[m, 1] = y / ln
             unit[m, 2] = z / ln
-        for i in range(12):
-            for j in range(12):
-                gram[i, j] = (unit[i, 0] * unit[j, 0] + unit[i, 1] * unit[j, 1]
-                              + unit[i, 2] * unit[j, 2]) * sign[i, j]
-        eig = np.linalg.eigvalsh(gram)
-        lo = eig[0] if eig[0] > 0.0 else 0.0
-        hi = eig[11] if eig[11] > 1e-12 else 1e-12
-        out_f[2, k] = np.sqrt(lo / hi)
+        out_f[2, k] = _manip_jit(unit, sign, gram)
         best_dist = np.inf
         best_dist_at = 0
         for q in range(pairs.shape[0]):
@@ -349,6 +339,20 @@ def _metrics_py(poses, triples, face, pairs, sign, ends, out_f, out_i):
                 best_dist_at = q
         out_f[3, k] = best_dist
         out_i[2, k] = best_dist_at
+
+
+def _manipulability_py(unit, sign, gram):
+    """σ_min/σ_max of R from the members' unit vectors (12, 3): the square root of the
+    extreme eigenvalues of RRᵀ, built in ``gram`` (12, 12) from ``sign`` (the numpy code's
+    _manipulability, one pose)."""
+    for i in range(12):
+        for j in range(12):
+            gram[i, j] = (unit[i, 0] * unit[j, 0] + unit[i, 1] * unit[j, 1]
+                          + unit[i, 2] * unit[j, 2]) * sign[i, j]
+    eig = np.linalg.eigvalsh(gram)
+    lo = eig[0] if eig[0] > 0.0 else 0.0
+    hi = eig[11] if eig[11] > 1e-12 else 1e-12
+    return np.sqrt(lo / hi)
 
 
 def _segment_distance_py(p1, q1, p2, q2):
