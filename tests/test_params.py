@@ -38,7 +38,7 @@ CROSS = {
     (LocomotionParams, "max_member_length_m"): (0.2, None),
     (LocomotionParams, "min_node_angle_deg"): (None, 59.0),
     (LocomotionParams, "max_face_angle_deg"): (61.0, 179.0),
-    (LocomotionParams, "stability_margin_ratio"): (None, 0.09),
+    (LocomotionParams, "stability_margin_ratio"): (None, 0.0816),
     (LocomotionParams, "touchdown_margin_ratio"): (0.08, None),
     (LocomotionParams, "liftoff_margin_ratio"): (0.08, None),
     (LocomotionParams, "switch_margin_ratio"): (0.08, None),

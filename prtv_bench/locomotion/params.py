@@ -96,12 +96,19 @@ class LocomotionParams(ParamsModel):
         "keyframe", description="keyframe (default: explicit poses under every limit) or "
         "shape_pull (the first gait, which pulls every member toward L̂ and only records "
         "the limits it breaks; kept to compare).")
+    # The two x_C margins of the keyframes default to the stability limit 0.08 tightened by
+    # keyframe_margin_fraction (2 %), the margin every other keyframe limit gets. They were
+    # 0.09 (12.5 % over the limit): the transfer carries x_C from one margin to the other,
+    # so the extra depth cost time on every step (3 % of the locomotion time of 10 PRT and
+    # 10 PRT-V plans on workspace 1, same feasibility; docs/locomotion.md, "Pace").
     touchdown_margin_ratio: Float = Field(
-        0.09, description="x_C this deep (·L̂) inside the old polygon when the front node "
-        "touches down (keyframe gait; at least stability_margin_ratio).")
+        0.0816, description="x_C this deep (·L̂) inside the old polygon when the front node "
+        "touches down (keyframe gait; at least stability_margin_ratio; default: 0.08 "
+        "tightened by keyframe_margin_fraction).")
     liftoff_margin_ratio: Float = Field(
-        0.09, description="x_C this deep (·L̂) inside the new polygon when the rear node "
-        "lifts and in stand poses (keyframe gait; at least stability_margin_ratio).")
+        0.0816, description="x_C this deep (·L̂) inside the new polygon when the rear node "
+        "lifts and in stand poses (keyframe gait; at least stability_margin_ratio; default: "
+        "0.08 tightened by keyframe_margin_fraction).")
     pace_fraction: Fraction = Field(
         0.999, description="The keyframe gait times every move so the fastest member runs "
         "at this fraction of v_max between any two instants.")
