@@ -16,10 +16,10 @@ summed, so nothing counts twice). A floor line times a bare
 ``import`` of the third-party packages the PRT-V plan needs (numpy, scipy.spatial, shapely,
 networkx, pydantic, yaml, click): what no change inside prtv_bench can go below.
 
-The world (written to a temporary folder unless ``--world`` is given) is 12 x 12 m with two
-circles and a rectangle; PRT-V plans it in ~0.04-0.05 s (the "solved in" figure is
-printed). Bytecode: the children run with ``PYTHONPYCACHEPREFIX`` set to a temporary folder
-and without ``PYTHONDONTWRITEBYTECODE``, so ``prtv_bench``'s modules load from cached
+The world (``benchmarks/worlds/startup_small.yaml`` unless ``--world`` is given) is 12 x 12
+m with two circles and a rectangle; PRT-V plans it in ~0.04-0.05 s (the "solved in" figure
+is printed). Bytecode: the children run with ``PYTHONPYCACHEPREFIX`` set to a temporary
+folder and without ``PYTHONDONTWRITEBYTECODE``, so ``prtv_bench``'s modules load from cached
 bytecode, as on an installed copy, instead of being compiled in every run.
 """
 
@@ -46,17 +46,8 @@ ROOT = Path(__file__).resolve().parent.parent
 #: command name -> target of the median wall time (s)
 TARGETS = {"--help": 0.1, "plan": 0.3}
 
-WORLD = """\
-# benchmarks/startup.py: a small world that PRT-V plans in ~0.04 s
-name: startup_small
-bounds: {x: [0, 12], y: [0, 12]}
-start: [1.5, 1.5]
-goal: [10.5, 10.5]
-obstacles:
-  - {type: circle, center: [4, 5], radius: 0.8}
-  - {type: circle, center: [8, 7], radius: 0.8}
-  - {type: rectangle, min: [5.5, 2], max: [6.5, 4]}
-"""
+#: the default world of the plan command (shared with tests/cli/test_startup_imports.py)
+WORLD = ROOT / "benchmarks" / "worlds" / "startup_small.yaml"
 
 #: the third-party packages a PRT-V plan imports: the floor below which prtv_bench cannot go
 FLOOR_IMPORTS = "import numpy, scipy.spatial, shapely, networkx, pydantic, yaml, click"
@@ -233,10 +224,7 @@ def main() -> None:
 
     with tempfile.TemporaryDirectory(prefix="prtv-startup-") as tmp_name:
         tmp = Path(tmp_name)
-        world = args.world
-        if world is None:
-            world = tmp / "startup_small.yaml"
-            world.write_text(WORLD, encoding="utf-8")
+        world = args.world if args.world is not None else WORLD
         variants = [Variant("this tree", ROOT)]
         if args.baseline and (Path(args.baseline) / "prtv_bench").is_dir():
             variants.append(Variant("baseline", Path(args.baseline).resolve()))

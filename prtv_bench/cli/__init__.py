@@ -7,6 +7,7 @@ no traceback reaches the user for bad input.
 
 from __future__ import annotations
 
+import importlib
 import sys
 
 import click
@@ -34,7 +35,78 @@ class GuardedGroup(click.Group):
             ctx.exit(EXIT_BAD_INPUT)
 
 
-@click.group(cls=GuardedGroup, context_settings={"help_option_names": ["-h", "--help"]})
+#: command -> (module of prtv_bench.cli, attribute, first sentence of its help). A command's
+#: module is imported when the command runs, not for ``prtv-bench --help``: importing all
+#: seven modules (their click decorators) was a fifth of the start-up of ``--help``. The
+#: sentences are the commands' own (tests/cli/test_lazy_commands.py checks that they agree).
+LAZY_COMMANDS: dict[str, tuple[str, str, str]] = {
+    "check": ("batch", "check_command",
+              "Check a results folder against bars, for CI: exit 1 naming each bar missed."),
+    "compare": ("compare", "compare_command",
+                "Compare the results folder CANDIDATE against BASELINE, per planner x "
+                "workspace (x grid point of a sweep): success ratio and locomotion-feasible "
+                "ratio (Fisher exact), median plan time and total steps (Mann-Whitney U), "
+                "all p values Holm-adjusted together."),
+    "export": ("export", "export_command",
+               "Export the runs of the results folder RESULTS as OMPL benchmark logs."),
+    "plan": ("plan", "plan_command",
+             "Plan one support-polygon trajectory from start to goal of WORKSPACE."),
+    "report": ("report", "report_command",
+               "Write one self-contained HTML report of the results folder RESULTS: config, "
+               "Table I, PRT-V vs OMPL, figures, sweep heat maps, failed runs."),
+    "run": ("batch", "run_command",
+            "Run every (planner, workspace, condition, seed) of CONFIG in parallel."),
+    "schema": ("batch", "schema_command",
+               "Print the JSON Schema of a workspace file or a run config (for editors)."),
+    "show": ("show", "show_command",
+             "Show one run of RESULTS: status and reason, seed and spawn key, parameters, "
+             "locomotion violations by constraint, its files; optionally draw or animate "
+             "its plan."),
+    "simulate": ("simulate", "simulate",
+                 "Roll the octahedron along the support polygons of PLAN and check every "
+                 "constraint."),
+    "sweep": ("batch", "sweep_command",
+              "Run CONFIG over a grid of planner parameter values (its sweep: section or "
+              "--grid)."),
+    "table": ("batch", "table_command",
+              "Print Table I of a results folder (markdown, csv or LaTeX)."),
+}
+
+
+class LazyGroup(GuardedGroup):
+    """A :class:`GuardedGroup` whose commands are imported on first use (click's lazy
+    subcommand pattern); ``--help`` lists them from :data:`LAZY_COMMANDS`."""
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return sorted({*self.commands, *LAZY_COMMANDS})
+
+    def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
+        if cmd_name in self.commands:
+            return self.commands[cmd_name]
+        entry = LAZY_COMMANDS.get(cmd_name)
+        if entry is None:
+            return None
+        module, attribute, _ = entry
+        command = getattr(importlib.import_module(f"prtv_bench.cli.{module}"), attribute)
+        self.add_command(command, cmd_name)
+        return command
+
+    def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        """The "Commands" section as click writes it, from the table (no imports)."""
+        names = self.list_commands(ctx)
+        limit = formatter.width - 6 - max(len(name) for name in names)
+        rows = []
+        for name in names:
+            command = self.commands.get(name) or click.Command(name,
+                                                               help=LAZY_COMMANDS[name][2])
+            if not command.hidden:
+                rows.append((name, command.get_short_help_str(limit)))
+        if rows:
+            with formatter.section("Commands"):
+                formatter.write_dl(rows)
+
+
+@click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="prtv-bench")
 @click.option("-v", "--verbose", count=True, help="Log more (-v info, -vv debug).")
 def cli(verbose: int) -> None:
@@ -44,17 +116,6 @@ def cli(verbose: int) -> None:
     level = logging.WARNING - 10 * min(verbose, 2)
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s",
                         stream=sys.stderr)
-
-
-def _register() -> None:
-    from prtv_bench.cli import batch, compare, export, plan, report, show, simulate
-
-    for module in (plan, simulate, batch, export, report, compare, show):
-        for command in module.COMMANDS:
-            cli.add_command(command)
-
-
-_register()
 
 
 def main() -> None:

@@ -47,17 +47,8 @@ BATCH_LAYERS = ("prtv_bench.runner", "prtv_bench.results", "prtv_bench.plots",
                 "prtv_bench.report", "prtv_bench.export", "prtv_bench.study",
                 "prtv_bench.peers")
 
-#: PRT-V plans this 12 x 12 m world in ~0.04 s (the world of benchmarks/startup.py)
-SMALL_WORLD = """\
-name: startup_small
-bounds: {x: [0, 12], y: [0, 12]}
-start: [1.5, 1.5]
-goal: [10.5, 10.5]
-obstacles:
-  - {type: circle, center: [4, 5], radius: 0.8}
-  - {type: circle, center: [8, 7], radius: 0.8}
-  - {type: rectangle, min: [5.5, 2], max: [6.5, 4]}
-"""
+#: PRT-V plans this 12 x 12 m world in ~0.04 s (also the world of benchmarks/startup.py)
+SMALL_WORLD = ROOT / "benchmarks" / "worlds" / "startup_small.yaml"
 
 
 def modules_after(args: list[str], tmp_path: Path) -> tuple[subprocess.CompletedProcess,
@@ -92,9 +83,7 @@ def test_help_loads_no_planning_library(args, tmp_path):
 
 
 def test_a_prtv_plan_loads_no_plotting_table_batch_or_peer_library(tmp_path):
-    world = tmp_path / "small.yaml"
-    world.write_text(SMALL_WORLD, encoding="utf-8")
-    proc, modules = modules_after(["plan", str(world), "--out", "plan.json"], tmp_path)
+    proc, modules = modules_after(["plan", str(SMALL_WORLD), "--out", "plan.json"], tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.startswith("prt-v on startup_small: solved"), proc.stdout
     assert (tmp_path / "plan.json").exists()
@@ -106,3 +95,12 @@ def test_a_prtv_plan_loads_no_plotting_table_batch_or_peer_library(tmp_path):
     assert loaded(modules, BATCH_LAYERS) == []
     # the gait's optimiser is for `simulate` and batches that roll their plans
     assert loaded(modules, ("scipy.optimize",)) == []
+
+
+def test_help_imports_no_command_module(tmp_path):
+    """`prtv-bench --help` lists the commands without importing their modules."""
+    proc, modules = modules_after(["--help"], tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert "simulate" in proc.stdout
+    commands = ("batch", "compare", "export", "plan", "report", "show", "simulate")
+    assert [m for m in commands if f"prtv_bench.cli.{m}" in modules] == []
