@@ -65,7 +65,9 @@ def simulate(plan_file: str, report_path: str | None, gif_path: str | None, fram
                f"members {report['shortest_member_m']:.2f}-{report['longest_member_m']:.2f} m")
     click.echo("locomotion-feasible" if report["feasible"] else f"infeasible: {counts}")
     for item in (report.get("infeasible_steps") or [])[:5]:
-        click.echo(f"  step {item['step']} ({item['keyframe']}): no pose within the limits "
+        what = ("no via pose mends the move" if item["keyframe"].endswith(" move")
+                else "no pose within the limits")
+        click.echo(f"  step {item['step']} ({item['keyframe']}): {what} "
                    f"({', '.join(item['constraints'])})")
     if report_path:
         with _writing(report_path):

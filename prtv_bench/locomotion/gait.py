@@ -222,6 +222,17 @@ class KeyframeGait:
             self._emit(mid, p1, phase, step, ground, support_len, target_len, problem_args,
                        depth + 1, last_ground)
             return
+        if bad.any() and step not in self._bad_steps:
+            # no arch and no via pose within the budget mended this move: the step is
+            # reported with what the move breaks (the exact checks count the instants)
+            missed = true.violated(g[int(np.argmin(worst))])
+            if missed == ["shadow"]:
+                self.out.unguarded_steps.append({"step": step, "keyframe": PHASES[phase]})
+            else:
+                self._bad_steps.add(step)
+                self.out.infeasible_steps.append({"step": step,
+                                                  "keyframe": f"{PHASES[phase]} move",
+                                                  "constraints": missed})
         self._append(poses, phase, step, ground, support_len, target_len, last_ground)
 
     def _arch(self, poses: np.ndarray, p0: np.ndarray, p1: np.ndarray, free: list[int],
@@ -375,8 +386,7 @@ class KeyframeGait:
         touch = self._keyframe("touchdown", k, base, [t1, t2], self.tri[k], hull, l_span,
                                l_ref, p.touchdown_margin_ratio, guesses)
         self._keep("touchdown", frame, touch, [t1, t2], shape)
-        hover = touch.copy()
-        hover[f, 2] = p.hover_height_ratio * l_old
+        hover = self._hover(k, touch, f, [t1, t2], hull, l_span, l_ref, l_old)
         target = 0.5 * (pa + pb) - inward * (p.liftoff_margin_ratio + 0.04) * l_new
         guesses = (self._cached("liftoff", shape, frame, touch, [t1, t2])
                    + self._template("liftoff", frame, touch, [t1, t2])
@@ -385,6 +395,24 @@ class KeyframeGait:
                               l_ref, p.liftoff_margin_ratio, guesses)
         self._keep("liftoff", frame, lift, [t1, t2], shape)
         return _Contacts(a, b, r, f, t1, t2, touch, hover, lift, l_old, l_new, l_span)
+
+    def _hover(self, k: int, touch: np.ndarray, f: int, top: list[int], hull, l_span: float,
+               l_ref: float, l_old: float) -> np.ndarray:
+        """The hover pose A'_k: the touchdown pose with the front node raised
+        ``hover_height_ratio``·L̂ above its foot, when that pose keeps every limit; else the
+        same raise with the two top nodes solved as a keyframe. Raising the front node
+        alone can close a node angle at a top node (PRT-V on workspace 1, condition 12
+        seed 3, step 116: 25° limit, 24.99° at the hover pose), and a landing that starts
+        outside a limit cannot be mended by via poses."""
+        p = self.p
+        hover = touch.copy()
+        hover[f, 2] = p.hover_height_ratio * l_old
+        true = self._problem(hover, top, self.tri[k], hull, l_span, l_ref,
+                             p.stability_margin_ratio, 0.0)
+        if true.values(hover[None])[0].min() >= -_TOL:
+            return hover
+        return self._keyframe("hover", k, hover, top, self.tri[k], hull, l_span, l_ref,
+                              p.touchdown_margin_ratio, [touch[top]], weight=2.0)
 
     def _roll_step(self, k: int, c: _Contacts, pose: np.ndarray, nxt: _Contacts | None,
                    hovering: bool = False):

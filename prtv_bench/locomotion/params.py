@@ -109,6 +109,15 @@ class LocomotionParams(ParamsModel):
         0.0816, description="x_C this deep (·L̂) inside the new polygon when the rear node "
         "lifts and in stand poses (keyframe gait; at least stability_margin_ratio; default: "
         "0.08 tightened by keyframe_margin_fraction).")
+    retry_margin_ratio: NonNegative = Field(
+        0.09, description="A plan that the keyframe gait cannot roll at the x_C margins "
+        "above (at most retry_max_steps steps failing) is rolled once more with both "
+        "margins at least this deep (·L̂), and the roll with fewer failing steps is kept "
+        "(0: never).")
+    retry_max_steps: Annotated[Int, NON_NEGATIVE] = Field(
+        3, description="The retry with deeper margins is made only when at most this many "
+        "steps failed (a plan whose steps fail everywhere is not rescued by margins, and "
+        "rolling it twice costs time).")
     pace_fraction: Fraction = Field(
         0.999, description="The keyframe gait times every move so the fastest member runs "
         "at this fraction of v_max between any two instants.")

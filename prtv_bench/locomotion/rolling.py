@@ -412,6 +412,9 @@ def roll_keyframes(polygons: list[SupportPolygon], params: LocomotionParams) -> 
     weights = _node_weights(polygons, p)
     nodes0, labels = step_labels(polygons)
     out = KeyframeGait(list(polygons), p, weights, labels).run(nodes0)
+    retried = _retry_deeper(out, polygons, p, weights, labels, nodes0)
+    if retried is not None:
+        out = retried
     poses = np.array(out.poses)
     if not np.isfinite(poses).all():
         raise SimulationError("non-finite pose in the keyframe gait")
@@ -432,7 +435,37 @@ def roll_keyframes(polygons: list[SupportPolygon], params: LocomotionParams) -> 
                     "keyframes_reused": out.keyframes_reused, "repairs": out.repairs,
                     "direct_lifts": out.direct, "arched_moves": out.arches,
                     "liftoffs_replaced": out.liftoffs_replaced,
+                    "deeper_margin_roll": int(retried is not None),
                     "unguarded_keyframes": len(out.unguarded_steps)})
+
+
+def _retry_deeper(out, polygons: list[SupportPolygon], p: LocomotionParams, weights,
+                  labels, nodes0):
+    """The roll of the whole plan at x_C margins of at least ``retry_margin_ratio``, when
+    ``out`` failed at 1 to ``retry_max_steps`` steps and that roll fails at fewer; else
+    None.
+
+    Why the whole plan: the poses of a step are first guesses for the later ones, so one
+    step cannot be rolled again alone without changing all that follow. Why it helps: the
+    gait's poses are chosen step after step from carried-over solutions, and a step whose
+    moves run into a limit under one chain of poses often rolls under another; the deeper
+    margins (0.09, the earlier default) give that other chain. PRT-V on workspace 1,
+    condition 3 seed 1 fails at two steps with 0.0816 and rolls with 0.09.
+    """
+    from prtv_bench.locomotion.gait import KeyframeGait
+
+    failed = {item["step"] for item in out.infeasible_steps}
+    deeper = max(p.touchdown_margin_ratio, p.liftoff_margin_ratio, p.retry_margin_ratio)
+    if not failed or len(failed) > p.retry_max_steps or p.retry_margin_ratio <= 0:
+        return None
+    if deeper <= min(p.touchdown_margin_ratio, p.liftoff_margin_ratio):
+        return None     # the margins are already that deep: the same roll again
+    q = p.model_copy(update={"touchdown_margin_ratio": max(p.touchdown_margin_ratio, deeper),
+                             "liftoff_margin_ratio": max(p.liftoff_margin_ratio, deeper)})
+    again = KeyframeGait(list(polygons), q, weights, labels).run(nodes0)
+    if len({item["step"] for item in again.infeasible_steps}) < len(failed):
+        return again
+    return None
 
 
 def roll_shape_pull(polygons: list[SupportPolygon], params: LocomotionParams) -> Trajectory:

@@ -277,3 +277,91 @@ def test_table1_prt_plan_whose_last_transfer_swept_members_through_each_other_ro
     res = simulate_plan(plan, workspace=ws)
     assert res.feasible, (res.violations, res.metrics["infeasible_steps"])
     assert res.metrics["liftoffs_replaced"] >= 1
+
+
+# ------------------------------------------------------------------ hover, named moves, retry
+def test_a_hover_pose_that_raising_the_front_node_alone_would_break_is_solved():
+    """At hover_height_ratio 0.9 raising the front node of the touchdown pose alone closes
+    a node angle (the first version of this gait rolled this strip with 3 such instants
+    and named no step); the two top nodes of the hover pose are solved instead."""
+    plan = make_plan(strip([1.25] * 5, distortion=0.1, seed=1))
+    res = simulate_plan(plan, LocomotionParams(hover_height_ratio=0.9))
+    assert res.feasible, res.violations
+    assert res.metrics["infeasible_steps"] == []
+
+
+def test_every_step_with_a_violated_limit_is_named_in_the_report():
+    """With no via poses allowed (max_repair_depth 0) the grow step of this strip keeps a
+    violation in one of its moves: the report must name that step and the constraint (it
+    used to list only steps whose keyframes had no pose)."""
+    plan = make_plan(strip([1.0, 1.0, 1.3, 1.3, 1.0, 0.8], distortion=0.15, seed=2))
+    res = simulate_plan(plan, LocomotionParams(max_repair_depth=0))
+    assert not res.feasible
+    violated_steps = {e.step for e in res.events if e.constraint != "obstacle"}
+    named = {item["step"]: item for item in res.metrics["infeasible_steps"]}
+    assert violated_steps and violated_steps <= set(named)
+    for step in violated_steps:
+        assert set(named[step]["constraints"]) & {e.constraint for e in res.events
+                                                  if e.step == step}
+
+
+def test_a_plan_failing_at_few_steps_is_rolled_again_with_deeper_margins():
+    from prtv_bench.locomotion.gait import KeyframeGait
+    from prtv_bench.locomotion.rolling import _node_weights, _retry_deeper, step_labels
+
+    polygons = strip([1.25] * 5, distortion=0.1, seed=1)
+    weights = _node_weights(polygons, DEFAULTS)
+    nodes0, labels = step_labels(polygons)
+    out = KeyframeGait(list(polygons), DEFAULTS, weights, labels).run(nodes0)
+    assert out.infeasible_steps == []
+    assert _retry_deeper(out, polygons, DEFAULTS, weights, labels, nodes0) is None
+    # as if two steps had failed: the deeper roll (which fails nowhere) is taken
+    out.infeasible_steps = [{"step": 1, "keyframe": "transfer move", "constraints": ["x"]},
+                            {"step": 2, "keyframe": "touchdown", "constraints": ["x"]}]
+    again = _retry_deeper(out, polygons, DEFAULTS, weights, labels, nodes0)
+    assert again is not None and again.infeasible_steps == []
+    # more failing steps than retry_max_steps, margins already deep, or retries off: none
+    many = [{"step": s, "keyframe": "touchdown", "constraints": ["x"]} for s in range(4)]
+    out.infeasible_steps = many
+    assert _retry_deeper(out, polygons, DEFAULTS, weights, labels, nodes0) is None
+    out.infeasible_steps = many[:1]
+    deep = LocomotionParams(touchdown_margin_ratio=0.09, liftoff_margin_ratio=0.09)
+    assert _retry_deeper(out, polygons, deep, weights, labels, nodes0) is None
+    off = LocomotionParams(retry_margin_ratio=0)
+    assert _retry_deeper(out, polygons, off, weights, labels, nodes0) is None
+
+
+def _table1_prtv_plan(condition: int, seed: int):
+    from pathlib import Path
+
+    from prtv_bench.params import PlannerParams
+    from prtv_bench.planners import run_planner
+    from prtv_bench.seeding import run_generator
+    from prtv_bench.workspace.loader import load_workspace
+
+    root = Path(__file__).resolve().parents[2]
+    ws = load_workspace(root / "workspaces" / "ws1_random_circles.yaml", condition=condition)
+    rng = run_generator(0, (879899055, 2863771448, condition + 1, seed, 0))
+    return ws, run_planner(ws, "prt-v", PlannerParams(), rng, seed=seed)
+
+
+@pytest.mark.slow
+def test_table1_prtv_plan_whose_hover_pose_broke_a_node_angle_rolls():
+    """PRT-V on workspace 1, condition 12, seed 3 of configs/table1.yaml (123 polygons):
+    with the 0.0816 x_C margins its hover pose at step 116 had a 24.99° node angle, and
+    the landing from it could not be mended (12 instants violated, no step named)."""
+    ws, plan = _table1_prtv_plan(12, 3)
+    assert plan.steps == 123
+    res = simulate_plan(plan, workspace=ws)
+    assert res.feasible, (res.violations, res.metrics["infeasible_steps"])
+
+
+@pytest.mark.slow
+def test_table1_prtv_plan_that_rolls_only_with_deeper_margins_is_retried():
+    """PRT-V on workspace 1, condition 3, seed 1 of configs/table1.yaml (115 polygons):
+    two steps fail at the 0.0816 x_C margins; the retry at 0.09 rolls the plan."""
+    ws, plan = _table1_prtv_plan(3, 1)
+    assert plan.steps == 115
+    res = simulate_plan(plan, workspace=ws)
+    assert res.feasible, (res.violations, res.metrics["infeasible_steps"])
+    assert res.metrics["deeper_margin_roll"] == 1
