@@ -444,13 +444,12 @@ class KeyframeGait:
             c = self._closer_liftoff(k, c, args_t)
         self._emit(c.touch, c.lift, TRANSFER, k, four, c.l_new, c.l_span, args_t)
         if nxt is not None:
-            # the rear node first rises straight up off its foot (the mirror of a landing),
-            # then everything moves straight to the next hover pose
-            raised = c.lift.copy()
-            raised[r, 2] = p.lift_height_ratio * c.l_new
-            up = self._samples(c.lift, raised, c.l_new)
-            across = self._samples(raised, nxt.hover, c.l_new)
-            if self._direct_ok(np.concatenate([up, across]), free_s, k, c.l_new):
+            # the rear node first rises straight up off its foot by h·L̂ (the mirror of a
+            # landing; h = 0: no vertical rise), then everything moves straight to the next
+            # hover pose; of the heights tried, the fastest whose move keeps every limit
+            direct = self._direct_lift(k, c, nxt, free_s)
+            if direct is not None:
+                up, across = direct
                 half = len(across) // 2
                 self._append(up, LIFT, k, new_ground, c.l_new, c.l_new)
                 self._append(across[:half], LIFT, k, new_ground, c.l_new, c.l_new)
@@ -470,6 +469,32 @@ class KeyframeGait:
                   "scale": c.l_new, "com_margin": p.liftoff_margin_ratio}
         self._emit(c.lift, stand, LIFT, k, new_ground, c.l_new, c.l_new, args_l)
         return stand, False
+
+    def _direct_lift(self, k: int, c: _Contacts, nxt: _Contacts,
+                     free_s: list[int]) -> tuple[np.ndarray, np.ndarray] | None:
+        """The instants (rise, move across) of the direct lift B_k → A'_{k+1} for the
+        fastest rise height of ``DIRECT_LIFT_HEIGHTS`` and ``lift_height_ratio`` (× L̂; 0:
+        straight from the lift-off pose) whose move keeps every limit and every shadow in
+        the hulls in use (_direct_ok); None when none does. The candidates are checked in
+        the order of their time (Σ over instants of the largest member change, what
+        roll_keyframes paces), so the first clean one is the fastest."""
+        heights = sorted(set(DIRECT_LIFT_HEIGHTS) | {float(self.p.lift_height_ratio)})
+        candidates = []
+        for h in heights:
+            raised = c.lift.copy()
+            raised[c.r, 2] = h * c.l_new
+            up = (self._samples(c.lift, raised, c.l_new) if h > 0
+                  else np.zeros((0, N_NODES, 3)))
+            across = self._samples(raised, nxt.hover, c.l_new)
+            moves = np.concatenate([up, across])
+            lengths = _lengths(np.concatenate([c.lift[None], moves]))
+            time = float(np.abs(np.diff(lengths, axis=0)).max(axis=1).sum())
+            candidates.append((time, h, up, across, moves))
+        candidates.sort(key=lambda item: item[:2])
+        for _, _, up, across, moves in candidates:
+            if self._direct_ok(moves, free_s, k, c.l_new):
+                return up, across
+        return None
 
     def _clean(self, p0: np.ndarray, p1: np.ndarray, args, support_len: float,
                target_len: float) -> bool:
@@ -541,6 +566,10 @@ class _Contacts:
     l_span: float
 
 
+#: rise heights (× L̂) of the rear node tried for a direct lift, besides lift_height_ratio
+#: (0: the truss moves straight from the lift-off pose to the next hover pose); the fastest
+#: one that keeps every limit is taken (_direct_lift)
+DIRECT_LIFT_HEIGHTS = (0.0, 0.1, 0.2, 0.3)
 #: heights (× L̂) of the arches tried on a move that dips below a limit (see _arch)
 ARCH_HEIGHTS = (0.05, 0.15, 0.3)
 #: a guess is taken without solving when it meets the limits tightened by this fraction of
@@ -553,7 +582,8 @@ _REPAIRS_PER_MOVE = 12
 _TOL = 1e-7
 
 def _lengths(pose: np.ndarray) -> np.ndarray:
-    v = pose[MEMBERS[:, 1]] - pose[MEMBERS[:, 0]]
+    """Member lengths of a pose (6, 3) or of a batch (K, 6, 3)."""
+    v = pose[..., MEMBERS[:, 1], :] - pose[..., MEMBERS[:, 0], :]
     return np.sqrt((v * v).sum(-1))
 
 

@@ -140,10 +140,11 @@ class LocomotionParams(ParamsModel):
         "the planner's footprint (clearance_margin_ratio, 0.1·L̂) covers that band with "
         "room to spare, so members stay clear of obstacles.")
     lift_height_ratio: Height = Field(
-        0.3, description="After the transfer the rear node first rises straight up by this "
-        "much (·L̂), then the truss moves straight to the next hover pose when that move "
-        "keeps every limit (0.3: measured on workspace 2, 0.05-0.5 tried, 0.3-0.4 rolled "
-        "the most steps without a stand pose and gave the shortest locomotion time).")
+        0.3, description="After the transfer the rear node first rises straight up by h·L̂, "
+        "then the truss moves straight to the next hover pose when that move keeps every "
+        "limit; h is the fastest of 0, 0.1, 0.2, 0.3 and this value whose move does (0.3: "
+        "measured on workspace 2, 0.05-0.5 tried, 0.3-0.4 rolled the most steps without a "
+        "stand pose).")
     max_repair_depth: Annotated[Int, within("[0, 10]")] = Field(
         6, description="A straight move that would miss a non-convex limit (an angle, "
         "manipulability, member distance) is split at a pose solved at its worst instant, "

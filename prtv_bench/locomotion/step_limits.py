@@ -18,9 +18,14 @@ scales with L̂, so one normalised measurement serves every size):
   L_max / stretch(1) (:attr:`StepLimits.max_nominal_length_m`).
 
 Deriving takes about two minutes, so the limits of the default robot are kept in
-:data:`DEFAULT_TABLE` (``python -m prtv_bench.locomotion.step_limits`` prints it again; a test
-checks that it matches a fresh derivation); other limits are derived on first use and cached
-for the process.
+:data:`DEFAULT_TABLE` (``python -m prtv_bench.locomotion.step_limits`` prints it again);
+other limits are derived on first use and cached for the process. A slow test checks that
+the table asks no more than a fresh derivation allows: every ratio of its band rolls, with
+members no longer than it says. The table was derived with the gait of commit 720ac39; the
+later gait (x_C margins 0.0816, solved hover poses, lift heights chosen per step) rolls a
+little more (shrink steps to ×0.85, 1.36·L̂ for a steady step against 1.38), and the table
+was kept: the planner's band stays inside what the gait rolls, and every plan stays the
+same until the table is regenerated on purpose.
 """
 
 from __future__ import annotations
