@@ -371,3 +371,18 @@ def test_table1_prtv_plan_that_rolls_only_with_deeper_margins_is_retried():
     res = simulate_plan(plan, workspace=ws)
     assert res.feasible, (res.violations, res.metrics["infeasible_steps"])
     assert res.metrics["deeper_margin_roll"] == 1
+
+
+def test_the_lift_height_chosen_per_step_is_never_slower_than_the_fixed_one(monkeypatch):
+    """The direct lift takes the fastest rise height whose move keeps every limit, so a
+    plan rolls at least as fast as with the single height lift_height_ratio, and as
+    cleanly."""
+    from prtv_bench.locomotion import gait
+
+    plan = make_plan(strip([1.25, 1.25, 1.35, 1.45, 1.45, 1.3, 1.2], distortion=0.1, seed=3))
+    chosen = simulate_plan(plan)
+    monkeypatch.setattr(gait, "DIRECT_LIFT_HEIGHTS", ())
+    fixed = simulate_plan(plan)
+    assert chosen.feasible and fixed.feasible
+    assert chosen.metrics["direct_lifts"] >= fixed.metrics["direct_lifts"]
+    assert chosen.metrics["locomotion_time_s"] < 0.99 * fixed.metrics["locomotion_time_s"]
