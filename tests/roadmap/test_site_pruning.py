@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 import shapely
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from plan_checks import SHIPPED_WORKSPACES
 from scipy.spatial import Voronoi, cKDTree
@@ -62,7 +62,14 @@ def assert_same_roadmap(a: Roadmap, b: Roadmap, tol: float = 1e-9) -> None:
     world), where start→v2 and start→v1→v2 are equally long."""
     sa, sb = segments(a), segments(b)
     assert len(sa) == len(sb)
-    dist, idx = cKDTree(sb).query(sa, distance_upper_bound=tol)
+    # an edge matches in either orientation: the ends of a vertical edge are ordered by a
+    # rounding difference of their x (hypothesis found seed 2**31, n 73: the same edge,
+    # its ends swapped)
+    tree = cKDTree(sb)
+    dist, idx = tree.query(sa, distance_upper_bound=tol)
+    swapped, idx_swapped = tree.query(sa[:, [2, 3, 0, 1]], distance_upper_bound=tol)
+    idx = np.where(swapped < dist, idx_swapped, idx)
+    dist = np.minimum(dist, swapped)
     assert np.isfinite(dist).all(), "an edge of one roadmap is missing from the other"
     assert len(np.unique(idx)) == len(idx)
     la, lb = shapely.LineString(a.path), shapely.LineString(b.path)
@@ -135,6 +142,7 @@ def test_pruned_roadmap_is_the_full_one_on_ws1(condition):
 @settings(max_examples=25, deadline=None)
 @given(seed=st.integers(0, 2**31), n=st.integers(5, 80), side=st.floats(12.0, 40.0),
        r_hi=st.floats(0.6, 4.0), rects=st.integers(0, 3))
+@example(seed=2**31, n=73, side=28.521484375, r_hi=2.6875, rects=1)  # a vertical edge
 def test_pruned_roadmap_is_the_full_one_on_random_worlds(seed, n, side, r_hi, rects):
     rng = np.random.default_rng(seed)
     start, goal = (1.0, 1.0), (side - 1.0, side - 1.0)
