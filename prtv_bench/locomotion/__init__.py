@@ -1,6 +1,8 @@
 """Kinematic locomotion of the octahedral VTT along a support-polygon plan (issue 4).
 
 - :mod:`.truss`: kinematics (eqs. 1-3) and the constraint quantities, vectorised.
+- :mod:`.gait`: the keyframe gait (default); :mod:`.shape_pull`: the first gait, kept to
+  compare.
 - :mod:`.rolling`: non-impact rolling (moving, landing, transfer, lift) and
   :func:`simulate_plan`, the library call of the ``simulate`` command and the batch runner.
 - :mod:`.qp`: the per-time-step constrained least-squares solve.

@@ -56,6 +56,8 @@ from prtv_bench.locomotion.keyframes import (
     KeyframeProblem,
     Limits,
     halfplanes,
+    intersect_regions,
+    segments_in_union,
     solve_keyframe,
 )
 from prtv_bench.locomotion.params import LocomotionParams
@@ -456,7 +458,7 @@ class KeyframeGait:
                 self._append(across[half:], MOVING, k + 1, new_ground, c.l_new, c.l_new)
                 self.out.direct += 1
                 return nxt.hover, True
-        region_next = hull if nxt is None else _intersect(hull, self.hull[k + 1])
+        region_next = hull if nxt is None else intersect_regions(hull, self.hull[k + 1])
         new_feet = np.asarray(new.feet, dtype=float)
         order = [_foot_index(new_feet, c.lift[n, :2]) for n in new_ground]
         compact = compact_stand_guess(new_feet[order], new_ground, scale=c.l_new)
@@ -538,13 +540,7 @@ class KeyframeGait:
             return False
         starts = poses[:, MEMBERS[:, 0], :2].reshape(-1, 2)
         ends = poses[:, MEMBERS[:, 1], :2].reshape(-1, 2)
-        lo_a, hi_a = _inside_interval(starts, ends, self.hull[k])
-        lo_b, hi_b = _inside_interval(starts, ends, self.hull[k + 1])
-        eps = 1e-9
-        covered = (((lo_a <= eps) & (hi_a >= 1 - eps)) | ((lo_b <= eps) & (hi_b >= 1 - eps))
-                   | ((lo_a <= eps) & (lo_b <= hi_a + eps) & (hi_b >= 1 - eps) & (lo_b <= hi_b))
-                   | ((lo_b <= eps) & (lo_a <= hi_b + eps) & (hi_a >= 1 - eps) & (lo_a <= hi_a)))
-        return bool(covered.all())
+        return segments_in_union(starts, ends, self.hull[k], self.hull[k + 1])
 
 
 @dataclass
@@ -587,30 +583,8 @@ def _lengths(pose: np.ndarray) -> np.ndarray:
     return np.sqrt((v * v).sum(-1))
 
 
-def _inside_interval(p: np.ndarray, q: np.ndarray, region) -> tuple[np.ndarray, np.ndarray]:
-    """The parameter interval [lo, hi] of each segment p + λ(q − p), λ ∈ [0, 1], that lies
-    in the convex region N x ≤ c (lo > hi: none of it)."""
-    normal, offset = region
-    a = p @ normal.T                       # (S, m): n·p
-    b = (q - p) @ normal.T                 # (S, m): n·(q − p)
-    room = offset[None, :] - a             # n·p + λ b ≤ c  ⇔  λ b ≤ room
-    with np.errstate(divide="ignore", invalid="ignore"):
-        bound = room / b
-    lo = np.where(b < 0, bound, -np.inf).max(axis=1)
-    hi = np.where(b > 0, bound, np.inf).min(axis=1)
-    outside = ((b == 0) & (room < 0)).any(axis=1)
-    lo = np.maximum(lo, 0.0)
-    hi = np.minimum(hi, 1.0)
-    hi = np.where(outside, -1.0, hi)
-    return lo, hi
-
-
 def _cross(u: np.ndarray, v: np.ndarray) -> float:
     return float(u[0] * v[1] - u[1] * v[0])
-
-
-def _intersect(h1, h2):
-    return np.vstack([h1[0], h2[0]]), np.concatenate([h1[1], h2[1]])
 
 
 def _foot_index(feet: np.ndarray, xy: np.ndarray) -> int:

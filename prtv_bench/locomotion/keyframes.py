@@ -105,6 +105,41 @@ def halfplanes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return normal, (normal * hull).sum(axis=1)
 
 
+def inside_interval(p: np.ndarray, q: np.ndarray, region) -> tuple[np.ndarray, np.ndarray]:
+    """The parameter interval [lo, hi] of each segment p + λ(q − p), λ ∈ [0, 1], that lies
+    in the convex region N x ≤ c (lo > hi: none of it)."""
+    normal, offset = region
+    a = p @ normal.T                       # (S, m): n·p
+    b = (q - p) @ normal.T                 # (S, m): n·(q − p)
+    room = offset[None, :] - a             # n·p + λ b ≤ c  ⇔  λ b ≤ room
+    with np.errstate(divide="ignore", invalid="ignore"):
+        bound = room / b
+    lo = np.where(b < 0, bound, -np.inf).max(axis=1)
+    hi = np.where(b > 0, bound, np.inf).min(axis=1)
+    outside = ((b == 0) & (room < 0)).any(axis=1)
+    lo = np.maximum(lo, 0.0)
+    hi = np.minimum(hi, 1.0)
+    hi = np.where(outside, -1.0, hi)
+    return lo, hi
+
+
+def segments_in_union(starts: np.ndarray, ends: np.ndarray, region_a, region_b,
+                      eps: float = 1e-9) -> bool:
+    """Whether every segment start→end lies in the union of the convex regions a and b
+    (each segment's parts inside a and inside b, two intervals, cover [0, 1])."""
+    lo_a, hi_a = inside_interval(starts, ends, region_a)
+    lo_b, hi_b = inside_interval(starts, ends, region_b)
+    covered = (((lo_a <= eps) & (hi_a >= 1 - eps)) | ((lo_b <= eps) & (hi_b >= 1 - eps))
+               | ((lo_a <= eps) & (lo_b <= hi_a + eps) & (hi_b >= 1 - eps) & (lo_b <= hi_b))
+               | ((lo_b <= eps) & (lo_a <= hi_b + eps) & (hi_a >= 1 - eps) & (lo_a <= hi_a)))
+    return bool(covered.all())
+
+
+def intersect_regions(h1, h2):
+    """The intersection of two convex regions given as half-planes (N, c)."""
+    return np.vstack([h1[0], h2[0]]), np.concatenate([h1[1], h2[1]])
+
+
 def convex_hull(points: np.ndarray) -> np.ndarray:
     """Counter-clockwise convex hull (Andrew's monotone chain) of a few 2-D points."""
     pts = sorted({(float(x), float(y)) for x, y in np.asarray(points, dtype=float)})

@@ -1,7 +1,8 @@
 """Locomotion parameters: one strict, frozen pydantic model, validated once at the edge.
 
 The constraint limits are the defaults of ``docs/locomotion.md`` (assumptions of this
-project); the rolling-gait settings are the choices of :mod:`prtv_bench.locomotion.rolling`
+project); the rolling-gait settings are the choices of :mod:`prtv_bench.locomotion.gait` and
+:mod:`prtv_bench.locomotion.shape_pull`
 (their reasons are written there). Each field says what it is in its description (also the
 text of ``prtv-bench schema config``). Field names carry their unit: ``_m`` metres, ``_m_s``
 metres per second, ``_deg`` degrees, ``_kg`` kilograms, ``_ratio`` a fraction of the
@@ -33,7 +34,7 @@ from prtv_bench.overrides import (
 
 MASS_MODELS = ("nodes", "members")
 #: ``keyframe``: the default gait of :mod:`.gait` (explicit poses under every limit);
-#: ``shape_pull``: the first gait (:func:`prtv_bench.locomotion.rolling.roll_shape_pull`),
+#: ``shape_pull``: the first gait (:func:`prtv_bench.locomotion.shape_pull.roll_shape_pull`),
 #: which pulls every member toward L̂ and only records the limits it breaks.
 GAITS = ("keyframe", "shape_pull")
 
@@ -52,7 +53,7 @@ def _masses(count: int):
 class LocomotionParams(ParamsModel):
     """Limits checked at every simulated instant (docs/locomotion.md, "Constraints"), the
     mass model (eq. 2, x_C = M x) and the gait settings (:mod:`prtv_bench.locomotion.gait`,
-    :mod:`prtv_bench.locomotion.rolling`). Each field's description says what it does."""
+    :mod:`prtv_bench.locomotion.shape_pull`). Each field's description says what it does."""
 
     override_where = "locomotion"
 
