@@ -62,7 +62,7 @@ from prtv_bench.locomotion.keyframes import (
 )
 from prtv_bench.locomotion.params import LocomotionParams
 from prtv_bench.locomotion.trajectory import LANDING, LIFT, MOVING, PHASES, START, TRANSFER
-from prtv_bench.locomotion.truss import ANTIPODE, MEMBERS, N_NODES
+from prtv_bench.locomotion.truss import ANTIPODE, MEMBERS, N_NODES, member_lengths
 from prtv_bench.plan import SupportPolygon
 
 
@@ -166,13 +166,19 @@ class KeyframeGait:
             self.out.keyframes_solved += 1
         else:
             self.out.keyframes_reused += 1
-        if sol.violated == ["shadow"]:  # every limit holds; only the shadow guarantee not
+        self._report(step, name, sol.violated)
+        return sol.pose
+
+    def _report(self, step: int, name: str, missed: list[str]) -> None:
+        """Record that keyframe or move ``name`` of ``step`` misses the limits ``missed``:
+        only the shadow guarantee (every limit holds; the exact obstacle check decides) is
+        an unguarded step, anything else makes the step infeasible."""
+        if missed == ["shadow"]:
             self.out.unguarded_steps.append({"step": step, "keyframe": name})
-        elif not sol.feasible:
+        elif missed:
             self._bad_steps.add(step)
             self.out.infeasible_steps.append({"step": step, "keyframe": name,
-                                              "constraints": sol.violated})
-        return sol.pose
+                                              "constraints": missed})
 
     def _emit(self, p0: np.ndarray, p1: np.ndarray, phase: int, step: int,
               ground: list[int], support_len: float, target_len: float, problem_args,
@@ -227,14 +233,8 @@ class KeyframeGait:
         if bad.any() and step not in self._bad_steps:
             # no arch and no via pose within the budget mended this move: the step is
             # reported with what the move breaks (the exact checks count the instants)
-            missed = true.violated(g[int(np.argmin(worst))])
-            if missed == ["shadow"]:
-                self.out.unguarded_steps.append({"step": step, "keyframe": PHASES[phase]})
-            else:
-                self._bad_steps.add(step)
-                self.out.infeasible_steps.append({"step": step,
-                                                  "keyframe": f"{PHASES[phase]} move",
-                                                  "constraints": missed})
+            self._report(step, f"{PHASES[phase]} move",
+                         true.violated(g[int(np.argmin(worst))]))
         self._append(poses, phase, step, ground, support_len, target_len, last_ground)
 
     def _arch(self, poses: np.ndarray, p0: np.ndarray, p1: np.ndarray, free: list[int],
@@ -260,7 +260,7 @@ class KeyframeGait:
         p = self.p
         res = p.time_step_ratio * support_len
         disp = float(np.abs(p1 - p0).max())
-        change = float(np.abs(_lengths(p1) - _lengths(p0)).max())
+        change = float(np.abs(member_lengths(p1) - member_lengths(p0)).max())
         count = int(min(max(math.ceil(max(disp, change) / res), 2), p.max_phase_steps))
         lam = np.linspace(0.0, 1.0, count + 1)[1:]
         return p0[None] + lam[:, None, None] * (p1 - p0)[None]
@@ -489,7 +489,7 @@ class KeyframeGait:
                   else np.zeros((0, N_NODES, 3)))
             across = self._samples(raised, nxt.hover, c.l_new)
             moves = np.concatenate([up, across])
-            lengths = _lengths(np.concatenate([c.lift[None], moves]))
+            lengths = member_lengths(np.concatenate([c.lift[None], moves]))
             time = float(np.abs(np.diff(lengths, axis=0)).max(axis=1).sum())
             candidates.append((time, h, up, across, moves))
         candidates.sort(key=lambda item: item[:2])
@@ -576,12 +576,6 @@ ACCEPT_FRACTION = 0.5
 _REPAIRS_PER_MOVE = 12
 #: slack tolerance (units of L̂): a node exactly on a hull vertex is inside
 _TOL = 1e-7
-
-def _lengths(pose: np.ndarray) -> np.ndarray:
-    """Member lengths of a pose (6, 3) or of a batch (K, 6, 3)."""
-    v = pose[..., MEMBERS[:, 1], :] - pose[..., MEMBERS[:, 0], :]
-    return np.sqrt((v * v).sum(-1))
-
 
 def _cross(u: np.ndarray, v: np.ndarray) -> float:
     return float(u[0] * v[1] - u[1] * v[0])

@@ -91,13 +91,12 @@ def _retry_deeper(out, polygons: list[SupportPolygon], p: LocomotionParams, weig
     from prtv_bench.locomotion.gait import KeyframeGait
 
     failed = {item["step"] for item in out.infeasible_steps}
-    deeper = max(p.touchdown_margin_ratio, p.liftoff_margin_ratio, p.retry_margin_ratio)
-    if not failed or len(failed) > p.retry_max_steps or p.retry_margin_ratio <= 0:
-        return None
-    if deeper <= min(p.touchdown_margin_ratio, p.liftoff_margin_ratio):
-        return None     # the margins are already that deep: the same roll again
-    q = p.model_copy(update={"touchdown_margin_ratio": max(p.touchdown_margin_ratio, deeper),
-                             "liftoff_margin_ratio": max(p.liftoff_margin_ratio, deeper)})
+    deeper = {"touchdown_margin_ratio": max(p.touchdown_margin_ratio, p.retry_margin_ratio),
+              "liftoff_margin_ratio": max(p.liftoff_margin_ratio, p.retry_margin_ratio)}
+    if (not failed or len(failed) > p.retry_max_steps
+            or deeper == {name: getattr(p, name) for name in deeper}):
+        return None     # nothing failed, too much failed, or the same roll again
+    q = p.model_copy(update=deeper)
     again = KeyframeGait(list(polygons), q, weights, labels).run(nodes0)
     if len({item["step"] for item in again.infeasible_steps}) < len(failed):
         return again
