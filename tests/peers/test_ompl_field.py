@@ -10,7 +10,7 @@ import os
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from prtv_bench.errors import ConfigError
@@ -79,6 +79,11 @@ def near_boundary(ws: Workspace, exact: DiskValidity, rng: np.random.Generator,
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(ws=worlds(), radius=st.floats(0.05, 0.8), margin=st.floats(0.0, 0.1),
        cell=st.sampled_from((0.05, 0.1, 0.23, 0.5)), seed=st.integers(0, 2**32 - 1))
+# a state at the high bound indexed one cell past the grid: 11.2/0.05 rounds below 224,
+# 11.2·(1/0.05) does not (hypothesis found it)
+@example(ws=Workspace(name="random", bounds=Bounds(0.0, SIZE, 0.0, SIZE), start=(0.5, 0.5),
+                      goal=(11.5, 11.5), obstacles=()),
+         radius=0.4, margin=0.0, cell=0.05, seed=0)
 def test_field_answers_exactly_what_the_exact_check_answers(ws, radius, margin, cell, seed):
     exact, fast = checks(ws, radius, margin, cell)
     if exact.low[0] >= exact.high[0]:

@@ -135,6 +135,15 @@ class ClearanceField:
         return sub
 
 
+def _cells(span: float, h: float) -> int:
+    """Cells along a side: floor + 1, so that a state at the high bound still falls in a cell
+    of the grid. The floor is taken of span/h and of span·(1/h), the product the lookup
+    computes: the two can round to either side of an integer (11.2/0.05 = 223.99999999999997
+    but 11.2·(1/0.05) = 224.0; with the first alone a state at the high bound
+    indexed one cell past the grid, which hypothesis found)."""
+    return int(math.floor(max(span / h, span * (1.0 / h)))) + 1
+
+
 def build_clearance_field(workspace: Workspace, required_m: float,
                           low: tuple[float, float], high: tuple[float, float],
                           cell_m: float) -> ClearanceField:
@@ -145,9 +154,8 @@ def build_clearance_field(workspace: Workspace, required_m: float,
     levels = max(0, int(math.floor(math.log2(max(1.0, COARSE_CELL_M / h)))))
     block = 1 << levels
     span_x, span_y = float(high[0] - low[0]), float(high[1] - low[1])
-    # floor + 1: a state at the high bound still falls in a cell of the grid
-    nx = _round_up(int(math.floor(span_x / h)) + 1, block)
-    ny = _round_up(int(math.floor(span_y / h)) + 1, block)
+    nx = _round_up(_cells(span_x, h), block)
+    ny = _round_up(_cells(span_y, h), block)
     scale = max(1.0, abs(low[0]), abs(low[1]), abs(high[0]), abs(high[1]))
     slack = SLACK * scale
     required = float(required_m)
