@@ -8,6 +8,13 @@ child's edge 0 is the edge it was entered by.
 The search loop works on one polygon at a time, where numpy's per-call overhead dominated
 (issue 13). It uses the scalar twins of these functions (:mod:`.scalar`, bit-identical) and
 ``CollisionChecker.free_xy``, whose analytic obstacle tests live in :mod:`.obstacle_tests`.
+
+Every dot product of two 2-vectors here is written out (``u[0]*v[0] + u[1]*v[1]``), never
+numpy's ``@``: ``@`` goes to the BLAS, whose kernel for the CPU at hand decides whether the
+second product is fused into a multiply-add, so the same seed gave plans that differed in
+the last bits (and, through the search's comparisons, in the polygons) between an Intel
+(SkylakeX kernel) and an AMD (Zen kernel) machine. Written out, the products are IEEE
+operations in a fixed order and a plan is the same on every machine.
 """
 
 from __future__ import annotations
@@ -86,14 +93,15 @@ def distort_foot(alternative: np.ndarray, objective: np.ndarray, margin_m: float
     foot = objective.copy() if dist <= margin_m else alternative + d * (margin_m / dist)
     if outward is None:
         return foot
-    depth = float((foot - alternative) @ outward)      # > 0: outward of the apex
+    step = foot - alternative
+    depth = float(step[0] * outward[0] + step[1] * outward[1])  # > 0: outward of the apex
     inward = min(max_inward_m, margin_m)
     if -inward <= depth <= 0.0:
         return foot
     level = 0.0 if depth > 0.0 else -inward
     along = np.array([-outward[1], outward[0]])
     half = math.sqrt(max(margin_m ** 2 - level ** 2, 0.0))
-    t = min(max(float((objective - alternative) @ along), -half), half)
+    t = min(max(float(d[0] * along[0] + d[1] * along[1]), -half), half)
     return alternative + level * outward + t * along
 
 
@@ -102,7 +110,8 @@ def edge_outward_normal(feet: np.ndarray, edge: int) -> np.ndarray:
     p1, p2, p3 = feet[EDGE_A[edge]], feet[EDGE_B[edge]], feet[EDGE_OPP[edge]]
     d = p2 - p1
     n = np.array([-d[1], d[0]]) / max(math.hypot(d[0], d[1]), 1e-300)
-    return n if (0.5 * (p1 + p2) - p3) @ n >= 0 else -n
+    m = 0.5 * (p1 + p2) - p3
+    return n if m[0] * n[0] + m[1] * n[1] >= 0 else -n
 
 
 def make_polygon(parent_feet: np.ndarray, edge: int, foot: np.ndarray) -> np.ndarray:

@@ -4,9 +4,9 @@ The search loop works on one polygon at a time, where numpy's per-call overhead 
 (issue 13). These functions take feet as flat 6-tuples ``(x0, y0, x1, y1, x2, y2)`` and
 perform the same IEEE operations in the same order as their array versions in
 :mod:`.polygons`, so their results are the same to the last bit
-(tests/search/test_polygons.py checks this on random input); the one operation numpy does
-differently, the 2-vector ``@`` (BLAS fuses one multiply-add), is reproduced exactly by
-:func:`dot2`.
+(tests/search/test_polygons.py checks this on random input). Neither version uses numpy's
+``@`` (the BLAS kernel of the CPU decides its rounding): a 2-vector product is :func:`dot2`
+here and the same written-out expression there, so plans are the same on every machine.
 """
 
 from __future__ import annotations
@@ -22,59 +22,12 @@ EDGE_OPP = np.array([2, 0, 1])
 
 #: a polygon's feet as a flat tuple (x0, y0, x1, y1, x2, y2)
 Feet = tuple[float, float, float, float, float, float]
-_SPLIT = 134217729.0        # 2**27 + 1: Dekker's splitting constant
 
 
-def _fused(a: float, b: float, c: float) -> float:
-    """``a*b + c`` rounded once: Dekker's exact two-product ``a*b = p + e``, then
-    ``math.fsum``'s correctly rounded sum of p, e and c."""
-    p = a * b
-    t = _SPLIT * a
-    ah = t - (t - a)
-    al = a - ah
-    t = _SPLIT * b
-    bh = t - (t - b)
-    bl = b - bh
-    e = ((ah * bh - p) + ah * bl + al * bh) + al * bl
-    return math.fsum((p, e, c))
-
-
-def _numpy_dot(a0: float, a1: float, b0: float, b1: float) -> float:
-    return float(np.array((a0, a1)) @ np.array((b0, b1)))
-
-
-def _fused_dot(a0: float, a1: float, b0: float, b1: float) -> float:
-    p = a0 * b0
-    if not (1e-280 < abs(p) < 1e280 and 1e-140 < abs(a1) < 1e140
-            and 1e-140 < abs(b1) < 1e140):
-        return _numpy_dot(a0, a1, b0, b1)   # outside the range Dekker's split is exact
-    return _fused(a1, b1, p)
-
-
-def _plain_dot(a0: float, a1: float, b0: float, b1: float) -> float:
+def dot2(a0: float, a1: float, b0: float, b1: float) -> float:
+    """The dot product of (a0, a1) and (b0, b1) as :mod:`.polygons` writes it out:
+    ``a0*b0 + a1*b1``, two roundings of the products and one of the sum, in that order."""
     return a0 * b0 + a1 * b1
-
-
-def _pick_dot():
-    """The scalar function that gives ``np.array((a0, a1)) @ np.array((b0, b1))`` to the
-    last bit on this machine. The BLAS behind numpy's ``@`` fuses the second product
-    into a multiply-add (one rounding less than ``a0*b0 + a1*b1``, a different result in
-    a quarter of cases); a BLAS that does not is detected here, on fixed random input,
-    and the plain or (if neither matches) numpy's own product is used instead."""
-    rng = np.random.default_rng(20260113)
-    a = rng.normal(size=(512, 2)) * rng.uniform(1e-3, 50.0, size=(512, 1))
-    b = rng.normal(size=(512, 2))
-    want = [float(x @ y) for x, y in zip(a, b, strict=True)]
-    for candidate in (_fused_dot, _plain_dot):
-        got = [candidate(float(x[0]), float(x[1]), float(y[0]), float(y[1]))
-               for x, y in zip(a, b, strict=True)]
-        if got == want:
-            return candidate
-    return _numpy_dot
-
-
-#: ``dot2(a0, a1, b0, b1)``: numpy's ``@`` of two 2-vectors, bit for bit
-dot2 = _pick_dot()
 
 
 def foot_alternatives(feet: Feet, nominal_length: float, first_edge: int = 0
@@ -117,25 +70,12 @@ def distort_foot_xy(ax: float, ay: float, ox: float, oy: float, margin_m: float,
         return fx, fy
     ux, uy = outward
     inward = min(max_inward_m, margin_m)
-    # depth (numpy's (foot - alternative) @ outward) only goes into comparisons: the plain
-    # products decide them unless depth is within rounding of 0 or -inward
-    ex, ey = fx - ax, fy - ay
-    depth = ex * ux + ey * uy
-    slack = 1e-12 * (abs(ex * ux) + abs(ey * uy)) + 1e-300
-    if abs(depth) <= slack or abs(depth + inward) <= slack + 1e-12 * inward:
-        depth = dot2(ex, ey, ux, uy)
+    depth = dot2(fx - ax, fy - ay, ux, uy)      # > 0: outward of the apex
     if -inward <= depth <= 0.0:
         return fx, fy
     level = 0.0 if depth > 0.0 else -inward
     half = math.sqrt(max(margin_m ** 2 - level ** 2, 0.0))
-    t = dx * -uy + dy * ux
-    slack = 1e-12 * (abs(dx * uy) + abs(dy * ux)) + 1e-300
-    if t > half + slack:
-        t = half
-    elif t < -half - slack:
-        t = -half
-    else:
-        t = min(max(dot2(dx, dy, -uy, ux), -half), half)
+    t = min(max(dot2(dx, dy, -uy, ux), -half), half)
     return (ax + level * ux) + t * -uy, (ay + level * uy) + t * ux
 
 
@@ -147,10 +87,7 @@ def edge_outward_normal_xy(feet: Feet, edge: int) -> tuple[float, float]:
     h = max(math.hypot(dx, dy), 1e-300)
     nx, ny = -dy / h, dx / h
     mx, my = 0.5 * (x1 + x2) - x3, 0.5 * (y1 + y2) - y3
-    side = mx * nx + my * ny            # only its sign matters: exact unless near 0
-    if abs(side) <= 1e-12 * (abs(mx * nx) + abs(my * ny)) + 1e-300:
-        side = dot2(mx, my, nx, ny)
-    if side >= 0:
+    if dot2(mx, my, nx, ny) >= 0:
         return nx, ny
     return -nx, -ny
 

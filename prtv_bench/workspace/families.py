@@ -110,7 +110,10 @@ def _oriented_box(center: np.ndarray, rot: np.ndarray, lo: Sequence[float],
                   hi: Sequence[float]) -> PolygonObstacle:
     """The box [lo, hi] of a local frame, placed by rotation ``rot`` and ``center``."""
     local = np.array([[lo[0], lo[1]], [hi[0], lo[1]], [hi[0], hi[1]], [lo[0], hi[1]]])
-    world = local @ rot.T + center
+    # rotation written out (not ``@``, whose BLAS kernel rounds differently per CPU), so
+    # a generated world is the same on every machine
+    world = np.stack([local[:, 0] * rot[0, 0] + local[:, 1] * rot[0, 1],
+                      local[:, 0] * rot[1, 0] + local[:, 1] * rot[1, 1]], axis=1) + center
     return PolygonObstacle(points=tuple((float(x), float(y)) for x, y in world))
 
 
@@ -207,7 +210,8 @@ def _pocket(rng: np.random.Generator, site: Site, which: str) -> list[Obstacle]:
         width = 0.5 + 0.4 * u[7]                           # the exit, 0.5-0.9 m
         rot = np.array([[math.cos(theta), -math.sin(theta)],
                         [math.sin(theta), math.cos(theta)]])
-        center = p - rot @ off
+        center = p - np.array([rot[0, 0] * off[0] + rot[0, 1] * off[1],
+                               rot[1, 0] * off[0] + rot[1, 1] * off[1]])
         outer = _oriented_box(center, rot, (-hx - t, -hy - t), (hx + t, hy + t)).geometry()
         if (_inside(outer, site.bounds, MIN_GAP_M + 0.1)
                 and outer.distance(shapely.Point(other)) >= FREE_AROUND_M):

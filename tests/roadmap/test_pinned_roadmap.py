@@ -2,7 +2,9 @@
 must not change a single foot.
 
 The digests were recorded with the code of commit 97e6fda (brute-force clearance, every
-reference point into Qhull), before the roadmap was made faster. Two digests per case:
+reference point into Qhull), before the roadmap was made faster; the ws1 condition 0 plan
+was re-recorded when the search's geometry stopped using numpy's ``@`` (same path, feet that
+differed in the last bits on a CPU whose BLAS fuses a multiply-add). Two digests per case:
 
 - ``plan``: sha256 of the polygons' feet and nominal lengths, in order, as little-endian
   float64 (``feet`` row-major, then ``nominal_length_m``, polygon after polygon);
@@ -29,7 +31,7 @@ from prtv_bench.workspace.loader import load_workspace
 #: (file, condition, seed) -> (polygons, sha256 of plan, Voronoi path nodes, sha256 of path)
 PINNED = {
     ("ws1_random_circles.yaml", 0, 0): (
-        68, "98989a491649eb7c2d7c34110bbe5cefe5f4f0f0893245a93163848e7fdbb0f8",
+        68, "f279c6ca0f997eb430f23d56c195524ef77d4e70b93a3d948db81739e215e6c1",
         134, "550a02ef9e64570ec2b77647179f6b1550fa7c18c46d9c8d94806ca45e051386"),
     ("ws1_random_circles.yaml", 1, 0): (
         56, "a9f0d2f23fc5d777636807d4584505becb6244bb4c6120e2acdb6de1682e8952",

@@ -18,7 +18,11 @@ triangle with it off) and every paper planner plus ``prt-va``.
 from __future__ import annotations
 
 import hashlib
+import os
+import platform
 import struct
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -88,14 +92,16 @@ CASES_SPEC: list[tuple] = [
 ]
 
 #: key -> (status, iterations, tree_size, resets, backtracks, sha256), recorded before the
-#: speed-up (see the module docstring)
+#: speed-up (see the module docstring); four digests re-recorded when the plan geometry
+#: stopped using numpy's ``@`` (test_plans_do_not_depend_on_the_cpus_blas_kernel): the same
+#: counters, feet that differed in the last bits
 PINNED: dict[tuple, tuple] = {
     (WS1, 0, "prt", 0):
         ("solved", 3311, 2230, 0, 0,
          "099af8ad086169ed41b8d927aee1c8f5c03fcef46e1695cb008782c655f975a5"),
     (WS1, 0, "prt", 1):
         ("solved", 13441, 5708, 0, 0,
-         "db3c1a0277a23dd0c666d5c781d7f7bdef2dcd5e3feeba66fc92b1a9b0d0bbd2"),
+         "50df1e69c38ed817297201fdb61210813878e2b625df06b5c18139813edb443c"),
     (WS1, 0, "prt-stopover", 0):
         ("solved", 1261, 1164, 0, 0,
          "2512af5acb453a96decd7b971554b1b59e48528b2877f02b2f0c8f840525ec45"),
@@ -104,13 +110,13 @@ PINNED: dict[tuple, tuple] = {
          "9b0a0a3a0051d609ec3c387e2126a357c77662c4944e6a22af2c48d0397cfa0d"),
     (WS1, 0, "prt-v", 0):
         ("solved", 185, 142, 0, 0,
-         "98989a491649eb7c2d7c34110bbe5cefe5f4f0f0893245a93163848e7fdbb0f8"),
+         "f279c6ca0f997eb430f23d56c195524ef77d4e70b93a3d948db81739e215e6c1"),
     (WS1, 0, "prt-v", 1):
         ("solved", 141, 116, 0, 0,
          "55f9e935dd966277158d3ca579095568c630064ce418ed2a56740f5ed934d6d6"),
     (WS1, 0, "prt-va", 0):
         ("solved", 115, 118, 0, 0,
-         "ad36d9cdd7dad17edf1cd0a78a516ca2917c6770738c599fceffe640748f54d6"),
+         "44cba55236a8d7adb770f2a883f7b55d5f0a11dd95561cb6fe530aba21acf752"),
     (WS1, 0, "prt-va", 1):
         ("solved", 880, 320, 0, 0,
          "623d33537e63e2fe302d526ef23f1048734401085cb500236d22c6632d4a6e22"),
@@ -128,7 +134,7 @@ PINNED: dict[tuple, tuple] = {
          "e2a8276af305417fa18efc7a1647d75447611f75c665b8006c43243d5bf127f7"),
     (WS2, None, "prt-v", 0):
         ("solved", 412, 186, 0, 0,
-         "666be476176467d393f3e49699d70cf34f289b9e5d8c0404f222f03d67e67b55"),
+         "0075149fdd8030441546cc66c075e43a2658fabda714f1c8470d6f0b766f0a84"),
     (WS2, None, "prt-v", 1):
         ("solved", 333, 172, 0, 0,
          "95a2c2ac1c6b82fad32c378f66bee8f4ed48374773a792ed5fc59bdc91c8d4ab"),
@@ -179,3 +185,37 @@ def test_plan_is_bit_identical_to_the_pinned_one(key):
 
 def test_every_case_is_pinned():
     assert set(PINNED) == set(CASES_SPEC)
+
+
+def _cpu_flags() -> set[str]:
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("flags"):
+                    return set(line.split(":", 1)[1].split())
+    except OSError:
+        pass
+    return set()
+
+
+@pytest.mark.skipif(platform.machine() != "x86_64" or not sys.platform.startswith("linux"),
+                    reason="OpenBLAS core types are named for x86-64 CPUs")
+def test_plans_do_not_depend_on_the_cpus_blas_kernel():
+    """The same seed gives the same plan on every machine: run two cases with OpenBLAS
+    forced to the kernels of different CPUs (Prescott: SSE3, Haswell: AVX2, SkylakeX:
+    AVX-512, which fuses multiply-adds; only where this CPU can run it). Before the search
+    wrote its 2-vector products out, the SkylakeX kernel gave other feet than the rest."""
+    cores = ["Prescott", "Haswell"] + (["SkylakeX"] if "avx512f" in _cpu_flags() else [])
+    script = (
+        "import sys; sys.path.insert(0, sys.argv[1]); import test_pinned_plans as t\n"
+        "for key in [(t.WS1, 0, 'prt-v', 0), (t.WS2, None, 'prt-v', 0)]:\n"
+        "    print(t.plan_digest(t.run_case(*key)))\n")
+    digests = {}
+    for core in cores:
+        env = dict(os.environ, OPENBLAS_CORETYPE=core)
+        out = subprocess.run([sys.executable, "-c", script, str(Path(__file__).parent)],
+                             env=env, capture_output=True, text=True, timeout=300, check=True)
+        digests[core] = out.stdout.split()
+    assert len({tuple(d) for d in digests.values()}) == 1, digests
+    assert digests[cores[0]] == [PINNED[(WS1, 0, "prt-v", 0)][5],
+                                 PINNED[(WS2, None, "prt-v", 0)][5]]

@@ -23,7 +23,6 @@ from prtv_bench.search.polygons import (
 from prtv_bench.search.scalar import (
     contains_xy,
     distort_foot_xy,
-    dot2,
     edge_outward_normal_xy,
     foot_alternatives,
 )
@@ -266,16 +265,6 @@ def test_foot_alternatives_are_make_foots_bit_for_bit(tri, scale):
     assert same_bits([g[:2] for g in got], alts[0])
     assert [g[2] for g in got] == valid[0].tolist()
     assert foot_alternatives(flat(feet), L, 1) == got[1:]
-
-
-def test_dot2_is_numpys_two_vector_product_bit_for_bit():
-    rng = np.random.default_rng(5)
-    a = rng.normal(size=(20000, 2)) * rng.uniform(1e-6, 100, size=(20000, 1))
-    b = rng.normal(size=(20000, 2))
-    a[:50, 1] = 0.0                     # the zero cases take numpy's own product
-    want = np.array([x @ y for x, y in zip(a, b, strict=True)])
-    got = np.array([dot2(*x, *y) for x, y in zip(a.tolist(), b.tolist(), strict=True)])
-    assert same_bits(got, want)
 
 
 @settings(max_examples=500, deadline=None)
