@@ -137,21 +137,29 @@ class KeyframeGait:
 
     def _keyframe(self, name: str, step: int, base: np.ndarray, free: list[int], support,
                   region, scale: float, l_ref: float, com_margin_ratio: float,
-                  guesses: list[np.ndarray], weight: float = 0.05) -> np.ndarray:
+                  guesses: list[np.ndarray], weight: float = 0.05,
+                  com_scale: float = 1.0) -> np.ndarray:
         """Solve, count and (when it misses a limit) report one keyframe; its pose."""
         sol = self._solve(base, free, support, region, scale, l_ref, com_margin_ratio,
-                          guesses, weight)
+                          guesses, weight, com_scale)
         return self._record(sol, name, step)
 
     def _solve(self, base: np.ndarray, free: list[int], support, region, scale: float,
                l_ref: float, com_margin_ratio: float, guesses: list[np.ndarray],
-               weight: float):
-        """The KeyframeSolution of one keyframe, not yet counted or reported."""
+               weight: float, com_scale: float = 1.0):
+        """The KeyframeSolution of one keyframe, not yet counted or reported.
+
+        ``com_scale``: the x_C margins (the solver's and the true stability limit) are
+        ratios of ``com_scale``·``scale``, the L̂ of the polygon x_C must stay in: a
+        touchdown or lift-off pose is solved at the larger L̂ of its step, but x_C is in
+        one polygon, whose stability limit is a ratio of its own L̂ (a margin of the larger
+        L̂ made a growing step carry x_C farther than the limit asks)."""
         margin = self.p.keyframe_margin_fraction
-        prob = self._problem(base, free, support, region, scale, l_ref, com_margin_ratio)
+        com = com_margin_ratio * com_scale
+        prob = self._problem(base, free, support, region, scale, l_ref, com)
         true = self._problem(base, free, support, region, scale, l_ref,
-                             self.p.stability_margin_ratio, 0.0)
-        accept = self._problem(base, free, support, region, scale, l_ref, com_margin_ratio,
+                             self.p.stability_margin_ratio * com_scale, 0.0)
+        accept = self._problem(base, free, support, region, scale, l_ref, com,
                                ACCEPT_FRACTION * margin)
         poses = []
         for guess in guesses:
@@ -386,7 +394,8 @@ class KeyframeGait:
                    + self._template("touchdown", frame, base, [t1, t2])
                    + [balanced_guess(base, (t1, t2), self.w, target, spread, 0.45 * l_old)])
         touch = self._keyframe("touchdown", k, base, [t1, t2], self.tri[k], hull, l_span,
-                               l_ref, p.touchdown_margin_ratio, guesses)
+                               l_ref, p.touchdown_margin_ratio, guesses,
+                               com_scale=l_old / l_span)
         self._keep("touchdown", frame, touch, [t1, t2], shape)
         hover = self._hover(k, touch, f, [t1, t2], hull, l_span, l_ref, l_old)
         target = 0.5 * (pa + pb) - inward * (p.liftoff_margin_ratio + 0.04) * l_new
@@ -394,7 +403,8 @@ class KeyframeGait:
                    + self._template("liftoff", frame, touch, [t1, t2])
                    + [balanced_guess(touch, (t1, t2), self.w, target, spread, 0.45 * l_new)])
         lift = self._keyframe("lift-off", k, touch, [t1, t2], self.tri[k + 1], hull, l_span,
-                              l_ref, p.liftoff_margin_ratio, guesses)
+                              l_ref, p.liftoff_margin_ratio, guesses,
+                              com_scale=l_new / l_span)
         self._keep("liftoff", frame, lift, [t1, t2], shape)
         return _Contacts(a, b, r, f, t1, t2, touch, hover, lift, l_old, l_new, l_span)
 
@@ -410,11 +420,12 @@ class KeyframeGait:
         hover = touch.copy()
         hover[f, 2] = p.hover_height_ratio * l_old
         true = self._problem(hover, top, self.tri[k], hull, l_span, l_ref,
-                             p.stability_margin_ratio, 0.0)
+                             p.stability_margin_ratio * l_old / l_span, 0.0)
         if true.values(hover[None])[0].min() >= -_TOL:
             return hover
         return self._keyframe("hover", k, hover, top, self.tri[k], hull, l_span, l_ref,
-                              p.touchdown_margin_ratio, [touch[top]], weight=2.0)
+                              p.touchdown_margin_ratio, [touch[top]], weight=2.0,
+                              com_scale=l_old / l_span)
 
     def _roll_step(self, k: int, c: _Contacts, pose: np.ndarray, nxt: _Contacts | None,
                    hovering: bool = False):
@@ -523,7 +534,8 @@ class KeyframeGait:
         free = [c.t1, c.t2]
         sol = self._solve(c.touch, free, self.tri[k + 1], self.hull[k], c.l_span,
                           math.sqrt(old.nominal_length_m * new.nominal_length_m),
-                          self.p.liftoff_margin_ratio, [c.touch[free]], weight=2.0)
+                          self.p.liftoff_margin_ratio, [c.touch[free]], weight=2.0,
+                          com_scale=c.l_new / c.l_span)
         if sol.feasible and self._clean(c.touch, sol.pose, args_t, c.l_new, c.l_span):
             self.out.keyframes_solved += 1
             self.out.liftoffs_replaced += 1

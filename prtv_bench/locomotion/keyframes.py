@@ -80,7 +80,10 @@ class Limits:
         (default ``p.keyframe_margin_fraction``; 0 gives the true limits)."""
         m = p.keyframe_margin_fraction if fraction is None else fraction
         return cls(
-            min_length_m=p.min_member_length_m * (1 + m),
+            # the keyframe's shortest member is the gait's choice too (true limits: the
+            # robot's own)
+            min_length_m=max(p.min_member_length_m * (1 + m),
+                             p.keyframe_min_member_ratio * scale_m if m > 0 else 0.0),
             max_length_m=p.max_member_length_m * (1 - m),
             cos_min_angle=math.cos(math.radians(p.min_node_angle_deg * (1 + m))),
             cos_max_face=math.cos(math.radians(p.max_face_angle_deg * (1 - m))),

@@ -132,6 +132,11 @@ class LocomotionParams(ParamsModel):
         "move between two poses has room before a limit.")
     keyframe_min_height_ratio: Height = Field(
         0.1, description="Free nodes of a keyframe at least this high (·L̂).")
+    keyframe_min_member_ratio: Annotated[Float, within("[0, 1)")] = Field(
+        0.5, description="Members with a free end at least this long (·L̂) in a keyframe "
+        "(the gait's choice, not a robot limit, like keyframe_min_height_ratio): without it "
+        "the pose solver tucks a top node next to a foot (0.45·L̂) and every move between "
+        "poses is longer; 0 leaves only min_member_length_m.")
     hover_height_ratio: Height = Field(
         0.05, description="The front node stops this high (·L̂) above its foot at the end "
         "of the moving phase, then comes straight down (landing).")

@@ -300,7 +300,7 @@ def test_every_step_with_a_violated_limit_is_named_in_the_report():
     """With no via poses allowed (max_repair_depth 0) the grow step of this strip keeps a
     violation in one of its moves: the report must name that step and the constraint (it
     used to list only steps whose keyframes had no pose)."""
-    plan = make_plan(strip([1.0, 1.0, 1.3, 1.3, 1.0, 0.8], distortion=0.15, seed=2))
+    plan = make_plan(strip([1.0, 1.0, 1.3, 1.3, 1.0, 0.8], distortion=0.15, seed=1))
     res = simulate_plan(plan, LocomotionParams(max_repair_depth=0))
     assert not res.feasible
     violated_steps = {e.step for e in res.events if e.constraint != "obstacle"}
@@ -363,14 +363,17 @@ def test_table1_prtv_plan_whose_hover_pose_broke_a_node_angle_rolls():
 
 
 @pytest.mark.slow
-def test_table1_prtv_plan_that_rolls_only_with_deeper_margins_is_retried():
+def test_table1_prtv_plan_that_needed_deeper_margins_rolls_at_the_first_try():
     """PRT-V on workspace 1, condition 3, seed 1 of configs/table1.yaml (115 polygons):
-    two steps fail at the 0.0816 x_C margins; the retry at 0.09 rolls the plan."""
+    two steps failed at the 0.0816 x_C margins and only the retry at 0.09 rolled the plan;
+    with the x_C margin of each keyframe taken from its own polygon's L̂ and the 0.5·L̂
+    shortest keyframe member it rolls at the first try (the retry itself is tested on a
+    strip above)."""
     ws, plan = _table1_prtv_plan(3, 1)
     assert plan.steps == 115
     res = simulate_plan(plan, workspace=ws)
     assert res.feasible, (res.violations, res.metrics["infeasible_steps"])
-    assert res.metrics["deeper_margin_roll"] == 1
+    assert res.metrics["deeper_margin_roll"] == 0
 
 
 def test_the_lift_height_chosen_per_step_is_never_slower_than_the_fixed_one(monkeypatch):
@@ -386,3 +389,43 @@ def test_the_lift_height_chosen_per_step_is_never_slower_than_the_fixed_one(monk
     assert chosen.feasible and fixed.feasible
     assert chosen.metrics["direct_lifts"] >= fixed.metrics["direct_lifts"]
     assert chosen.metrics["locomotion_time_s"] < 0.99 * fixed.metrics["locomotion_time_s"]
+
+
+# ------------------------------------------------------------------ pace at every size
+def test_a_steady_strip_takes_the_same_time_per_metre_at_every_size():
+    """Poses and moves scale with L̂, so the time per metre should not depend on the size.
+    It did: at 0.2 m the 0.1 m member limit (half of L̂) kept the solver's poses away from
+    a tucked-in top node that it chose at every larger size, and the larger truss rolled
+    14 % slower per L̂ (28.7 against 25.1 s per step per metre of L̂);
+    keyframe_min_member_ratio (0.5·L̂) makes the 0.2 m poses the poses of every size."""
+    per_length = []
+    for length in (0.2, 1.0, 2.4):
+        res = simulate_plan(make_plan(strip([length] * 12)))
+        assert res.feasible
+        per_length.append(res.metrics["locomotion_time_s"] / length)
+    assert max(per_length) < 1.01 * min(per_length), per_length
+    off = simulate_plan(make_plan(strip([2.4] * 12)),
+                        LocomotionParams(keyframe_min_member_ratio=0.0))
+    assert off.metrics["locomotion_time_s"] / 2.4 > 1.05 * per_length[-1]
+
+
+def test_a_growing_step_lands_with_x_c_at_the_margin_of_its_own_polygon():
+    """A touchdown pose is solved at the larger L̂ of its step, but x_C is then in the old
+    polygon, whose stability limit is 0.08 of the old L̂: on a ×1.2 step x_C used to stop
+    0.098·L̂_old inside it (the margin of the new size), and the transfer carried it that
+    much farther."""
+    from prtv_bench.locomotion.trajectory import LANDING
+
+    lengths = [1.0, 1.0, 1.2, 1.2, 1.2]
+    polygons = strip(lengths)
+    res = simulate_plan(make_plan(polygons))
+    assert res.feasible
+    s = res.series
+    step = 1                                        # the ×1.2 step
+    end = np.nonzero((s.step == step) & (s.phase == LANDING))[0][-1]
+    new = np.asarray(polygons[step + 1].feet)
+    a, b = [f for f in np.asarray(polygons[step].feet)
+            if np.isclose(np.abs(new - f).sum(axis=1), 0).any()]
+    normal = np.array([b[1] - a[1], a[0] - b[0]]) / np.linalg.norm(b - a)
+    depth = abs(float((s.com_xy[end] - a) @ normal)) / lengths[step]
+    assert DEFAULTS.stability_margin_ratio <= depth < 0.085

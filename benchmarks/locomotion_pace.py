@@ -1,0 +1,106 @@
+"""Where PRT-V's and PRT's locomotion time goes: time per step and metre of L̂, by kind of step.
+
+    python benchmarks/locomotion_pace.py [--conditions 0 2 5 9 13 17] [--seed 1]
+                                         [--set keyframe_min_member_ratio=0 ...]
+
+Plans PRT-V and PRT on workspace 1 (the given generator conditions, one planner seed),
+rolls every plan with the keyframe gait (``--set`` overrides a LocomotionParams field, to
+measure a gait choice against the default on the very same plans) and prints per planner:
+
+- the mean locomotion time and how many plans rolled;
+- the time of a step divided by the larger L̂ of its two polygons, by kind of step
+  (steady, growing by at most ×1.1 or more, shrinking), and its phases;
+- the centre path (polygon centroid to centroid), Σ L̂ over the steps, and the centre
+  path gained per step and metre of L̂.
+
+Under the member speed limit a step of a truss twice as large takes twice as long and goes
+twice as far, so "time per step and metre of L̂" is what the gait decides and "Σ L̂" what
+the planner decides; their product is the locomotion time.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from prtv_bench.cli._options import parse_set_options
+from prtv_bench.locomotion import PHASES, LocomotionParams, simulate_plan
+from prtv_bench.params import PlannerParams
+from prtv_bench.planners import run_planner
+from prtv_bench.workspace.loader import load_workspace
+
+ROOT = Path(__file__).resolve().parents[1]
+WS1 = ROOT / "workspaces" / "ws1_random_circles.yaml"
+
+
+def step_kind(l_old: float, l_new: float) -> str:
+    ratio = l_new / l_old
+    if abs(ratio - 1.0) < 1e-9:
+        return "steady"
+    if ratio > 1.0:
+        return "grow <=1.1" if ratio <= 1.1 else "grow >1.1"
+    return "shrink"
+
+
+def pace(planner: str, conditions: list[int], seed: int, params: LocomotionParams) -> None:
+    times, rolled = [], 0
+    per_kind: dict[str, list[float]] = defaultdict(list)
+    phases: dict[str, dict[str, float]] = defaultdict(lambda: defaultdict(float))
+    path = lengths = 0.0
+    for condition in conditions:
+        ws = load_workspace(WS1, condition=condition)
+        plan = run_planner(ws, planner, PlannerParams(), np.random.default_rng([seed, condition]),
+                           seed=seed)
+        if not plan.success:
+            print(f"  {planner} condition {condition}: {plan.status}")
+            continue
+        res = simulate_plan(plan, params, workspace=ws)
+        rolled += bool(res.feasible)
+        times.append(res.metrics["locomotion_time_s"])
+        s = res.series
+        dt = np.diff(s.time_s, prepend=s.time_s[0])
+        nominal = [p.nominal_length_m for p in plan.polygons]
+        centres = np.array([np.asarray(p.feet).mean(axis=0) for p in plan.polygons])
+        path += float(np.linalg.norm(np.diff(centres, axis=0), axis=1).sum())
+        for k in range(len(nominal) - 1):
+            span = max(nominal[k], nominal[k + 1])
+            lengths += span
+            mine = s.step == k
+            kind = step_kind(nominal[k], nominal[k + 1])
+            per_kind[kind].append(float(dt[mine].sum()) / span)
+            for code in np.unique(s.phase[mine]):
+                phases[kind][PHASES[code]] += float(dt[mine & (s.phase == code)].sum()) / span
+    n = max(len(times), 1)
+    print(f"{planner}: mean locomotion time {np.mean(times):,.0f} s over {len(times)} plans, "
+          f"{rolled} rolled without violation")
+    print(f"  centre path {path / n:.1f} m per plan, sum of L^ {lengths / n:.1f} m per plan, "
+          f"path per step and metre of L^ {path / max(lengths, 1e-12):.3f}")
+    for kind in ("steady", "grow <=1.1", "grow >1.1", "shrink"):
+        values = per_kind.get(kind)
+        if not values:
+            continue
+        split = ", ".join(f"{name} {total / len(values):.2f}"
+                          for name, total in phases[kind].items() if name != "start")
+        print(f"  {kind:10s} {len(values):5d} steps: {np.mean(values):6.2f} s per step and "
+              f"metre of L^ ({split})")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--conditions", type=int, nargs="+", default=[0, 2, 5, 9, 13, 17])
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--planners", nargs="+", default=["prt-v", "prt"])
+    ap.add_argument("--set", dest="sets", action="append", default=[],
+                    metavar="NAME=VALUE", help="override a LocomotionParams field")
+    args = ap.parse_args()
+    params = LocomotionParams().with_overrides(parse_set_options(tuple(args.sets)),
+                                               where="--set")
+    for planner in args.planners:
+        pace(planner, args.conditions, args.seed, params)
+
+
+if __name__ == "__main__":
+    main()
