@@ -99,6 +99,9 @@ class KeyframeGait:
         self.labels = labels
         self.templates: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self._repair_budget = _REPAIRS_PER_MOVE
+        # keyframes solved again from a fresh guess (_solve); a plan that needs more has
+        # steps no pose fits, and more tries only cost time (the paper-rules plans)
+        self._fresh_budget = _FRESH_SOLVES_PER_PLAN
         # steps with a keyframe that misses a true limit: their moves are not repaired (no
         # via pose can make the step feasible, and searching for one is most of the cost of
         # rolling a plan of infeasible steps)
@@ -127,12 +130,13 @@ class KeyframeGait:
 
     # ----------------------------------------------------------------- helpers
     def _problem(self, base: np.ndarray, free: list[int], support, region, scale: float,
-                 l_ref: float, com_margin_ratio: float, fraction: float | None = None):
-        key = (scale, com_margin_ratio, fraction)
+                 l_ref: float, com_margin_ratio: float, fraction: float | None = None,
+                 choices: bool = True):
+        key = (scale, com_margin_ratio, fraction, choices)
         limits = self._limits.get(key)
         if limits is None:
             limits = self._limits[key] = Limits.from_params(self.p, scale, com_margin_ratio,
-                                                            fraction)
+                                                            fraction, choices)
         return KeyframeProblem(base, free, self.w, limits, support, region, scale, l_ref)
 
     def _keyframe(self, name: str, step: int, base: np.ndarray, free: list[int], support,
@@ -166,7 +170,21 @@ class KeyframeGait:
             pose = base.copy()
             pose[free] = guess
             poses.append(pose)
-        return solve_keyframe(prob, poses, true, accept, weight=weight)
+        sol = solve_keyframe(prob, poses, true, accept, weight=weight)
+        if sol.feasible or len(poses) < 2 or self._fresh_budget <= 0:
+            return sol
+        self._fresh_budget -= 1
+        # no admissible pose from the carried-over guesses (solve_keyframe starts from the
+        # first two): once more from the last, least informed guess (the fresh one, where
+        # the caller has it), without the gait's shortest keyframe member (a preference,
+        # not a limit). PRT-V on workspace 1, condition 9, seed 2 of Table I: touchdowns of
+        # ×1.147 growth steps at 0.4-1.2 m, whose carried-over poses led SLSQP nowhere.
+        plain = self._problem(base, free, support, region, scale, l_ref, com, choices=False)
+        plain_accept = self._problem(base, free, support, region, scale, l_ref, com,
+                                     ACCEPT_FRACTION * margin, choices=False)
+        again = solve_keyframe(plain, [poses[-1], sol.pose], true, plain_accept,
+                               weight=weight)
+        return again if len(again.violated) < len(sol.violated) or again.feasible else sol
 
     def _record(self, sol, name: str, step: int) -> np.ndarray:
         """Count ``sol`` and report it when it misses a limit; its pose."""
@@ -586,6 +604,8 @@ ACCEPT_FRACTION = 0.5
 #: at most this many via poses per move (a move that needs more is a plan step the gait
 #: cannot roll; more tries only cost time)
 _REPAIRS_PER_MOVE = 12
+#: at most this many keyframes per plan are solved again from a fresh guess (_solve)
+_FRESH_SOLVES_PER_PLAN = 4
 #: slack tolerance (units of L̂): a node exactly on a hull vertex is inside
 _TOL = 1e-7
 

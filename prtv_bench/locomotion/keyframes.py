@@ -75,15 +75,18 @@ class Limits:
 
     @classmethod
     def from_params(cls, p: LocomotionParams, scale_m: float, com_margin_ratio: float,
-                    fraction: float | None = None) -> Limits:
+                    fraction: float | None = None, choices: bool = True) -> Limits:
         """The limits of ``p`` at nominal length ``scale_m``, tightened by ``fraction``
-        (default ``p.keyframe_margin_fraction``; 0 gives the true limits)."""
+        (default ``p.keyframe_margin_fraction``; 0 gives the true limits). With
+        ``choices`` false the gait's own shortest keyframe member is left out (the robot's
+        limits, tightened, and the keyframe height only)."""
         m = p.keyframe_margin_fraction if fraction is None else fraction
         return cls(
             # the keyframe's shortest member is the gait's choice too (true limits: the
             # robot's own)
             min_length_m=max(p.min_member_length_m * (1 + m),
-                             p.keyframe_min_member_ratio * scale_m if m > 0 else 0.0),
+                             p.keyframe_min_member_ratio * scale_m
+                             if m > 0 and choices else 0.0),
             max_length_m=p.max_member_length_m * (1 - m),
             cos_min_angle=math.cos(math.radians(p.min_node_angle_deg * (1 + m))),
             cos_max_face=math.cos(math.radians(p.max_face_angle_deg * (1 - m))),

@@ -376,6 +376,17 @@ def test_table1_prtv_plan_that_needed_deeper_margins_rolls_at_the_first_try():
     assert res.metrics["deeper_margin_roll"] == 0
 
 
+def test_table1_prtv_plan_whose_carried_over_touchdowns_led_nowhere_rolls():
+    """PRT-V on workspace 1, condition 9, seed 2 of configs/table1.yaml (245 polygons):
+    the touchdowns of its ×1.147 growth steps 226, 228 and 231 (0.4-1.2 m) had no pose
+    within the limits from the carried-over guesses (member distance, stability); solved
+    again from the fresh guess without the gait's shortest-member preference, they do."""
+    ws, plan = _table1_prtv_plan(9, 2)
+    assert plan.steps == 245
+    res = simulate_plan(plan, workspace=ws, record_every=50)
+    assert res.feasible, (res.violations, res.metrics["infeasible_steps"])
+
+
 def test_the_lift_height_chosen_per_step_is_never_slower_than_the_fixed_one(monkeypatch):
     """The direct lift takes the fastest rise height whose move keeps every limit, so a
     plan rolls at least as fast as with the single height lift_height_ratio, and as
