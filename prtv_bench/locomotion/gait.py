@@ -48,6 +48,7 @@ import numpy as np
 
 from prtv_bench.locomotion.guesses import (
     EdgeFrame,
+    Templates,
     balanced_guess,
     compact_stand_guess,
     shape_key,
@@ -97,7 +98,9 @@ class KeyframeGait:
         self.p = params
         self.w = weights
         self.labels = labels
-        self.templates: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        # the last solution of each keyframe kind, and solutions by step shape (kept per
+        # plan, not per process, so a plan rolls the same whatever ran before it)
+        self.kept = Templates(weights)
         self._repair_budget = _REPAIRS_PER_MOVE
         # keyframes solved again from a fresh guess (_solve); a plan that needs more has
         # steps no pose fits, and more tries only cost time (the paper-rules plans)
@@ -108,10 +111,6 @@ class KeyframeGait:
         self._bad_steps: set[int] = set()
         #: (p0, p1, samples, true problem, g) of the move _clean just checked
         self._checked: tuple | None = None
-        # solved contact poses by step shape, first guesses for later steps of the same
-        # shape; kept per plan (not per process), so a plan rolls the same whatever ran
-        # before it in the process
-        self.shapes: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
         self.out = GaitOutput([], [], [], [], [], [], [], 0, 0, 0)
         self._limits: dict[tuple, Limits] = {}  # Limits by (L̂, x_C margin, fraction)
         n = len(polygons)
@@ -309,41 +308,6 @@ class KeyframeGait:
             self.out.support.append(support_len)
             self.out.target.append(target_len)
 
-    def _template(self, key: str, frame: EdgeFrame, base: np.ndarray,
-                  free: list[int]) -> list[np.ndarray]:
-        """The last solution of ``key``, placed in this step's ``frame`` (see _place)."""
-        return self._place(self.templates.get(key), frame, base, free)
-
-    def _place(self, kept, frame: EdgeFrame, base: np.ndarray,
-               free: list[int]) -> list[np.ndarray]:
-        """A kept solution in ``frame``: shifted so that x_C sits where it sat in the
-        solution's own frame (so its distance to the shared edge, the binding stability
-        margin, carries over), and as it is."""
-        if kept is None:
-            return []
-        local, com_local = kept
-        guess = frame.to_world(local)
-        pose = base.copy()
-        pose[free] = guess
-        target = frame.to_world(np.array([[com_local[0], com_local[1], 0.0]]))[0, :2]
-        shift = (target - self.w @ pose[:, :2]) / max(float(self.w[free].sum()), 1e-12)
-        moved = guess.copy()
-        moved[:, :2] += shift
-        return [moved, guess]
-
-    def _keep(self, key: str, frame: EdgeFrame, pose: np.ndarray, free: list[int],
-              shape: tuple | None = None) -> None:
-        com = self.w @ pose[:, :2]
-        com_local = frame.to_local(np.array([[com[0], com[1], 0.0]]))[0, :2]
-        self.templates[key] = (frame.to_local(pose[free]), com_local)
-        if shape is not None:
-            self.shapes[(key, shape)] = self.templates[key]
-
-    def _cached(self, key: str, shape: tuple, frame: EdgeFrame, base: np.ndarray,
-                free: list[int]) -> list[np.ndarray]:
-        """A pose solved earlier in this plan for a step of the same shape."""
-        return self._place(self.shapes.get((key, shape)), frame, base, free)[:1]
-
     # ----------------------------------------------------------------- the walk
     def run(self, nodes0: np.ndarray) -> GaitOutput:
         """Touchdown and lift-off poses of every step first (they depend only on the
@@ -408,22 +372,22 @@ class KeyframeGait:
         inward /= max(float(np.linalg.norm(inward)), 1e-300)
         target = 0.5 * (pa + pb) + inward * (p.touchdown_margin_ratio + 0.04) * l_old
         shape = shape_key(frame, base[[r, f], :2], pa, l_old, l_new)
-        guesses = (self._cached("touchdown", shape, frame, base, [t1, t2])
-                   + self._template("touchdown", frame, base, [t1, t2])
+        guesses = (self.kept.same_shape("touchdown", shape, frame, base, [t1, t2])
+                   + self.kept.last("touchdown", frame, base, [t1, t2])
                    + [balanced_guess(base, (t1, t2), self.w, target, spread, 0.45 * l_old)])
         touch = self._keyframe("touchdown", k, base, [t1, t2], self.tri[k], hull, l_span,
                                l_ref, p.touchdown_margin_ratio, guesses,
                                com_scale=l_old / l_span)
-        self._keep("touchdown", frame, touch, [t1, t2], shape)
+        self.kept.keep("touchdown", frame, touch, [t1, t2], shape)
         hover = self._hover(k, touch, f, [t1, t2], hull, l_span, l_ref, l_old)
         target = 0.5 * (pa + pb) - inward * (p.liftoff_margin_ratio + 0.04) * l_new
-        guesses = (self._cached("liftoff", shape, frame, touch, [t1, t2])
-                   + self._template("liftoff", frame, touch, [t1, t2])
+        guesses = (self.kept.same_shape("liftoff", shape, frame, touch, [t1, t2])
+                   + self.kept.last("liftoff", frame, touch, [t1, t2])
                    + [balanced_guess(touch, (t1, t2), self.w, target, spread, 0.45 * l_new)])
         lift = self._keyframe("lift-off", k, touch, [t1, t2], self.tri[k + 1], hull, l_span,
                               l_ref, p.liftoff_margin_ratio, guesses,
                               com_scale=l_new / l_span)
-        self._keep("liftoff", frame, lift, [t1, t2], shape)
+        self.kept.keep("liftoff", frame, lift, [t1, t2], shape)
         return _Contacts(a, b, r, f, t1, t2, touch, hover, lift, l_old, l_new, l_span)
 
     def _hover(self, k: int, touch: np.ndarray, f: int, top: list[int], hull, l_span: float,

@@ -1,5 +1,6 @@
-"""The edge frame the keyframe gait keeps its templates in (:mod:`.gait`), the shape key
-that says which steps share a template, and the first guesses keyframes are solved from."""
+"""The edge frame the keyframe gait keeps its templates in (:mod:`.gait`), the templates
+themselves, the shape key that says which steps share a template, and the first guesses
+keyframes are solved from."""
 
 from __future__ import annotations
 
@@ -83,3 +84,51 @@ def shape_key(frame: EdgeFrame, rear_and_foot: np.ndarray, pa: np.ndarray, l_old
     half = float(np.linalg.norm(pa - frame.origin)) / frame.scale
     values = np.append(local, [half, l_old / frame.scale, l_new / frame.scale])
     return tuple(np.round(values / _SHAPE_STEP).astype(int).tolist())
+
+
+class Templates:
+    """Solved keyframes kept in the frame of their shared edge, first guesses for later
+    keyframes: the last solution of each kind (``touchdown``, ``liftoff``) and the
+    solutions by step shape (:func:`shape_key`). ``weights`` are the x_C weights."""
+
+    def __init__(self, weights: np.ndarray):
+        self.w = weights
+        self.templates: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self.shapes: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+
+    def last(self, key: str, frame: EdgeFrame, base: np.ndarray,
+             free: list[int]) -> list[np.ndarray]:
+        """The last solution of ``key``, placed in this step's ``frame`` (see place)."""
+        return self.place(self.templates.get(key), frame, base, free)
+
+    def same_shape(self, key: str, shape: tuple, frame: EdgeFrame, base: np.ndarray,
+                   free: list[int]) -> list[np.ndarray]:
+        """A pose solved earlier in this plan for a step of the same shape."""
+        return self.place(self.shapes.get((key, shape)), frame, base, free)[:1]
+
+    def place(self, kept, frame: EdgeFrame, base: np.ndarray,
+              free: list[int]) -> list[np.ndarray]:
+        """A kept solution in ``frame``: shifted so that x_C sits where it sat in the
+        solution's own frame (so its distance to the shared edge, the binding stability
+        margin, carries over), and as it is."""
+        if kept is None:
+            return []
+        local, com_local = kept
+        guess = frame.to_world(local)
+        pose = base.copy()
+        pose[free] = guess
+        target = frame.to_world(np.array([[com_local[0], com_local[1], 0.0]]))[0, :2]
+        shift = (target - self.w @ pose[:, :2]) / max(float(self.w[free].sum()), 1e-12)
+        moved = guess.copy()
+        moved[:, :2] += shift
+        return [moved, guess]
+
+    def keep(self, key: str, frame: EdgeFrame, pose: np.ndarray, free: list[int],
+             shape: tuple | None = None) -> None:
+        """Keep ``pose``'s free nodes (and x_C) as the last solution of ``key`` and, with
+        ``shape``, as the solution for steps of that shape."""
+        com = self.w @ pose[:, :2]
+        com_local = frame.to_local(np.array([[com[0], com[1], 0.0]]))[0, :2]
+        self.templates[key] = (frame.to_local(pose[free]), com_local)
+        if shape is not None:
+            self.shapes[(key, shape)] = self.templates[key]
