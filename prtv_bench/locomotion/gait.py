@@ -282,13 +282,8 @@ class KeyframeGait:
     def _samples(self, p0: np.ndarray, p1: np.ndarray, support_len: float) -> np.ndarray:
         """Instants of the straight move p0 → p1 (p0 excluded): no node moves and no
         member changes by more than ``time_step_ratio``·L̂ between two of them."""
-        p = self.p
-        res = p.time_step_ratio * support_len
-        disp = float(np.abs(p1 - p0).max())
-        change = float(np.abs(member_lengths(p1) - member_lengths(p0)).max())
-        count = int(min(max(math.ceil(max(disp, change) / res), 2), p.max_phase_steps))
-        lam = np.linspace(0.0, 1.0, count + 1)[1:]
-        return p0[None] + lam[:, None, None] * (p1 - p0)[None]
+        return _straight_samples(p0, p1, self.p.time_step_ratio * support_len,
+                                 self.p.max_phase_steps)
 
     def _append(self, poses: np.ndarray, phase: int, step: int, ground: list[int],
                 support_len: float, target_len: float,
@@ -474,17 +469,26 @@ class KeyframeGait:
         the order of their time (Σ over instants of the largest member change, what
         roll_keyframes paces), so the first clean one is the fastest."""
         heights = sorted(set(DIRECT_LIFT_HEIGHTS) | {float(self.p.lift_height_ratio)})
+        res = self.p.time_step_ratio * c.l_new
+        steps = self.p.max_phase_steps
+        start = c.lift[None]
         candidates = []
         for h in heights:
             raised = c.lift.copy()
             raised[c.r, 2] = h * c.l_new
-            up = (self._samples(c.lift, raised, c.l_new) if h > 0
+            up = (_straight_samples(c.lift, raised, res, steps) if h > 0
                   else np.zeros((0, N_NODES, 3)))
-            across = self._samples(raised, nxt.hover, c.l_new)
+            across = _straight_samples(raised, nxt.hover, res, steps)
             moves = np.concatenate([up, across])
-            lengths = member_lengths(np.concatenate([c.lift[None], moves]))
-            time = float(np.abs(np.diff(lengths, axis=0)).max(axis=1).sum())
-            candidates.append((time, h, up, across, moves))
+            candidates.append([h, up, across, moves, np.concatenate([start, moves])])
+        # member lengths of every candidate in one call; a candidate's time is the sum
+        # over its instants of the largest member change (what roll_keyframes paces)
+        every = member_lengths(np.concatenate([item.pop() for item in candidates]))
+        at = 0
+        for item in candidates:
+            n = len(item[3]) + 1
+            item.insert(0, float(np.abs(np.diff(every[at:at + n], axis=0)).max(axis=1).sum()))
+            at += n
         candidates.sort(key=lambda item: item[:2])
         for _, _, up, across, moves in candidates:
             if self._direct_ok(moves, free_s, k, c.l_new):
@@ -572,6 +576,22 @@ _REPAIRS_PER_MOVE = 12
 _FRESH_SOLVES_PER_PLAN = 4
 #: slack tolerance (units of L̂): a node exactly on a hull vertex is inside
 _TOL = 1e-7
+
+def _straight_samples(p0: np.ndarray, p1: np.ndarray, res: float,
+                      max_steps: int) -> np.ndarray:
+    """Instants of the straight move p0 → p1 (p0 excluded), at most ``res`` of node motion
+    and of member change apart (at least 2, at most ``max_steps``)."""
+    d = p1 - p0
+    disp = float(np.abs(d).max())
+    vec = np.stack((p0, p1))
+    vec = vec[:, MEMBERS[:, 1]] - vec[:, MEMBERS[:, 0]]
+    lengths = np.sqrt((vec * vec).sum(axis=-1))
+    change = float(np.abs(lengths[1] - lengths[0]).max())
+    count = int(min(max(math.ceil(max(disp, change) / res), 2), max_steps))
+    lam = np.arange(1, count + 1) * (1.0 / count)   # np.linspace(0, 1, count + 1)[1:]
+    lam[-1] = 1.0
+    return p0[None] + lam[:, None, None] * d[None]
+
 
 def _cross(u: np.ndarray, v: np.ndarray) -> float:
     return float(u[0] * v[1] - u[1] * v[0])

@@ -189,6 +189,21 @@ def _free_index(free: tuple[int, ...]) -> tuple[np.ndarray, ...]:
     return out
 
 
+@functools.lru_cache(maxsize=256)
+def _layout(free: tuple[int, ...], n_support: int, n_region: int) -> tuple[dict, int]:
+    """The slices of the blocks of g (BLOCKS) and its size, for these free nodes and
+    numbers of support and region half-planes (shared: never written)."""
+    members, triples, face_triples, pairs = _free_index(free)[:4]
+    sizes = (2 * len(members), len(triples), len(face_triples), 1, len(pairs), n_support,
+             n_region * len(free), len(free))
+    slices = {}
+    start = 0
+    for name, size in zip(BLOCKS, sizes, strict=True):
+        slices[name] = slice(start, start + size)
+        start += size
+    return slices, start
+
+
 class KeyframeProblem:
     """The constraints ``g(x) ≥ 0`` of one keyframe (see the module docstring).
 
@@ -209,17 +224,10 @@ class KeyframeProblem:
         self.region = region
         self.scale = float(scale_m)
         self.l_ref = float(reference_length_m)
-        index = _free_index(tuple(int(i) for i in self.free))
+        key = tuple(int(i) for i in self.free)
+        index = _free_index(key)
         self.members, self.triples, self.face_triples, self.pairs = index[:4]
-        sizes = (2 * len(self.members), len(self.triples), len(self.face_triples), 1,
-                 len(self.pairs), len(support[1]), len(region[1]) * len(self.free),
-                 len(self.free))
-        self.block_slices = {}
-        start = 0
-        for name, size in zip(BLOCKS, sizes, strict=True):
-            self.block_slices[name] = slice(start, start + size)
-            start += size
-        self.size = start
+        self.block_slices, self.size = _layout(key, len(support[1]), len(region[1]))
         # the same problem as flat arrays, for the compiled kernel (:mod:`.kernels`)
         c = np.ascontiguousarray
         self._kernel_args = (
