@@ -109,7 +109,7 @@ class KeyframeGait:
         # via pose can make the step feasible, and searching for one is most of the cost of
         # rolling a plan of infeasible steps)
         self._bad_steps: set[int] = set()
-        #: (p0, p1, samples, true problem, g) of the move _clean just checked
+        #: (p0, p1, samples, true problem, first violation) of the move _clean just checked
         self._checked: tuple | None = None
         self.out = GaitOutput([], [], [], [], [], [], [], 0, 0, 0)
         self._limits: dict[tuple, Limits] = {}  # Limits by (L̂, x_C margin, fraction)
@@ -214,17 +214,21 @@ class KeyframeGait:
         checked = self._checked
         self._checked = None
         if checked is not None and checked[0] is p0 and checked[1] is p1:
-            _, _, poses, true, g = checked      # _clean evaluated this very move
+            _, _, poses, true, at = checked     # _clean checked this very move
         else:
             poses = self._samples(p0, p1, support_len)
             true = self._problem(p0, problem_args["free"], problem_args["support"],
                                  problem_args["region"], support_len, target_len,
                                  p.stability_margin_ratio, 0.0)
-            g = true.values(poses)
-        worst = g.min(axis=1)
-        bad = worst < -_TOL
+            at = true.first_violation(poses, _TOL)
         if depth == 0:
             self._repair_budget = _REPAIRS_PER_MOVE
+        if at < 0:              # every instant keeps every limit (most moves)
+            self._append(poses, phase, step, ground, support_len, target_len, last_ground)
+            return
+        g = true.values(poses)
+        worst = g.min(axis=1)
+        bad = worst < -_TOL
         if bad[:-1].any() and step not in self._bad_steps:
             arched = self._arch(poses, p0, p1, problem_args["free"], support_len, true)
             if arched is not None:
@@ -273,9 +277,10 @@ class KeyframeGait:
         lam = np.linspace(0.0, 1.0, len(poses) + 1)[1:]
         bump = np.zeros((len(poses), N_NODES, 3))
         bump[:, free, 2] = np.sin(np.pi * lam)[:, None]
+        last = len(poses) - 1
         for h in ARCH_HEIGHTS:
             arched = poses + h * support_len * bump
-            if true.values(arched)[:-1].min() >= -_TOL:
+            if true.first_violation(arched, _TOL) in (-1, last):   # the end pose may miss
                 return arched
         return None
 
@@ -502,10 +507,10 @@ class KeyframeGait:
         poses = self._samples(p0, p1, support_len)
         true = self._problem(p0, args["free"], args["support"], args["region"], support_len,
                              target_len, self.p.stability_margin_ratio, 0.0)
-        g = true.values(poses)
-        # kept for _emit, which is called next with the same move (not evaluated twice)
-        self._checked = (p0, p1, poses, true, g)
-        if g[:-1].min() >= -_TOL:
+        at = true.first_violation(poses, _TOL)
+        # kept for _emit, which is called next with the same move (not checked twice)
+        self._checked = (p0, p1, poses, true, at)
+        if at in (-1, len(poses) - 1):      # the end pose may miss (see _emit)
             return True
         return self._arch(poses, p0, p1, args["free"], support_len, true) is not None
 
@@ -534,7 +539,7 @@ class KeyframeGait:
         nothing = (np.zeros((0, 2)), np.zeros(0))
         true = self._problem(poses[0], free, self.tri[k + 1], nothing, length, length,
                              self.p.stability_margin_ratio, 0.0)
-        if true.values(poses).min() < -_TOL:
+        if true.first_violation(poses, _TOL) >= 0:
             return False
         starts = poses[:, MEMBERS[:, 0], :2].reshape(-1, 2)
         ends = poses[:, MEMBERS[:, 1], :2].reshape(-1, 2)

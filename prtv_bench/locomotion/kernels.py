@@ -87,8 +87,29 @@ def keyframe_values(poses: np.ndarray, members: np.ndarray, triples: np.ndarray,
     out = np.empty((len(poses), size))
     _kernel(np.ascontiguousarray(poses, dtype=np.float64), members, triples, face, pairs,
             free, weights, support_n, support_c, region_n, region_c, limits, float(scale),
-            _SIGN, _MEMBER_ENDS, out)
+            _SIGN, _MEMBER_ENDS, out, -np.inf)
     return out
+
+
+def first_violation(poses: np.ndarray, members: np.ndarray, triples: np.ndarray,
+                    face: np.ndarray, pairs: np.ndarray, free: np.ndarray,
+                    weights: np.ndarray, support_n: np.ndarray, support_c: np.ndarray,
+                    region_n: np.ndarray, region_c: np.ndarray, limits: np.ndarray,
+                    scale: float, size: int, tol: float) -> int | None:
+    """The first pose (index) with a constraint value below ``-tol``, -1 when none has one,
+    from the compiled kernel, which stops at that pose (a move that fails is mostly known
+    to fail after a fraction of its instants); None when the numpy code is in use. The
+    verdict is that of :func:`keyframe_values` on the whole batch."""
+    _ensure()
+    if _kernel is None:
+        return None
+    out = np.empty((len(poses), size))
+    done = _kernel(np.ascontiguousarray(poses, dtype=np.float64), members, triples, face,
+                   pairs, free, weights, support_n, support_c, region_n, region_c, limits,
+                   float(scale), _SIGN, _MEMBER_ENDS, out, -float(tol))
+    if done < len(poses) or (len(poses) and out[done - 1].min() < -tol):
+        return done - 1
+    return -1
 
 
 def instant_metrics(poses: np.ndarray) -> tuple[np.ndarray, ...] | None:
@@ -171,7 +192,9 @@ _manip_jit = None
 
 
 def _values_py(poses, members, triples, face, pairs, free, weights, sup_n, sup_c, reg_n,
-           reg_c, lim, s, sign, ends, out):
+           reg_c, lim, s, sign, ends, out, stop_below):
+    """Rows of g for the poses, in order; returns how many were computed: all of them, or
+    (when a row has a value below ``stop_below``, -inf: never) up to that row."""
     n_pose = poses.shape[0]
     n_mem = members.shape[0]
     n_tri = triples.shape[0]
@@ -281,6 +304,11 @@ def _values_py(poses, members, triples, face, pairs, free, weights, sup_n, sup_c
         col += n_free * n_reg
         for f in range(n_free):
             out[k, col + f] = (poses[k, free[f], 2] - min_height) / s
+        if stop_below > -np.inf:
+            for c in range(out.shape[1]):
+                if out[k, c] < stop_below:
+                    return k + 1
+    return n_pose
 
 
 def _metrics_py(poses, triples, face, pairs, sign, ends, out_f, out_i):
@@ -414,4 +442,4 @@ def _warm_up(kernel) -> None:
     size = 24 + len(triples) + int(face.sum()) + 1 + len(pairs) + 3 + 9 + 3
     out = np.empty((1, size))
     kernel(poses, members, triples, face, pairs, free, np.full(6, 1 / 6), halfn, halfc,
-           halfn, halfc, np.zeros(len(LIMIT_FIELDS)), 1.0, _SIGN, _MEMBER_ENDS, out)
+           halfn, halfc, np.zeros(len(LIMIT_FIELDS)), 1.0, _SIGN, _MEMBER_ENDS, out, -np.inf)

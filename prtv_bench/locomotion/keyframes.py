@@ -40,7 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import minimize
 
-from prtv_bench.locomotion.kernels import keyframe_values, limit_vector
+from prtv_bench.locomotion.kernels import first_violation, keyframe_values, limit_vector
 from prtv_bench.locomotion.params import LocomotionParams
 from prtv_bench.locomotion.truss import (
     ANGLE_TRIPLES,
@@ -255,6 +255,16 @@ class KeyframeProblem:
         else :meth:`values_numpy`; both give the same numbers up to rounding)."""
         out = keyframe_values(poses, *self._kernel_args, self.scale, self.size)
         return self.values_numpy(poses) if out is None else out
+
+    def first_violation(self, poses: np.ndarray, tol: float) -> int:
+        """Index of the first of (K, 6, 3) ``poses`` with a value of g below ``-tol``, -1
+        when none has one (the compiled kernel stops there; the verdict is that of
+        :meth:`values` on all of them)."""
+        at = first_violation(poses, *self._kernel_args, self.scale, self.size, tol)
+        if at is None:
+            bad = self.values_numpy(poses).min(axis=1) < -tol
+            at = int(np.argmax(bad)) if bad.any() else -1
+        return at
 
     def values_numpy(self, poses: np.ndarray) -> np.ndarray:
         """:meth:`values` in numpy (the reference implementation and the fallback)."""

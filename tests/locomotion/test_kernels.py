@@ -68,6 +68,34 @@ def test_compiled_constraints_equal_the_numpy_reference(free, seed, count, scale
                                rtol=1e-9, atol=1e-9)
 
 
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(free=st.sampled_from(FREE_SETS), seed=st.integers(0, 2**32 - 1),
+       count=st.integers(1, 30), scale=st.sampled_from([0.2, 1.25, 2.5]),
+       spread=st.sampled_from([0.0, 0.02, 0.1, 0.3]), compiled=st.booleans())
+def test_first_violation_is_the_first_pose_that_misses_a_limit(free, seed, count, scale,
+                                                               spread, compiled):
+    """The early-stopping check a move's instants go through (most moves keep every limit;
+    a failing one is known after a fraction of its instants) gives the verdict of the whole
+    constraint vector: the first pose with a value below -tol, or -1. Both backends."""
+    if compiled and kernels.backend() != "numba":
+        return
+    problem = _problem(free, scale)
+    poses = _poses(seed, count, scale, spread)
+    tol = 1e-7
+    bad = problem.values_numpy(poses).min(axis=1) < -tol
+    want = int(np.argmax(bad)) if bad.any() else -1
+    if compiled:
+        got = problem.first_violation(poses, tol)
+    else:
+        state = (kernels._state, kernels._kernel)
+        kernels._state, kernels._kernel = "numpy", None
+        try:
+            got = problem.first_violation(poses, tol)
+        finally:
+            kernels._state, kernels._kernel = state
+    assert got == want
+
+
 @needs_numba
 @settings(max_examples=30, deadline=None, derandomize=True)
 @given(seed=st.integers(0, 2**32 - 1), count=st.integers(1, 40),
