@@ -159,7 +159,7 @@ def evaluate(traj: Trajectory, params: LocomotionParams, polygons: list[SupportP
     manip = np.empty(count)
     min_dist = np.empty(count)
     min_dist_at = np.empty(count, dtype=int)
-    compiled = instant_metrics(poses)
+    compiled = instant_metrics(poses, traj.manipulability)
     if compiled is not None:    # the same extremes from one compiled loop (.kernels)
         (min_angle[:], min_angle_at[:], max_face[:], max_face_at[:], manip[:], min_dist[:],
          min_dist_at[:]) = compiled

@@ -43,6 +43,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -87,6 +88,9 @@ class GaitOutput:
     #: keyframes whose node shadows could not all be kept inside the hull of the triangles
     #: in use (+ shadow margin): every limit holds, the exact obstacle check decides
     unguarded_steps: list = field(default_factory=list)
+    #: per instant, the manipulability the gait's own check computed (NaN: not computed);
+    #: checks.evaluate takes it instead of solving the same eigenvalue problem again
+    manip: list = field(default_factory=list)
 
 
 class KeyframeGait:
@@ -109,7 +113,8 @@ class KeyframeGait:
         # via pose can make the step feasible, and searching for one is most of the cost of
         # rolling a plan of infeasible steps)
         self._bad_steps: set[int] = set()
-        #: (p0, p1, samples, true problem, first violation) of the move _clean just checked
+        #: (p0, p1, samples, true problem, first violation, manipulability) of the move
+        #: _clean just checked
         self._checked: tuple | None = None
         self.out = GaitOutput([], [], [], [], [], [], [], 0, 0, 0)
         self._limits: dict[tuple, Limits] = {}  # Limits by (L̂, x_C margin, fraction)
@@ -214,17 +219,18 @@ class KeyframeGait:
         checked = self._checked
         self._checked = None
         if checked is not None and checked[0] is p0 and checked[1] is p1:
-            _, _, poses, true, at = checked     # _clean checked this very move
+            _, _, poses, true, at, manip = checked      # _clean checked this very move
         else:
             poses = self._samples(p0, p1, support_len)
             true = self._problem(p0, problem_args["free"], problem_args["support"],
                                  problem_args["region"], support_len, target_len,
                                  p.stability_margin_ratio, 0.0)
-            at = true.first_violation(poses, _TOL)
+            at, manip = true.check(poses, _TOL)
         if depth == 0:
             self._repair_budget = _REPAIRS_PER_MOVE
         if at < 0:              # every instant keeps every limit (most moves)
-            self._append(poses, phase, step, ground, support_len, target_len, last_ground)
+            self._append(poses, phase, step, ground, support_len, target_len, last_ground,
+                         manip)
             return
         g = true.values(poses)
         worst = g.min(axis=1)
@@ -233,8 +239,9 @@ class KeyframeGait:
             arched = self._arch(poses, p0, p1, problem_args["free"], support_len, true)
             if arched is not None:
                 self.out.arches += 1
+                arched, manip = arched
                 self._append(arched, phase, step, ground, support_len, target_len,
-                             last_ground)
+                             last_ground, manip)
                 return
         if (bad[:-1].any() and depth < p.max_repair_depth and self._repair_budget > 0
                 and step not in self._bad_steps):
@@ -267,7 +274,7 @@ class KeyframeGait:
         self._append(poses, phase, step, ground, support_len, target_len, last_ground)
 
     def _arch(self, poses: np.ndarray, p0: np.ndarray, p1: np.ndarray, free: list[int],
-              support_len: float, true) -> np.ndarray | None:
+              support_len: float, true) -> tuple[np.ndarray, np.ndarray | None] | None:
         """The move p0 → p1 with its free nodes raised on the way by h·sin(πλ), for the
         lowest h of ``ARCH_HEIGHTS`` (× L̂) that keeps every limit at every instant; None
         when none does. A straight move of a node past a fixed one dips the member between
@@ -280,8 +287,9 @@ class KeyframeGait:
         last = len(poses) - 1
         for h in ARCH_HEIGHTS:
             arched = poses + h * support_len * bump
-            if true.first_violation(arched, _TOL) in (-1, last):   # the end pose may miss
-                return arched
+            at, manip = true.check(arched, _TOL)
+            if at in (-1, last):            # the end pose may miss
+                return arched, manip
         return None
 
     def _samples(self, p0: np.ndarray, p1: np.ndarray, support_len: float) -> np.ndarray:
@@ -292,7 +300,12 @@ class KeyframeGait:
 
     def _append(self, poses: np.ndarray, phase: int, step: int, ground: list[int],
                 support_len: float, target_len: float,
-                last_ground: list[int] | None = None) -> None:
+                last_ground: list[int] | None = None,
+                manip: np.ndarray | None = None) -> None:
+        """Record the instants ``poses`` (and, when the check that passed them computed
+        it, their manipulability; else NaN)."""
+        self.out.manip.extend([math.nan] * len(poses) if manip is None
+                              else manip.tolist())
         mask = np.zeros(N_NODES, dtype=bool)
         mask[ground] = True
         for i, pose in enumerate(poses):
@@ -344,6 +357,7 @@ class KeyframeGait:
         mask = np.zeros(N_NODES, dtype=bool)
         mask[ground] = True
         self.out.poses.append(pose)
+        self.out.manip.append(math.nan)
         self.out.phase.append(START)
         self.out.step.append(0)
         self.out.ground.append(mask)
@@ -444,11 +458,16 @@ class KeyframeGait:
             # hover pose; of the heights tried, the fastest whose move keeps every limit
             direct = self._direct_lift(k, c, nxt, free_s)
             if direct is not None:
-                up, across = direct
+                up, across, manip = direct
                 half = len(across) // 2
-                self._append(up, LIFT, k, new_ground, c.l_new, c.l_new)
-                self._append(across[:half], LIFT, k, new_ground, c.l_new, c.l_new)
-                self._append(across[half:], MOVING, k + 1, new_ground, c.l_new, c.l_new)
+                u = len(up)
+                if manip is None:
+                    manip = np.full(u + len(across), np.nan)
+                self._append(up, LIFT, k, new_ground, c.l_new, c.l_new, None, manip[:u])
+                self._append(across[:half], LIFT, k, new_ground, c.l_new, c.l_new, None,
+                             manip[u:u + half])
+                self._append(across[half:], MOVING, k + 1, new_ground, c.l_new, c.l_new,
+                             None, manip[u + half:])
                 self.out.direct += 1
                 return nxt.hover, True
         region_next = hull if nxt is None else intersect_regions(hull, self.hull[k + 1])
@@ -466,13 +485,14 @@ class KeyframeGait:
         return stand, False
 
     def _direct_lift(self, k: int, c: _Contacts, nxt: _Contacts,
-                     free_s: list[int]) -> tuple[np.ndarray, np.ndarray] | None:
-        """The instants (rise, move across) of the direct lift B_k → A'_{k+1} for the
-        fastest rise height of ``DIRECT_LIFT_HEIGHTS`` and ``lift_height_ratio`` (× L̂; 0:
-        straight from the lift-off pose) whose move keeps every limit and every shadow in
-        the hulls in use (_direct_ok); None when none does. The candidates are checked in
-        the order of their time (Σ over instants of the largest member change, what
-        roll_keyframes paces), so the first clean one is the fastest."""
+                     free_s: list[int]) -> tuple[np.ndarray, np.ndarray, Any] | None:
+        """The instants (rise, move across; and their manipulability) of the direct lift
+        B_k → A'_{k+1} for the fastest rise height of ``DIRECT_LIFT_HEIGHTS`` and
+        ``lift_height_ratio`` (× L̂; 0: straight from the lift-off pose) whose move keeps
+        every limit and every shadow in the hulls in use (_direct_ok); None when none does.
+        The candidates are checked in the order of their time (Σ over instants of the
+        largest member change, what roll_keyframes paces), so the first clean one is the
+        fastest."""
         heights = sorted(set(DIRECT_LIFT_HEIGHTS) | {float(self.p.lift_height_ratio)})
         res = self.p.time_step_ratio * c.l_new
         steps = self.p.max_phase_steps
@@ -496,8 +516,9 @@ class KeyframeGait:
             at += n
         candidates.sort(key=lambda item: item[:2])
         for _, _, up, across, moves in candidates:
-            if self._direct_ok(moves, free_s, k, c.l_new):
-                return up, across
+            ok, manip = self._direct_ok(moves, free_s, k, c.l_new)
+            if ok:
+                return up, across, manip
         return None
 
     def _clean(self, p0: np.ndarray, p1: np.ndarray, args, support_len: float,
@@ -507,9 +528,9 @@ class KeyframeGait:
         poses = self._samples(p0, p1, support_len)
         true = self._problem(p0, args["free"], args["support"], args["region"], support_len,
                              target_len, self.p.stability_margin_ratio, 0.0)
-        at = true.first_violation(poses, _TOL)
+        at, manip = true.check(poses, _TOL)
         # kept for _emit, which is called next with the same move (not checked twice)
-        self._checked = (p0, p1, poses, true, at)
+        self._checked = (p0, p1, poses, true, at, manip)
         if at in (-1, len(poses) - 1):      # the end pose may miss (see _emit)
             return True
         return self._arch(poses, p0, p1, args["free"], support_len, true) is not None
@@ -533,17 +554,20 @@ class KeyframeGait:
             return dataclasses.replace(c, lift=sol.pose)
         return c
 
-    def _direct_ok(self, poses: np.ndarray, free: list[int], k: int, length: float) -> bool:
-        """Every instant of a lift-to-hover move keeps every limit, x_C in polygon k+1 and
-        every node and member shadow in H_k ∪ H_{k+1}."""
+    def _direct_ok(self, poses: np.ndarray, free: list[int], k: int,
+                   length: float) -> tuple[bool, np.ndarray | None]:
+        """Whether every instant of a lift-to-hover move keeps every limit, x_C in polygon
+        k+1 and every node and member shadow in H_k ∪ H_{k+1}; and the instants'
+        manipulability from that check (None from the numpy code)."""
         nothing = (np.zeros((0, 2)), np.zeros(0))
         true = self._problem(poses[0], free, self.tri[k + 1], nothing, length, length,
                              self.p.stability_margin_ratio, 0.0)
-        if true.first_violation(poses, _TOL) >= 0:
-            return False
+        at, manip = true.check(poses, _TOL)
+        if at >= 0:
+            return False, None
         starts = poses[:, MEMBERS[:, 0], :2].reshape(-1, 2)
         ends = poses[:, MEMBERS[:, 1], :2].reshape(-1, 2)
-        return segments_in_union(starts, ends, self.hull[k], self.hull[k + 1])
+        return segments_in_union(starts, ends, self.hull[k], self.hull[k + 1]), manip
 
 
 @dataclass

@@ -87,7 +87,7 @@ def keyframe_values(poses: np.ndarray, members: np.ndarray, triples: np.ndarray,
     out = np.empty((len(poses), size))
     _kernel(np.ascontiguousarray(poses, dtype=np.float64), members, triples, face, pairs,
             free, weights, support_n, support_c, region_n, region_c, limits, float(scale),
-            _SIGN, _MEMBER_ENDS, out, -np.inf)
+            _SIGN, _MEMBER_ENDS, out, -np.inf, np.empty(len(poses)))
     return out
 
 
@@ -95,36 +95,43 @@ def first_violation(poses: np.ndarray, members: np.ndarray, triples: np.ndarray,
                     face: np.ndarray, pairs: np.ndarray, free: np.ndarray,
                     weights: np.ndarray, support_n: np.ndarray, support_c: np.ndarray,
                     region_n: np.ndarray, region_c: np.ndarray, limits: np.ndarray,
-                    scale: float, size: int, tol: float) -> int | None:
-    """The first pose (index) with a constraint value below ``-tol``, -1 when none has one,
-    from the compiled kernel, which stops at that pose (a move that fails is mostly known
-    to fail after a fraction of its instants); None when the numpy code is in use. The
-    verdict is that of :func:`keyframe_values` on the whole batch."""
+                    scale: float, size: int, tol: float
+                    ) -> tuple[int, np.ndarray] | None:
+    """(the first pose (index) with a constraint value below ``-tol``, -1 when none has
+    one; the manipulability of every pose, NaN past that pose) from the compiled kernel,
+    which stops at that pose (a move that fails is mostly known to fail after a fraction
+    of its instants); None when the numpy code is in use. The verdict is that of
+    :func:`keyframe_values` on the whole batch."""
     _ensure()
     if _kernel is None:
         return None
     out = np.empty((len(poses), size))
+    manip = np.full(len(poses), np.nan)
     done = _kernel(np.ascontiguousarray(poses, dtype=np.float64), members, triples, face,
                    pairs, free, weights, support_n, support_c, region_n, region_c, limits,
-                   float(scale), _SIGN, _MEMBER_ENDS, out, -float(tol))
+                   float(scale), _SIGN, _MEMBER_ENDS, out, -float(tol), manip)
     if done < len(poses) or (len(poses) and out[done - 1].min() < -tol):
-        return done - 1
-    return -1
+        return done - 1, manip
+    return -1, manip
 
 
-def instant_metrics(poses: np.ndarray) -> tuple[np.ndarray, ...] | None:
+def instant_metrics(poses: np.ndarray, manipulability: np.ndarray | None = None
+                    ) -> tuple[np.ndarray, ...] | None:
     """Per instant of (T, 6, 3) ``poses``: smallest node angle (deg) and its ANGLE_TRIPLES
     index, largest face angle (deg) and its index, manipulability σ_min/σ_max, smallest
     distance between non-adjacent members and its NONADJACENT_PAIRS index; None when the
-    numpy code is in use (the checks of :mod:`.checks` then compute them themselves)."""
+    numpy code is in use (the checks of :mod:`.checks` then compute them themselves).
+    ``manipulability`` (T,): values already known (NaN: compute), taken as they are."""
     _ensure()
     if _metrics is None:
         return None
     count = len(poses)
     out_f = np.empty((4, count))
     out_i = np.empty((3, count), dtype=np.int64)
+    known = (np.full(count, np.nan) if manipulability is None
+             else np.ascontiguousarray(manipulability, dtype=np.float64))
     _metrics(np.ascontiguousarray(poses, dtype=np.float64), _TRIPLES, _FACE, _PAIRS, _SIGN,
-             _MEMBER_ENDS, out_f, out_i)
+             _MEMBER_ENDS, out_f, out_i, known)
     return out_f[0], out_i[0], out_f[1], out_i[1], out_f[2], out_f[3], out_i[2]
 
 
@@ -180,7 +187,7 @@ def _build():
     _warm_up(kernel)
     metrics = jit(_metrics_py)
     metrics(np.zeros((1, 6, 3)), _TRIPLES, _FACE, _PAIRS, _SIGN, _MEMBER_ENDS,
-            np.empty((4, 1)), np.empty((3, 1), dtype=np.int64))
+            np.empty((4, 1)), np.empty((3, 1), dtype=np.int64), np.full(1, np.nan))
     _metrics = metrics
     return kernel
 
@@ -192,9 +199,10 @@ _manip_jit = None
 
 
 def _values_py(poses, members, triples, face, pairs, free, weights, sup_n, sup_c, reg_n,
-           reg_c, lim, s, sign, ends, out, stop_below):
+           reg_c, lim, s, sign, ends, out, stop_below, manip):
     """Rows of g for the poses, in order; returns how many were computed: all of them, or
-    (when a row has a value below ``stop_below``, -inf: never) up to that row."""
+    (when a row has a value below ``stop_below``, -inf: never) up to that row. ``manip``
+    receives each pose's manipulability itself (checks.evaluate reuses it)."""
     n_pose = poses.shape[0]
     n_mem = members.shape[0]
     n_tri = triples.shape[0]
@@ -274,7 +282,9 @@ def _values_py(poses, members, triples, face, pairs, free, weights, sup_n, sup_c
             unit[m, 0] = vec[k, m, 0] / ln
             unit[m, 1] = vec[k, m, 1] / ln
             unit[m, 2] = vec[k, m, 2] / ln
-        out[k, col] = _manip_jit(unit, sign, gram) - min_manip
+        value = _manip_jit(unit, sign, gram)
+        manip[k] = value
+        out[k, col] = value - min_manip
         col += 1
         for q in range(n_pair):
             if near[q]:
@@ -311,9 +321,11 @@ def _values_py(poses, members, triples, face, pairs, free, weights, sup_n, sup_c
     return n_pose
 
 
-def _metrics_py(poses, triples, face, pairs, sign, ends, out_f, out_i):
+def _metrics_py(poses, triples, face, pairs, sign, ends, out_f, out_i, known):
     """The per-instant metrics of :func:`instant_metrics` (truss.node_angles_deg,
-    truss.manipulability and truss.member_distances, reduced to their extremes)."""
+    truss.manipulability and truss.member_distances, reduced to their extremes); the
+    manipulability is ``known[k]`` where that is not NaN (the gait's checks computed it
+    from the same pose with the same operations)."""
     unit = np.empty((12, 3))
     gram = np.empty((12, 12))
     for k in range(poses.shape[0]):
@@ -345,17 +357,20 @@ def _metrics_py(poses, triples, face, pairs, sign, ends, out_f, out_i):
         out_i[0, k] = best_angle_at
         out_f[1, k] = best_face
         out_i[1, k] = best_face_at
-        for m in range(12):
-            x = poses[k, ends[m, 1], 0] - poses[k, ends[m, 0], 0]
-            y = poses[k, ends[m, 1], 1] - poses[k, ends[m, 0], 1]
-            z = poses[k, ends[m, 1], 2] - poses[k, ends[m, 0], 2]
-            ln = np.sqrt(x * x + y * y + z * z)
-            if ln < 1e-12:
-                ln = 1e-12
-            unit[m, 0] = x / ln
-            unit[m, 1] = y / ln
-            unit[m, 2] = z / ln
-        out_f[2, k] = _manip_jit(unit, sign, gram)
+        if known[k] == known[k]:          # not NaN
+            out_f[2, k] = known[k]
+        else:
+            for m in range(12):
+                x = poses[k, ends[m, 1], 0] - poses[k, ends[m, 0], 0]
+                y = poses[k, ends[m, 1], 1] - poses[k, ends[m, 0], 1]
+                z = poses[k, ends[m, 1], 2] - poses[k, ends[m, 0], 2]
+                ln = np.sqrt(x * x + y * y + z * z)
+                if ln < 1e-12:
+                    ln = 1e-12
+                unit[m, 0] = x / ln
+                unit[m, 1] = y / ln
+                unit[m, 2] = z / ln
+            out_f[2, k] = _manip_jit(unit, sign, gram)
         best_dist = np.inf
         best_dist_at = 0
         for q in range(pairs.shape[0]):
@@ -442,4 +457,5 @@ def _warm_up(kernel) -> None:
     size = 24 + len(triples) + int(face.sum()) + 1 + len(pairs) + 3 + 9 + 3
     out = np.empty((1, size))
     kernel(poses, members, triples, face, pairs, free, np.full(6, 1 / 6), halfn, halfc,
-           halfn, halfc, np.zeros(len(LIMIT_FIELDS)), 1.0, _SIGN, _MEMBER_ENDS, out, -np.inf)
+           halfn, halfc, np.zeros(len(LIMIT_FIELDS)), 1.0, _SIGN, _MEMBER_ENDS, out, -np.inf,
+           np.empty(1))

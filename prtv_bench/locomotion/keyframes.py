@@ -260,11 +260,16 @@ class KeyframeProblem:
         """Index of the first of (K, 6, 3) ``poses`` with a value of g below ``-tol``, -1
         when none has one (the compiled kernel stops there; the verdict is that of
         :meth:`values` on all of them)."""
-        at = first_violation(poses, *self._kernel_args, self.scale, self.size, tol)
-        if at is None:
+        return self.check(poses, tol)[0]
+
+    def check(self, poses: np.ndarray, tol: float) -> tuple[int, np.ndarray | None]:
+        """:meth:`first_violation` and, from the compiled kernel, the manipulability of
+        each pose up to that one (NaN after it; None from the numpy code)."""
+        got = first_violation(poses, *self._kernel_args, self.scale, self.size, tol)
+        if got is None:
             bad = self.values_numpy(poses).min(axis=1) < -tol
-            at = int(np.argmax(bad)) if bad.any() else -1
-        return at
+            return (int(np.argmax(bad)) if bad.any() else -1), None
+        return got
 
     def values_numpy(self, poses: np.ndarray) -> np.ndarray:
         """:meth:`values` in numpy (the reference implementation and the fallback)."""

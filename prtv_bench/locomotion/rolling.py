@@ -67,6 +67,7 @@ def roll_keyframes(polygons: list[SupportPolygon], params: LocomotionParams) -> 
         support_length_m=np.array(out.support), target_length_m=np.array(out.target),
         weights=weights, landings=len(labels), landing_errors_m=np.zeros(len(labels)),
         infeasible_steps=out.infeasible_steps,
+        manipulability=np.array(out.manip) if len(out.manip) == len(poses) else None,
         gait_stats={"keyframes_solved": out.keyframes_solved,
                     "keyframes_reused": out.keyframes_reused, "repairs": out.repairs,
                     "direct_lifts": out.direct, "arched_moves": out.arches,

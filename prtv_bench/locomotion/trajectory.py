@@ -34,3 +34,6 @@ class Trajectory:
     infeasible_steps: list[dict] = field(default_factory=list)
     #: keyframe gait: keyframes solved / taken from a template, mid-move repairs
     gait_stats: dict[str, int] = field(default_factory=dict)
+    #: (T,) manipulability the gait's own checks computed per instant (NaN: not computed),
+    #: or None; the checks take it instead of computing it again
+    manipulability: np.ndarray | None = None

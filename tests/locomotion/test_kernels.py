@@ -172,3 +172,26 @@ def test_prtv_bench_numba_0_selects_the_numpy_code():
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
                          text=True, check=True).stdout.split()
     assert out == ["numpy", "False"]
+
+
+@needs_numba
+def test_the_checks_reuse_the_gaits_manipulability_and_report_the_same():
+    """The gait's checks of its moves compute the manipulability of (nearly) every instant;
+    the report's checks take those values instead of solving the same 12×12 eigenvalue
+    problems again, and the report is the same as when they compute every one."""
+    import dataclasses
+
+    from prtv_bench.locomotion.checks import evaluate
+    from prtv_bench.locomotion.rolling import roll
+
+    polygons = strip([1.25, 1.25, 1.4, 1.5, 1.5, 1.3, 1.1, 1.1], distortion=0.1, seed=4)
+    params = LocomotionParams()
+    traj = roll(polygons, params)
+    known = np.isfinite(traj.manipulability)
+    assert known.mean() > 0.9
+    reused = evaluate(traj, params, polygons).report()
+    computed = evaluate(dataclasses.replace(traj, manipulability=None), params,
+                        polygons).report()
+    assert reused == computed
+    direct = manipulability(traj.poses[known])
+    np.testing.assert_allclose(traj.manipulability[known], direct, rtol=1e-9, atol=1e-12)
