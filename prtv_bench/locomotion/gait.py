@@ -42,7 +42,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -61,36 +61,20 @@ from prtv_bench.locomotion.keyframes import (
     intersect_regions,
     segments_in_union,
     solve_keyframe,
+    straight_samples,
 )
 from prtv_bench.locomotion.params import LocomotionParams
-from prtv_bench.locomotion.trajectory import LANDING, LIFT, MOVING, PHASES, START, TRANSFER
+from prtv_bench.locomotion.trajectory import (
+    LANDING,
+    LIFT,
+    MOVING,
+    PHASES,
+    START,
+    TRANSFER,
+    GaitOutput,
+)
 from prtv_bench.locomotion.truss import ANTIPODE, MEMBERS, N_NODES, member_lengths
 from prtv_bench.plan import SupportPolygon
-
-
-@dataclass
-class GaitOutput:
-    """Instants of the keyframe gait, in the order they happen."""
-
-    poses: list[np.ndarray]
-    phase: list[int]
-    step: list[int]
-    ground: list[np.ndarray]
-    support: list[float]
-    target: list[float]
-    infeasible_steps: list[dict]
-    keyframes_solved: int
-    keyframes_reused: int
-    repairs: int
-    direct: int = 0
-    arches: int = 0
-    liftoffs_replaced: int = 0
-    #: keyframes whose node shadows could not all be kept inside the hull of the triangles
-    #: in use (+ shadow margin): every limit holds, the exact obstacle check decides
-    unguarded_steps: list = field(default_factory=list)
-    #: per instant, the manipulability the gait's own check computed (NaN: not computed);
-    #: checks.evaluate takes it instead of solving the same eigenvalue problem again
-    manip: list = field(default_factory=list)
 
 
 class KeyframeGait:
@@ -295,7 +279,7 @@ class KeyframeGait:
     def _samples(self, p0: np.ndarray, p1: np.ndarray, support_len: float) -> np.ndarray:
         """Instants of the straight move p0 → p1 (p0 excluded): no node moves and no
         member changes by more than ``time_step_ratio``·L̂ between two of them."""
-        return _straight_samples(p0, p1, self.p.time_step_ratio * support_len,
+        return straight_samples(p0, p1, self.p.time_step_ratio * support_len,
                                  self.p.max_phase_steps)
 
     def _append(self, poses: np.ndarray, phase: int, step: int, ground: list[int],
@@ -501,9 +485,9 @@ class KeyframeGait:
         for h in heights:
             raised = c.lift.copy()
             raised[c.r, 2] = h * c.l_new
-            up = (_straight_samples(c.lift, raised, res, steps) if h > 0
+            up = (straight_samples(c.lift, raised, res, steps) if h > 0
                   else np.zeros((0, N_NODES, 3)))
-            across = _straight_samples(raised, nxt.hover, res, steps)
+            across = straight_samples(raised, nxt.hover, res, steps)
             moves = np.concatenate([up, across])
             candidates.append([h, up, across, moves, np.concatenate([start, moves])])
         # member lengths of every candidate in one call; a candidate's time is the sum
@@ -605,22 +589,6 @@ _REPAIRS_PER_MOVE = 12
 _FRESH_SOLVES_PER_PLAN = 4
 #: slack tolerance (units of L̂): a node exactly on a hull vertex is inside
 _TOL = 1e-7
-
-def _straight_samples(p0: np.ndarray, p1: np.ndarray, res: float,
-                      max_steps: int) -> np.ndarray:
-    """Instants of the straight move p0 → p1 (p0 excluded), at most ``res`` of node motion
-    and of member change apart (at least 2, at most ``max_steps``)."""
-    d = p1 - p0
-    disp = float(np.abs(d).max())
-    vec = np.stack((p0, p1))
-    vec = vec[:, MEMBERS[:, 1]] - vec[:, MEMBERS[:, 0]]
-    lengths = np.sqrt((vec * vec).sum(axis=-1))
-    change = float(np.abs(lengths[1] - lengths[0]).max())
-    count = int(min(max(math.ceil(max(disp, change) / res), 2), max_steps))
-    lam = np.arange(1, count + 1) * (1.0 / count)   # np.linspace(0, 1, count + 1)[1:]
-    lam[-1] = 1.0
-    return p0[None] + lam[:, None, None] * d[None]
-
 
 def _cross(u: np.ndarray, v: np.ndarray) -> float:
     return float(u[0] * v[1] - u[1] * v[0])

@@ -141,6 +141,22 @@ def segments_in_union(starts: np.ndarray, ends: np.ndarray, region_a, region_b,
     return bool(covered.all())
 
 
+def straight_samples(p0: np.ndarray, p1: np.ndarray, res: float,
+                      max_steps: int) -> np.ndarray:
+    """Instants of the straight move p0 → p1 (p0 excluded), at most ``res`` of node motion
+    and of member change apart (at least 2, at most ``max_steps``)."""
+    d = p1 - p0
+    disp = float(np.abs(d).max())
+    vec = np.stack((p0, p1))
+    vec = vec[:, MEMBERS[:, 1]] - vec[:, MEMBERS[:, 0]]
+    lengths = np.sqrt((vec * vec).sum(axis=-1))
+    change = float(np.abs(lengths[1] - lengths[0]).max())
+    count = int(min(max(math.ceil(max(disp, change) / res), 2), max_steps))
+    lam = np.arange(1, count + 1) * (1.0 / count)   # np.linspace(0, 1, count + 1)[1:]
+    lam[-1] = 1.0
+    return p0[None] + lam[:, None, None] * d[None]
+
+
 def intersect_regions(h1, h2):
     """The intersection of two convex regions given as half-planes (N, c)."""
     return np.vstack([h1[0], h2[0]]), np.concatenate([h1[1], h2[1]])

@@ -1,6 +1,6 @@
 """What a simulation records at every instant: the :class:`Trajectory` a gait produces
-(:mod:`.rolling`, :mod:`.gait`) and :mod:`.checks` checks, and the phase codes of its
-instants."""
+(:mod:`.rolling`, :mod:`.gait`) and :mod:`.checks` checks, the keyframe gait's raw
+:class:`GaitOutput`, and the phase codes of its instants."""
 
 from __future__ import annotations
 
@@ -37,3 +37,28 @@ class Trajectory:
     #: (T,) manipulability the gait's own checks computed per instant (NaN: not computed),
     #: or None; the checks take it instead of computing it again
     manipulability: np.ndarray | None = None
+
+
+@dataclass
+class GaitOutput:
+    """Instants of the keyframe gait, in the order they happen."""
+
+    poses: list[np.ndarray]
+    phase: list[int]
+    step: list[int]
+    ground: list[np.ndarray]
+    support: list[float]
+    target: list[float]
+    infeasible_steps: list[dict]
+    keyframes_solved: int
+    keyframes_reused: int
+    repairs: int
+    direct: int = 0
+    arches: int = 0
+    liftoffs_replaced: int = 0
+    #: keyframes whose node shadows could not all be kept inside the hull of the triangles
+    #: in use (+ shadow margin): every limit holds, the exact obstacle check decides
+    unguarded_steps: list = field(default_factory=list)
+    #: per instant, the manipulability the gait's own check computed (NaN: not computed);
+    #: checks.evaluate takes it instead of solving the same eigenvalue problem again
+    manip: list = field(default_factory=list)
