@@ -106,8 +106,10 @@ class KeyframeGait:
         self.tri = [halfplanes(np.asarray(pl.feet, dtype=float)) for pl in polygons]
         # the shadow regions: hulls of the triangles in use, grown by the shadow margin
         self.hull = []
+        self.pair_hull = []
         for k in range(n - 1):
             normal, offset = halfplanes(np.vstack([polygons[k].feet, polygons[k + 1].feet]))
+            self.pair_hull.append((normal, offset))      # the transfer's support polygon
             grow = params.shadow_margin_ratio * max(polygons[k].nominal_length_m,
                                                     polygons[k + 1].nominal_length_m)
             self.hull.append((normal, offset + grow))
@@ -418,7 +420,7 @@ class KeyframeGait:
         on the way. Otherwise it goes through a solved stand pose S_{k+1}.
         """
         p = self.p
-        old, new = self.polys[k], self.polys[k + 1]
+        new = self.polys[k + 1]
         hull = self.hull[k]
         a, b, r, f, t1, t2 = c.a, c.b, c.r, c.f, c.t1, c.t2
         new_ground = [a, b, f]
@@ -431,7 +433,7 @@ class KeyframeGait:
             self._emit(pose, c.hover, MOVING, k, three, c.l_old, c.l_old, args_k)
         self._emit(c.hover, c.touch, LANDING, k, three, c.l_old, c.l_span, args_k,
                    last_ground=four)
-        args_t = {"free": [t1, t2], "support": halfplanes(np.vstack([old.feet, new.feet])),
+        args_t = {"free": [t1, t2], "support": self.pair_hull[k],
                   "region": hull, "scale": c.l_span, "com_margin": p.stability_margin_ratio}
         if not self._clean(c.touch, c.lift, args_t, c.l_new, c.l_span):
             c = self._closer_liftoff(k, c, args_t)

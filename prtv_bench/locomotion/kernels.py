@@ -135,6 +135,24 @@ def instant_metrics(poses: np.ndarray, manipulability: np.ndarray | None = None
     return out_f[0], out_i[0], out_f[1], out_i[1], out_f[2], out_f[3], out_i[2]
 
 
+def move_samples(p0: np.ndarray, p1: np.ndarray, res: float,
+                 max_steps: int) -> np.ndarray | None:
+    """:func:`~.keyframes.straight_samples` from the compiled loop (the same floats), or
+    None when the numpy code is in use or a pose is not finite (the numpy code then
+    decides what happens)."""
+    _ensure()
+    if _samples is None:
+        return None
+    p0 = np.ascontiguousarray(p0, dtype=np.float64)
+    p1 = np.ascontiguousarray(p1, dtype=np.float64)
+    count = _sample_count(p0, p1, float(res), int(max_steps), _MEMBER_ENDS)
+    if count < 0:
+        return None
+    out = np.empty((count, 6, 3))
+    _samples(p0, p1, count, out)
+    return out
+
+
 def _sign_matrix() -> np.ndarray:
     """±1/0 pattern of RRᵀ (12×12): +1 where two members share their first or their second
     end, −1 where one's first end is the other's second (the numpy code's ``sign``)."""
@@ -166,6 +184,8 @@ _SIGN = _sign_matrix()
 _MEMBER_ENDS = _member_ends()
 _TRIPLES, _FACE, _PAIRS = _tables()
 _metrics = None         # the compiled _metrics_py, once built
+_samples = None         # the compiled _samples_py, once built
+_sample_count = None    # the compiled _sample_count_py, once built
 
 
 def _build():
@@ -181,6 +201,7 @@ def _build():
 
     global _metrics
     global _manip_jit
+    global _samples, _sample_count
     _seg_jit = jit(_segment_distance_py)
     _manip_jit = jit(_manipulability_py)
     kernel = jit(_values_py)
@@ -189,6 +210,11 @@ def _build():
     metrics(np.zeros((1, 6, 3)), _TRIPLES, _FACE, _PAIRS, _SIGN, _MEMBER_ENDS,
             np.empty((4, 1)), np.empty((3, 1), dtype=np.int64), np.full(1, np.nan))
     _metrics = metrics
+    count = jit(_sample_count_py)
+    samples = jit(_samples_py)
+    pose = np.zeros((6, 3))
+    samples(pose, pose, count(pose, pose, 1.0, 2, _MEMBER_ENDS), np.empty((2, 6, 3)))
+    _sample_count, _samples = count, samples
     return kernel
 
 
@@ -382,6 +408,52 @@ def _metrics_py(poses, triples, face, pairs, sign, ends, out_f, out_i, known):
                 best_dist_at = q
         out_f[3, k] = best_dist
         out_i[2, k] = best_dist_at
+
+
+def _sample_count_py(p0, p1, res, max_steps, ends):
+    """How many instants straight_samples puts on the move p0 → p1 (-1: not finite); the
+    numpy code's operations in its order (largest node displacement, largest change of a
+    member length, each length the square root of x² + y² + z² summed left to right)."""
+    disp = 0.0
+    for i in range(6):
+        for c in range(3):
+            v = abs(p1[i, c] - p0[i, c])
+            if not v <= disp:
+                disp = v
+    change = 0.0
+    for m in range(12):
+        i, j = ends[m, 0], ends[m, 1]
+        x = p0[j, 0] - p0[i, 0]
+        y = p0[j, 1] - p0[i, 1]
+        z = p0[j, 2] - p0[i, 2]
+        l0 = np.sqrt(x * x + y * y + z * z)
+        x = p1[j, 0] - p1[i, 0]
+        y = p1[j, 1] - p1[i, 1]
+        z = p1[j, 2] - p1[i, 2]
+        l1 = np.sqrt(x * x + y * y + z * z)
+        v = abs(l1 - l0)
+        if not v <= change:
+            change = v
+    top = disp if disp > change else change
+    if not (np.isfinite(disp) and np.isfinite(change)):
+        return -1
+    count = int(np.ceil(top / res))
+    if count < 2:
+        count = 2
+    if count > max_steps:
+        count = max_steps
+    return count
+
+
+def _samples_py(p0, p1, count, out):
+    """p0 + λ (p1 − p0) for λ = 1/count, 2/count, ..., 1 (λ_k = k·(1/count), the last 1,
+    as numpy's linspace computes them)."""
+    step = 1.0 / count
+    for k in range(count):
+        lam = (k + 1) * step if k < count - 1 else 1.0
+        for i in range(6):
+            for c in range(3):
+                out[k, i, c] = p0[i, c] + lam * (p1[i, c] - p0[i, c])
 
 
 def _manipulability_py(unit, sign, gram):

@@ -40,7 +40,12 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import minimize
 
-from prtv_bench.locomotion.kernels import first_violation, keyframe_values, limit_vector
+from prtv_bench.locomotion.kernels import (
+    first_violation,
+    keyframe_values,
+    limit_vector,
+    move_samples,
+)
 from prtv_bench.locomotion.params import LocomotionParams
 from prtv_bench.locomotion.truss import (
     ANGLE_TRIPLES,
@@ -104,7 +109,7 @@ def halfplanes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     a point p is inside when N p ≤ c."""
     pts = np.asarray(points, dtype=float)
     hull = convex_hull(pts)
-    nxt = np.roll(hull, -1, axis=0)
+    nxt = np.concatenate((hull[1:], hull[:1]))          # np.roll(hull, -1, axis=0)
     edge = nxt - hull
     normal = np.stack([edge[:, 1], -edge[:, 0]], axis=1)  # outward for a CCW hull
     normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), _EPS)
@@ -144,7 +149,11 @@ def segments_in_union(starts: np.ndarray, ends: np.ndarray, region_a, region_b,
 def straight_samples(p0: np.ndarray, p1: np.ndarray, res: float,
                       max_steps: int) -> np.ndarray:
     """Instants of the straight move p0 → p1 (p0 excluded), at most ``res`` of node motion
-    and of member change apart (at least 2, at most ``max_steps``)."""
+    and of member change apart (at least 2, at most ``max_steps``); from the compiled loop
+    where numba is in use (the same floats)."""
+    out = move_samples(p0, p1, res, max_steps)
+    if out is not None:
+        return out
     d = p1 - p0
     disp = float(np.abs(d).max())
     vec = np.stack((p0, p1))

@@ -195,3 +195,27 @@ def test_the_checks_reuse_the_gaits_manipulability_and_report_the_same():
     assert reused == computed
     direct = manipulability(traj.poses[known])
     np.testing.assert_allclose(traj.manipulability[known], direct, rtol=1e-9, atol=1e-12)
+
+
+@needs_numba
+@settings(max_examples=80, deadline=None, derandomize=True)
+@given(seed=st.integers(0, 2**32 - 1), spread=st.sampled_from([0.0, 1e-3, 0.05, 0.5, 3.0]),
+       res=st.sampled_from([0.005, 0.02, 0.1]), max_steps=st.sampled_from([2, 50, 2000]))
+def test_compiled_move_samples_are_the_numpy_samples_bit_for_bit(seed, spread, res,
+                                                                 max_steps):
+    """The instants of a straight move (how many, and where) from the compiled loop are
+    the numpy code's floats exactly, so a plan rolls the same with either."""
+    from prtv_bench.locomotion import keyframes
+
+    rng = np.random.default_rng(seed)
+    p0 = regular_octahedron(1.25) + 0.1 * rng.standard_normal((6, 3))
+    p1 = p0 + spread * rng.standard_normal((6, 3))
+    got = kernels.move_samples(p0, p1, res, max_steps)
+    state = (kernels._state, kernels._samples)
+    kernels._state, kernels._samples = "numpy", None
+    try:
+        want = keyframes.straight_samples(p0, p1, res, max_steps)
+    finally:
+        kernels._state, kernels._samples = state
+    assert got.shape == want.shape
+    assert np.array_equal(got, want)
