@@ -52,6 +52,8 @@ from prtv_bench.locomotion.guesses import (
     Templates,
     balanced_guess,
     compact_stand_guess,
+    cross2,
+    foot_index,
     shape_key,
 )
 from prtv_bench.locomotion.keyframes import (
@@ -292,20 +294,22 @@ class KeyframeGait:
         it, their manipulability; else NaN)."""
         self.out.manip.extend([math.nan] * len(poses) if manip is None
                               else manip.tolist())
+        count = len(poses)
+        if not count:
+            return
         mask = np.zeros(N_NODES, dtype=bool)
         mask[ground] = True
-        for i, pose in enumerate(poses):
-            self.out.poses.append(pose)
-            self.out.phase.append(phase)
-            self.out.step.append(step)
-            if last_ground is not None and i == len(poses) - 1:
-                end = np.zeros(N_NODES, dtype=bool)
-                end[last_ground] = True
-                self.out.ground.append(end)
-            else:
-                self.out.ground.append(mask)
-            self.out.support.append(support_len)
-            self.out.target.append(target_len)
+        out = self.out
+        out.poses.extend(poses)
+        out.phase.extend([phase] * count)
+        out.step.extend([step] * count)
+        out.ground.extend([mask] * count)
+        if last_ground is not None:
+            end = np.zeros(N_NODES, dtype=bool)
+            end[last_ground] = True
+            out.ground[-1] = end
+        out.support.extend([support_len] * count)
+        out.target.extend([target_len] * count)
 
     # ----------------------------------------------------------------- the walk
     def run(self, nodes0: np.ndarray) -> GaitOutput:
@@ -359,7 +363,7 @@ class KeyframeGait:
         l_ref = math.sqrt(l_old * l_new)
         a, b, r, f = lab.a, lab.b, lab.rear, lab.front
         pa, pb = ground_pose[a, :2].copy(), ground_pose[b, :2].copy()
-        if _cross(pb - pa, lab.new_foot - pa) < 0:  # a right-handed edge frame: mirrored
+        if cross2(pb - pa, lab.new_foot - pa) < 0:  # a right-handed edge frame: mirrored
             a, b, pa, pb = b, a, pb, pa             # steps share their templates
         t1, t2 = int(ANTIPODE[a]), int(ANTIPODE[b])
         frame = EdgeFrame.of_edge(pa, pb, lab.new_foot, l_span)
@@ -458,7 +462,7 @@ class KeyframeGait:
                 return nxt.hover, True
         region_next = hull if nxt is None else intersect_regions(hull, self.hull[k + 1])
         new_feet = np.asarray(new.feet, dtype=float)
-        order = [_foot_index(new_feet, c.lift[n, :2]) for n in new_ground]
+        order = [foot_index(new_feet, c.lift[n, :2]) for n in new_ground]
         compact = compact_stand_guess(new_feet[order], new_ground, scale=c.l_new)
         guesses = [np.array([compact[n] for n in free_s])]
         if nxt is not None:  # half-way between this lift-off and the next hover pose
@@ -591,10 +595,3 @@ _REPAIRS_PER_MOVE = 12
 _FRESH_SOLVES_PER_PLAN = 4
 #: slack tolerance (units of L̂): a node exactly on a hull vertex is inside
 _TOL = 1e-7
-
-def _cross(u: np.ndarray, v: np.ndarray) -> float:
-    return float(u[0] * v[1] - u[1] * v[0])
-
-
-def _foot_index(feet: np.ndarray, xy: np.ndarray) -> int:
-    return int(np.argmin(np.abs(feet - xy).sum(axis=1)))

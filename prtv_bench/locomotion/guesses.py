@@ -132,3 +132,13 @@ class Templates:
         self.templates[key] = (frame.to_local(pose[free]), com_local)
         if shape is not None:
             self.shapes[(key, shape)] = self.templates[key]
+
+
+def cross2(u: np.ndarray, v: np.ndarray) -> float:
+    """The z component of u × v for 2-vectors."""
+    return float(u[0] * v[1] - u[1] * v[0])
+
+
+def foot_index(feet: np.ndarray, xy: np.ndarray) -> int:
+    """The row of ``feet`` (n, 2) nearest to ``xy`` (L1)."""
+    return int(np.argmin(np.abs(feet - xy).sum(axis=1)))
