@@ -153,6 +153,20 @@ def move_samples(p0: np.ndarray, p1: np.ndarray, res: float,
     return out
 
 
+def segments_covered(starts: np.ndarray, ends: np.ndarray, region_a, region_b,
+                     eps: float) -> bool | None:
+    """:func:`~.keyframes.segments_in_union` from the compiled loop, or None when the
+    numpy code is in use."""
+    _ensure()
+    if _union is None:
+        return None
+    c = np.ascontiguousarray
+    return bool(_union(c(starts, dtype=np.float64), c(ends, dtype=np.float64),
+                       c(region_a[0], dtype=np.float64), c(region_a[1], dtype=np.float64),
+                       c(region_b[0], dtype=np.float64), c(region_b[1], dtype=np.float64),
+                       float(eps)))
+
+
 def _sign_matrix() -> np.ndarray:
     """±1/0 pattern of RRᵀ (12×12): +1 where two members share their first or their second
     end, −1 where one's first end is the other's second (the numpy code's ``sign``)."""
@@ -186,6 +200,8 @@ _TRIPLES, _FACE, _PAIRS = _tables()
 _metrics = None         # the compiled _metrics_py, once built
 _samples = None         # the compiled _samples_py, once built
 _sample_count = None    # the compiled _sample_count_py, once built
+_union = None           # the compiled _union_py, once built
+_interval_jit = None    # the compiled _interval_py, which _union_py calls
 
 
 def _build():
@@ -201,7 +217,7 @@ def _build():
 
     global _metrics
     global _manip_jit
-    global _samples, _sample_count
+    global _samples, _sample_count, _union, _interval_jit
     _seg_jit = jit(_segment_distance_py)
     _manip_jit = jit(_manipulability_py)
     kernel = jit(_values_py)
@@ -215,6 +231,11 @@ def _build():
     pose = np.zeros((6, 3))
     samples(pose, pose, count(pose, pose, 1.0, 2, _MEMBER_ENDS), np.empty((2, 6, 3)))
     _sample_count, _samples = count, samples
+    _interval_jit = jit(_interval_py)
+    union = jit(_union_py)
+    square = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]])
+    union(np.zeros((1, 2)), np.zeros((1, 2)), square, np.ones(4), square, np.ones(4), 1e-9)
+    _union = union
     return kernel
 
 
@@ -454,6 +475,53 @@ def _samples_py(p0, p1, count, out):
         for i in range(6):
             for c in range(3):
                 out[k, i, c] = p0[i, c] + lam * (p1[i, c] - p0[i, c])
+
+
+def _interval_py(px, py, qx, qy, normal, offset):
+    """inside_interval of one segment: its [lo, hi] in the region N x <= c (lo > hi:
+    none of it), with the numpy code's operations."""
+    lo = -np.inf
+    hi = np.inf
+    outside = False
+    for h in range(offset.shape[0]):
+        a = px * normal[h, 0] + py * normal[h, 1]
+        b = (qx - px) * normal[h, 0] + (qy - py) * normal[h, 1]
+        room = offset[h] - a
+        if b < 0:
+            bound = room / b
+            if bound > lo:
+                lo = bound
+        elif b > 0:
+            bound = room / b
+            if bound < hi:
+                hi = bound
+        elif room < 0:
+            outside = True
+    lo = lo if lo > 0.0 else 0.0
+    hi = hi if hi < 1.0 else 1.0
+    if outside:
+        hi = -1.0
+    return lo, hi
+
+
+def _union_py(starts, ends, na, ca, nb, cb, eps):
+    """Whether every segment lies in the union of the convex regions a and b (the numpy
+    code's segments_in_union, one segment after the other, stopping at the first that
+    does not)."""
+    for s in range(starts.shape[0]):
+        px, py, qx, qy = starts[s, 0], starts[s, 1], ends[s, 0], ends[s, 1]
+        lo_a, hi_a = _interval_jit(px, py, qx, qy, na, ca)
+        lo_b, hi_b = _interval_jit(px, py, qx, qy, nb, cb)
+        if lo_a <= eps and hi_a >= 1 - eps:
+            continue
+        if lo_b <= eps and hi_b >= 1 - eps:
+            continue
+        if lo_a <= eps and lo_b <= hi_a + eps and hi_b >= 1 - eps and lo_b <= hi_b:
+            continue
+        if lo_b <= eps and lo_a <= hi_b + eps and hi_a >= 1 - eps and lo_a <= hi_a:
+            continue
+        return False
+    return True
 
 
 def _manipulability_py(unit, sign, gram):

@@ -45,6 +45,7 @@ from prtv_bench.locomotion.kernels import (
     keyframe_values,
     limit_vector,
     move_samples,
+    segments_covered,
 )
 from prtv_bench.locomotion.params import LocomotionParams
 from prtv_bench.locomotion.truss import (
@@ -137,7 +138,11 @@ def inside_interval(p: np.ndarray, q: np.ndarray, region) -> tuple[np.ndarray, n
 def segments_in_union(starts: np.ndarray, ends: np.ndarray, region_a, region_b,
                       eps: float = 1e-9) -> bool:
     """Whether every segment start→end lies in the union of the convex regions a and b
-    (each segment's parts inside a and inside b, two intervals, cover [0, 1])."""
+    (each segment's parts inside a and inside b, two intervals, cover [0, 1]); from the
+    compiled loop where numba is in use."""
+    got = segments_covered(starts, ends, region_a, region_b, eps)
+    if got is not None:
+        return got
     lo_a, hi_a = inside_interval(starts, ends, region_a)
     lo_b, hi_b = inside_interval(starts, ends, region_b)
     covered = (((lo_a <= eps) & (hi_a >= 1 - eps)) | ((lo_b <= eps) & (hi_b >= 1 - eps))

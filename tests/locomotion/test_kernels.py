@@ -219,3 +219,46 @@ def test_compiled_move_samples_are_the_numpy_samples_bit_for_bit(seed, spread, r
         kernels._state, kernels._samples = state
     assert got.shape == want.shape
     assert np.array_equal(got, want)
+
+
+def test_every_kernel_compiles_where_numba_is_installed():
+    """A kernel that fails to compile silently selects the numpy code (and skips the
+    compiled-code tests): where numba is installed, as in CI, the compiled code must be
+    what runs."""
+    import importlib.util
+
+    if importlib.util.find_spec("numba") is None:
+        pytest.skip("numba is not installed")
+    if os.environ.get("PRTV_BENCH_NUMBA", "1").strip().lower() in ("0", "false", "no", "off"):
+        pytest.skip("PRTV_BENCH_NUMBA=0")
+    assert kernels.backend() == "numba"
+
+
+def _square_region(x0: float, y0: float, size: float):
+    return halfplanes(np.array([[x0, y0], [x0 + size, y0], [x0 + size, y0 + size],
+                                [x0, y0 + size]]))
+
+
+@needs_numba
+@settings(max_examples=80, deadline=None, derandomize=True)
+@given(seed=st.integers(0, 2**32 - 1), count=st.integers(1, 40),
+       overlap=st.floats(-0.5, 1.5))
+def test_compiled_segment_cover_is_the_numpy_verdict(seed, count, overlap):
+    """Whether member shadows lie in the union of two convex hulls (the direct lift's
+    shadow check): the compiled loop's verdict is the numpy code's, on segments around two
+    overlapping, touching or separate squares."""
+    from prtv_bench.locomotion import keyframes
+
+    rng = np.random.default_rng(seed)
+    a = _square_region(0.0, 0.0, 1.0)
+    b = _square_region(overlap, 0.2 * rng.standard_normal(), 1.0)
+    starts = rng.uniform(-0.3, 2.3, size=(count, 2)) * [1.0, 0.6]
+    ends = starts + 0.4 * rng.standard_normal((count, 2))
+    got = kernels.segments_covered(starts, ends, a, b, 1e-9)
+    state = (kernels._state, kernels._union)
+    kernels._state, kernels._union = "numpy", None
+    try:
+        want = keyframes.segments_in_union(starts, ends, a, b)
+    finally:
+        kernels._state, kernels._union = state
+    assert got == want
