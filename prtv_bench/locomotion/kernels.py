@@ -198,10 +198,9 @@ _SIGN = _sign_matrix()
 _MEMBER_ENDS = _member_ends()
 _TRIPLES, _FACE, _PAIRS = _tables()
 _metrics = None         # the compiled _metrics_py, once built
-_samples = None         # the compiled _samples_py, once built
-_sample_count = None    # the compiled _sample_count_py, once built
-_union = None           # the compiled _union_py, once built
-_interval_jit = None    # the compiled _interval_py, which _union_py calls
+_samples = None         # the compiled move_kernels._samples_py, once built
+_sample_count = None    # the compiled move_kernels._sample_count_py, once built
+_union = None           # the compiled move_kernels._union_py, once built
 
 
 def _build():
@@ -217,7 +216,13 @@ def _build():
 
     global _metrics
     global _manip_jit
-    global _samples, _sample_count, _union, _interval_jit
+    global _samples, _sample_count, _union
+    from prtv_bench.locomotion.move_kernels import (
+        _interval_py,
+        _sample_count_py,
+        _samples_py,
+        _union_py,
+    )
     _seg_jit = jit(_segment_distance_py)
     _manip_jit = jit(_manipulability_py)
     kernel = jit(_values_py)
@@ -231,7 +236,7 @@ def _build():
     pose = np.zeros((6, 3))
     samples(pose, pose, count(pose, pose, 1.0, 2, _MEMBER_ENDS), np.empty((2, 6, 3)))
     _sample_count, _samples = count, samples
-    _interval_jit = jit(_interval_py)
+    _union_py.__globals__["_interval_jit"] = jit(_interval_py)    # what _union_py calls
     union = jit(_union_py)
     square = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]])
     union(np.zeros((1, 2)), np.zeros((1, 2)), square, np.ones(4), square, np.ones(4), 1e-9)
@@ -429,99 +434,6 @@ def _metrics_py(poses, triples, face, pairs, sign, ends, out_f, out_i, known):
                 best_dist_at = q
         out_f[3, k] = best_dist
         out_i[2, k] = best_dist_at
-
-
-def _sample_count_py(p0, p1, res, max_steps, ends):
-    """How many instants straight_samples puts on the move p0 → p1 (-1: not finite); the
-    numpy code's operations in its order (largest node displacement, largest change of a
-    member length, each length the square root of x² + y² + z² summed left to right)."""
-    disp = 0.0
-    for i in range(6):
-        for c in range(3):
-            v = abs(p1[i, c] - p0[i, c])
-            if not v <= disp:
-                disp = v
-    change = 0.0
-    for m in range(12):
-        i, j = ends[m, 0], ends[m, 1]
-        x = p0[j, 0] - p0[i, 0]
-        y = p0[j, 1] - p0[i, 1]
-        z = p0[j, 2] - p0[i, 2]
-        l0 = np.sqrt(x * x + y * y + z * z)
-        x = p1[j, 0] - p1[i, 0]
-        y = p1[j, 1] - p1[i, 1]
-        z = p1[j, 2] - p1[i, 2]
-        l1 = np.sqrt(x * x + y * y + z * z)
-        v = abs(l1 - l0)
-        if not v <= change:
-            change = v
-    top = disp if disp > change else change
-    if not (np.isfinite(disp) and np.isfinite(change)):
-        return -1
-    count = int(np.ceil(top / res))
-    if count < 2:
-        count = 2
-    if count > max_steps:
-        count = max_steps
-    return count
-
-
-def _samples_py(p0, p1, count, out):
-    """p0 + λ (p1 − p0) for λ = 1/count, 2/count, ..., 1 (λ_k = k·(1/count), the last 1,
-    as numpy's linspace computes them)."""
-    step = 1.0 / count
-    for k in range(count):
-        lam = (k + 1) * step if k < count - 1 else 1.0
-        for i in range(6):
-            for c in range(3):
-                out[k, i, c] = p0[i, c] + lam * (p1[i, c] - p0[i, c])
-
-
-def _interval_py(px, py, qx, qy, normal, offset):
-    """inside_interval of one segment: its [lo, hi] in the region N x <= c (lo > hi:
-    none of it), with the numpy code's operations."""
-    lo = -np.inf
-    hi = np.inf
-    outside = False
-    for h in range(offset.shape[0]):
-        a = px * normal[h, 0] + py * normal[h, 1]
-        b = (qx - px) * normal[h, 0] + (qy - py) * normal[h, 1]
-        room = offset[h] - a
-        if b < 0:
-            bound = room / b
-            if bound > lo:
-                lo = bound
-        elif b > 0:
-            bound = room / b
-            if bound < hi:
-                hi = bound
-        elif room < 0:
-            outside = True
-    lo = lo if lo > 0.0 else 0.0
-    hi = hi if hi < 1.0 else 1.0
-    if outside:
-        hi = -1.0
-    return lo, hi
-
-
-def _union_py(starts, ends, na, ca, nb, cb, eps):
-    """Whether every segment lies in the union of the convex regions a and b (the numpy
-    code's segments_in_union, one segment after the other, stopping at the first that
-    does not)."""
-    for s in range(starts.shape[0]):
-        px, py, qx, qy = starts[s, 0], starts[s, 1], ends[s, 0], ends[s, 1]
-        lo_a, hi_a = _interval_jit(px, py, qx, qy, na, ca)
-        lo_b, hi_b = _interval_jit(px, py, qx, qy, nb, cb)
-        if lo_a <= eps and hi_a >= 1 - eps:
-            continue
-        if lo_b <= eps and hi_b >= 1 - eps:
-            continue
-        if lo_a <= eps and lo_b <= hi_a + eps and hi_b >= 1 - eps and lo_b <= hi_b:
-            continue
-        if lo_b <= eps and lo_a <= hi_b + eps and hi_a >= 1 - eps and lo_a <= hi_a:
-            continue
-        return False
-    return True
 
 
 def _manipulability_py(unit, sign, gram):

@@ -1,0 +1,105 @@
+"""Compiled inner loops of the keyframe gait's moves (see :mod:`.kernels`, which compiles
+them with numba and keeps the numpy code as the fallback): the instants of a straight move
+and whether member shadows lie in the union of two convex hulls. Plain Python here; each
+performs the numpy code's operations in its order, so the two give the same floats and
+verdicts (tests/locomotion/test_kernels.py)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: the compiled _interval_py, which the compiled _union_py calls (set by kernels._build)
+_interval_jit = None
+
+
+def _sample_count_py(p0, p1, res, max_steps, ends):
+    """How many instants straight_samples puts on the move p0 → p1 (-1: not finite); the
+    numpy code's operations in its order (largest node displacement, largest change of a
+    member length, each length the square root of x² + y² + z² summed left to right)."""
+    disp = 0.0
+    for i in range(6):
+        for c in range(3):
+            v = abs(p1[i, c] - p0[i, c])
+            if not v <= disp:
+                disp = v
+    change = 0.0
+    for m in range(12):
+        i, j = ends[m, 0], ends[m, 1]
+        x = p0[j, 0] - p0[i, 0]
+        y = p0[j, 1] - p0[i, 1]
+        z = p0[j, 2] - p0[i, 2]
+        l0 = np.sqrt(x * x + y * y + z * z)
+        x = p1[j, 0] - p1[i, 0]
+        y = p1[j, 1] - p1[i, 1]
+        z = p1[j, 2] - p1[i, 2]
+        l1 = np.sqrt(x * x + y * y + z * z)
+        v = abs(l1 - l0)
+        if not v <= change:
+            change = v
+    top = disp if disp > change else change
+    if not (np.isfinite(disp) and np.isfinite(change)):
+        return -1
+    count = int(np.ceil(top / res))
+    if count < 2:
+        count = 2
+    if count > max_steps:
+        count = max_steps
+    return count
+
+
+def _samples_py(p0, p1, count, out):
+    """p0 + λ (p1 − p0) for λ = 1/count, 2/count, ..., 1 (λ_k = k·(1/count), the last 1,
+    as numpy's linspace computes them)."""
+    step = 1.0 / count
+    for k in range(count):
+        lam = (k + 1) * step if k < count - 1 else 1.0
+        for i in range(6):
+            for c in range(3):
+                out[k, i, c] = p0[i, c] + lam * (p1[i, c] - p0[i, c])
+
+
+def _interval_py(px, py, qx, qy, normal, offset):
+    """inside_interval of one segment: its [lo, hi] in the region N x <= c (lo > hi:
+    none of it), with the numpy code's operations."""
+    lo = -np.inf
+    hi = np.inf
+    outside = False
+    for h in range(offset.shape[0]):
+        a = px * normal[h, 0] + py * normal[h, 1]
+        b = (qx - px) * normal[h, 0] + (qy - py) * normal[h, 1]
+        room = offset[h] - a
+        if b < 0:
+            bound = room / b
+            if bound > lo:
+                lo = bound
+        elif b > 0:
+            bound = room / b
+            if bound < hi:
+                hi = bound
+        elif room < 0:
+            outside = True
+    lo = lo if lo > 0.0 else 0.0
+    hi = hi if hi < 1.0 else 1.0
+    if outside:
+        hi = -1.0
+    return lo, hi
+
+
+def _union_py(starts, ends, na, ca, nb, cb, eps):
+    """Whether every segment lies in the union of the convex regions a and b (the numpy
+    code's segments_in_union, one segment after the other, stopping at the first that
+    does not)."""
+    for s in range(starts.shape[0]):
+        px, py, qx, qy = starts[s, 0], starts[s, 1], ends[s, 0], ends[s, 1]
+        lo_a, hi_a = _interval_jit(px, py, qx, qy, na, ca)
+        lo_b, hi_b = _interval_jit(px, py, qx, qy, nb, cb)
+        if lo_a <= eps and hi_a >= 1 - eps:
+            continue
+        if lo_b <= eps and hi_b >= 1 - eps:
+            continue
+        if lo_a <= eps and lo_b <= hi_a + eps and hi_b >= 1 - eps and lo_b <= hi_b:
+            continue
+        if lo_b <= eps and lo_a <= hi_b + eps and hi_a >= 1 - eps and lo_a <= hi_a:
+            continue
+        return False
+    return True
