@@ -3,6 +3,7 @@ rolls plans on its own (issue: "a pure-Python fallback tested in CI")."""
 
 from __future__ import annotations
 
+import contextlib
 import os
 import subprocess
 import sys
@@ -36,6 +37,21 @@ def numpy_only(monkeypatch):
     monkeypatch.setattr(kernels, "_state", "numpy")
     monkeypatch.setattr(kernels, "_kernel", None)
     monkeypatch.setattr(kernels, "_metrics", None)
+
+
+@contextlib.contextmanager
+def numpy_code(kernel: str):
+    """Within the block, the numpy code of one compiled kernel (``_kernel``, ``_samples``,
+    ``_union``) runs, as on a machine without numba (hypothesis tests cannot take the
+    function-scoped ``numpy_only`` fixture)."""
+    saved = (kernels._state, getattr(kernels, kernel))
+    kernels._state = "numpy"
+    setattr(kernels, kernel, None)
+    try:
+        yield
+    finally:
+        kernels._state = saved[0]
+        setattr(kernels, kernel, saved[1])
 
 
 def _problem(free: list[int], scale: float) -> KeyframeProblem:
@@ -87,12 +103,8 @@ def test_first_violation_is_the_first_pose_that_misses_a_limit(free, seed, count
     if compiled:
         got = problem.first_violation(poses, tol)
     else:
-        state = (kernels._state, kernels._kernel)
-        kernels._state, kernels._kernel = "numpy", None
-        try:
+        with numpy_code("_kernel"):
             got = problem.first_violation(poses, tol)
-        finally:
-            kernels._state, kernels._kernel = state
     assert got == want
 
 
@@ -211,12 +223,8 @@ def test_compiled_move_samples_are_the_numpy_samples_bit_for_bit(seed, spread, r
     p0 = regular_octahedron(1.25) + 0.1 * rng.standard_normal((6, 3))
     p1 = p0 + spread * rng.standard_normal((6, 3))
     got = kernels.move_samples(p0, p1, res, max_steps)
-    state = (kernels._state, kernels._samples)
-    kernels._state, kernels._samples = "numpy", None
-    try:
+    with numpy_code("_samples"):
         want = keyframes.straight_samples(p0, p1, res, max_steps)
-    finally:
-        kernels._state, kernels._samples = state
     assert got.shape == want.shape
     assert np.array_equal(got, want)
 
@@ -255,10 +263,6 @@ def test_compiled_segment_cover_is_the_numpy_verdict(seed, count, overlap):
     starts = rng.uniform(-0.3, 2.3, size=(count, 2)) * [1.0, 0.6]
     ends = starts + 0.4 * rng.standard_normal((count, 2))
     got = kernels.segments_covered(starts, ends, a, b, 1e-9)
-    state = (kernels._state, kernels._union)
-    kernels._state, kernels._union = "numpy", None
-    try:
+    with numpy_code("_union"):
         want = keyframes.segments_in_union(starts, ends, a, b)
-    finally:
-        kernels._state, kernels._union = state
     assert got == want
