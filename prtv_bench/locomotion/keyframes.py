@@ -286,15 +286,11 @@ class KeyframeProblem:
         out = keyframe_values(poses, *self._kernel_args, self.scale, self.size)
         return self.values_numpy(poses) if out is None else out
 
-    def first_violation(self, poses: np.ndarray, tol: float) -> int:
-        """Index of the first of (K, 6, 3) ``poses`` with a value of g below ``-tol``, -1
-        when none has one (the compiled kernel stops there; the verdict is that of
-        :meth:`values` on all of them)."""
-        return self.check(poses, tol)[0]
-
     def check(self, poses: np.ndarray, tol: float) -> tuple[int, np.ndarray | None]:
-        """:meth:`first_violation` and, from the compiled kernel, the manipulability of
-        each pose up to that one (NaN after it; None from the numpy code)."""
+        """(index of the first of (K, 6, 3) ``poses`` with a value of g below ``-tol``, -1
+        when none has one; the compiled kernel stops there and the verdict is that of
+        :meth:`values` on all of them) and, from the compiled kernel, the manipulability
+        of each pose up to that one (NaN after it; None from the numpy code)."""
         got = first_violation(poses, *self._kernel_args, self.scale, self.size, tol)
         if got is None:
             bad = self.values_numpy(poses).min(axis=1) < -tol

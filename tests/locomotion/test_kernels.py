@@ -101,10 +101,10 @@ def test_first_violation_is_the_first_pose_that_misses_a_limit(free, seed, count
     bad = problem.values_numpy(poses).min(axis=1) < -tol
     want = int(np.argmax(bad)) if bad.any() else -1
     if compiled:
-        got = problem.first_violation(poses, tol)
+        got = problem.check(poses, tol)[0]
     else:
         with numpy_code("_kernel"):
-            got = problem.first_violation(poses, tol)
+            got = problem.check(poses, tol)[0]
     assert got == want
 
 
