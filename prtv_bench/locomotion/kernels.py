@@ -5,7 +5,9 @@ the innermost cost of rolling a plan: every SLSQP iteration, every finite-differ
 Jacobian and every check of a straight move evaluates it on a handful of 6×3 poses, where
 numpy spends most of its time in per-call overhead (~30 array operations per evaluation).
 :func:`keyframe_values` computes the same vector in one compiled loop (numba), so one call
-costs little more than its 12×12 eigenvalue problems (the manipulability).
+costs little more than its 12×12 eigenvalue problems (the manipulability), whose two
+extremes come from :mod:`.spectrum` (2–3× faster than LAPACK's ``dsyevd``, which
+computes all twelve).
 
 The formulas are those of the numpy code in :mod:`.keyframes`, term by term and in the same
 order, so the two agree to rounding (``tests/locomotion/test_kernels.py`` compares them on
@@ -215,7 +217,7 @@ def _build():
             return numba.njit(cache=False, nogil=True)(fn)
 
     global _metrics
-    global _manip_jit
+    global _manip_jit, _extremes_jit
     global _samples, _sample_count, _union
     from prtv_bench.locomotion.move_kernels import (
         _interval_py,
@@ -224,6 +226,7 @@ def _build():
         _union_py,
     )
     _seg_jit = jit(_segment_distance_py)
+    _extremes_jit = _spectrum_kernel(jit)
     _manip_jit = jit(_manipulability_py)
     kernel = jit(_values_py)
     _warm_up(kernel)
@@ -244,10 +247,23 @@ def _build():
     return kernel
 
 
-#: the compiled _segment_distance_py and _manipulability_py, which the compiled kernels
-#: call (set by _build)
+#: the compiled _segment_distance_py, _manipulability_py and
+#: spectrum.extreme_eigenvalues, which the compiled kernels call (set by _build)
 _seg_jit = None
 _manip_jit = None
+_extremes_jit = None
+
+
+def _spectrum_kernel(jit):
+    """spectrum.extreme_eigenvalues compiled, with its helpers compiled in its module
+    first (it calls them by their module-level names)."""
+    from prtv_bench.locomotion import spectrum
+
+    for name in ("_crosses", "_laguerre_sums", "_tridiagonalize", "_laguerre"):      # callees first
+        fn = getattr(spectrum, name)
+        setattr(spectrum, name, jit(getattr(fn, "py_func", fn)))
+    fn = spectrum.extreme_eigenvalues
+    return jit(getattr(fn, "py_func", fn))
 
 
 def _values_py(poses, members, triples, face, pairs, free, weights, sup_n, sup_c, reg_n,
@@ -300,6 +316,8 @@ def _values_py(poses, members, triples, face, pairs, free, weights, sup_n, sup_c
                 near[q] = True
     gram = np.empty((12, 12))
     unit = np.empty((12, 3))
+    scratch = np.empty((12, 12))
+    rows = np.empty((4, 12))
     for k in range(n_pose):
         col = 0
         for q in range(n_mem):
@@ -334,7 +352,7 @@ def _values_py(poses, members, triples, face, pairs, free, weights, sup_n, sup_c
             unit[m, 0] = vec[k, m, 0] / ln
             unit[m, 1] = vec[k, m, 1] / ln
             unit[m, 2] = vec[k, m, 2] / ln
-        value = _manip_jit(unit, sign, gram)
+        value = _manip_jit(unit, sign, gram, scratch, rows)
         manip[k] = value
         out[k, col] = value - min_manip
         col += 1
@@ -380,6 +398,8 @@ def _metrics_py(poses, triples, face, pairs, sign, ends, out_f, out_i, known):
     from the same pose with the same operations)."""
     unit = np.empty((12, 3))
     gram = np.empty((12, 12))
+    scratch = np.empty((12, 12))
+    rows = np.empty((4, 12))
     for k in range(poses.shape[0]):
         best_angle = np.inf
         best_angle_at = 0
@@ -422,7 +442,7 @@ def _metrics_py(poses, triples, face, pairs, sign, ends, out_f, out_i, known):
                 unit[m, 0] = x / ln
                 unit[m, 1] = y / ln
                 unit[m, 2] = z / ln
-            out_f[2, k] = _manip_jit(unit, sign, gram)
+            out_f[2, k] = _manip_jit(unit, sign, gram, scratch, rows)
         best_dist = np.inf
         best_dist_at = 0
         for q in range(pairs.shape[0]):
@@ -436,17 +456,22 @@ def _metrics_py(poses, triples, face, pairs, sign, ends, out_f, out_i, known):
         out_i[2, k] = best_dist_at
 
 
-def _manipulability_py(unit, sign, gram):
+def _manipulability_py(unit, sign, gram, scratch, rows):
     """σ_min/σ_max of R from the members' unit vectors (12, 3): the square root of the
-    extreme eigenvalues of RRᵀ, built in ``gram`` (12, 12) from ``sign`` (the numpy code's
-    _manipulability, one pose)."""
+    ratio of the extreme eigenvalues of RRᵀ, built in ``gram`` (12, 12) from ``sign`` (the
+    numpy code's _manipulability, one pose). The eigenvalues come from
+    :func:`.spectrum.extreme_eigenvalues` (``scratch`` (12, 12) and ``rows`` (4, 12) are
+    its work space), or from LAPACK where that does not settle."""
     for i in range(12):
         for j in range(12):
             gram[i, j] = (unit[i, 0] * unit[j, 0] + unit[i, 1] * unit[j, 1]
                           + unit[i, 2] * unit[j, 2]) * sign[i, j]
-    eig = np.linalg.eigvalsh(gram)
-    lo = eig[0] if eig[0] > 0.0 else 0.0
-    hi = eig[11] if eig[11] > 1e-12 else 1e-12
+    low, high, ok = _extremes_jit(gram, scratch, rows[0], rows[1], rows[2], rows[3])
+    if not ok:
+        eig = np.linalg.eigvalsh(gram)
+        low, high = eig[0], eig[11]
+    lo = low if low > 0.0 else 0.0
+    hi = high if high > 1e-12 else 1e-12
     return np.sqrt(lo / hi)
 
 

@@ -416,6 +416,37 @@ def _project(problem: KeyframeProblem, accept: KeyframeProblem, x0: np.ndarray,
     return None
 
 
+#: SLSQP ends "successfully" with active constraints missed by up to a few 1e-7 (units of
+#: L̂), more than the -1e-7 a solution is accepted at; such a point is moved onto the
+#: bounds (_polish) instead of being dropped for a worse start
+_POLISH_REACH = 1e-5
+
+
+def _polish(problem: KeyframeProblem, x: np.ndarray, eye: np.ndarray, worst: float,
+            iterations: int = 3, target: float = 1e-6) -> tuple[np.ndarray, float]:
+    """Minimum-norm Gauss-Newton corrections that lift the constraints of ``problem`` below
+    ``target`` (units of L̂) to it: an SLSQP optimum that misses its active bounds by
+    rounding-level amounts moves by about as much onto them. (the point, its smallest
+    value of g capped at 0); the point as it was when that does not get it to -1e-7."""
+    step = eye[0, 0]
+    y = x
+    for _ in range(iterations):
+        g_all = problem.values(problem.poses(np.vstack([y, y + eye])))
+        g = g_all[0]
+        if g.min() >= -1e-7:
+            return y, float(min(g.min(), 0.0))
+        low = g < target
+        jac = ((g_all[1:] - g) / step).T[low]
+        if not np.isfinite(jac).all():
+            break
+        d, *_ = np.linalg.lstsq(jac, target - g[low], rcond=None)
+        y = y + d
+    g = problem.values(problem.poses(y))[0]
+    if g.min() >= -1e-7:
+        return y, float(min(g.min(), 0.0))
+    return x, worst
+
+
 def _most_feasible(problem: KeyframeProblem, x0: np.ndarray, eye: np.ndarray,
                    max_iterations: int, cap: float = 0.02) -> tuple[np.ndarray, float]:
     """Phase 1: maximise the smallest slack t of g (up to ``cap``) from ``x0``; return the
@@ -533,6 +564,8 @@ def solve_keyframe(problem: KeyframeProblem, guesses: list[np.ndarray],
                        options={"maxiter": max_iterations, "ftol": 1e-7})
         x = res.x if np.isfinite(res.x).all() else x0
         worst = float(min(cons(x).min(), 0.0))
+        if -_POLISH_REACH <= worst < -1e-7:
+            x, worst = _polish(problem, x, eye, worst)
         if best is None or worst > best[0]:
             best = (worst, x)
         if worst >= -1e-7:

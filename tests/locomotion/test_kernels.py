@@ -123,7 +123,9 @@ def test_compiled_instant_metrics_equal_the_numpy_checks(seed, count, spread):
     faces = np.where(FACE_ANGLE_MASK, angles, -np.inf)
     np.testing.assert_allclose(max_face, faces.max(axis=1), atol=1e-7)
     assert FACE_ANGLE_MASK[face_at].all() and face_at.max() < len(ANGLE_TRIPLES)
-    np.testing.assert_allclose(manip, manipulability(poses), rtol=1e-9, atol=1e-12)
+    # the compiled eigenvalues (spectrum.py) and LAPACK's agree to a few roundings of the
+    # largest one, so σ_min/σ_max = √(λ_min/λ_max) to ~ε/σ_min: 1e-12 at σ_min ~ 1e-4
+    np.testing.assert_allclose(manip, manipulability(poses), rtol=1e-9, atol=1e-10)
     dist = member_distances(poses)
     np.testing.assert_allclose(min_dist, dist.min(axis=1), atol=1e-12)
     np.testing.assert_allclose(dist[np.arange(count), dist_at], dist.min(axis=1),

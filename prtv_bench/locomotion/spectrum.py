@@ -1,0 +1,216 @@
+"""The smallest and largest eigenvalue of a small symmetric matrix, for the compiled kernels.
+
+The manipulability σ_min/σ_max of the octahedron's rigidity matrix R (LOCOMOTION.md) is the
+square root of the ratio of the extreme eigenvalues of the 12×12 Gram matrix RRᵀ, and the
+gait evaluates it at every instant it checks: with LAPACK's ``dsyevd`` (what
+``np.linalg.eigvalsh`` calls) that was about half of the time a plan of 0.2 m polygons took
+to roll, for a routine that computes all twelve eigenvalues and allocates its workspace on
+every call. Only the two extremes are needed, so this module computes them directly:
+
+1. **Householder tridiagonalisation** T = QᵀAQ (Golub & Van Loan, *Matrix Computations*,
+   4th ed., Algorithm 8.3.1), eigenvalues only: Q is not formed.
+2. **Laguerre's iteration** on the characteristic polynomial p(x) = det(xI − T), started
+   outside the spectrum at a Gershgorin bound. For a polynomial whose roots are all real,
+   Laguerre's method converges monotonically from such a start to the nearest root, i.e.
+   to λ_max from above and λ_min from below, and cubically at a simple root (Wilkinson,
+   *The Algebraic Eigenvalue Problem*, §7.8; Parlett, *The Symmetric Eigenvalue Problem*,
+   §3.8). p and its derivatives come from the LDLᵀ pivots of xI − T:
+   d₁ = x − a₁, dᵢ = x − aᵢ − bᵢ₋₁²/dᵢ₋₁, so that p = Π dᵢ, G = p'/p = Σ dᵢ'/dᵢ and
+   H = G² − p''/p = Σ ((dᵢ'/dᵢ)² − dᵢ''/dᵢ), each dᵢ' and dᵢ'' from the same recurrence.
+   A step is x ← x − n / (G ± √((n − 1)(nH − G²))), the sign that of G.
+
+Both steps are backward stable; the results agree with LAPACK's to a few units of
+rounding of the largest eigenvalue (``tests/locomotion/test_spectrum.py``), not bit for
+bit. Where the iteration does not settle within ``_MAX_STEPS`` (eigenvalues clustered at an
+extreme, where Laguerre's convergence is only linear) or meets a non-finite value, the
+caller is told to fall back to LAPACK (:func:`extreme_eigenvalues` returns ok = False).
+
+The functions are plain Python over numpy arrays, compiled by :mod:`.kernels` with numba
+(they are slow as Python and only used compiled). The numpy fallback of the kernels keeps
+``np.linalg.eigvalsh``. numba's on-disk cache of the kernels in ``kernels.py`` embeds this
+code but is keyed to ``kernels.py`` alone: after editing this file in a source checkout,
+delete ``prtv_bench/locomotion/__pycache__/*.nbi`` and ``*.nbc`` (an installed copy is
+rewritten as a whole and has no such stale cache).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: Laguerre steps allowed per eigenvalue before the caller falls back to LAPACK
+_MAX_STEPS = 80
+_EPS = 2.220446049250313e-16
+
+
+def _tridiagonalize(a, d, e, v, p):
+    """Reduce the symmetric ``a`` (n×n, overwritten) to tridiagonal form: diagonal ``d``
+    (n), off-diagonal ``e`` (n − 1 used); False when a column was too small to reflect
+    (entries near the underflow threshold: the caller asks LAPACK instead)."""
+    n = a.shape[0]
+    for k in range(n - 2):
+        s = 0.0
+        for i in range(k + 1, n):
+            s += a[i, k] * a[i, k]
+        d[k] = a[k, k]
+        if s == 0.0:
+            e[k] = 0.0
+            continue
+        norm = np.sqrt(s)
+        alpha = -norm if a[k + 1, k] >= 0.0 else norm
+        e[k] = alpha
+        for i in range(k + 1, n):
+            v[i] = a[i, k]
+        v[k + 1] -= alpha
+        vs = 0.0
+        for i in range(k + 1, n):
+            vs += v[i] * v[i]
+        if not vs > 0.0:
+            return False
+        inv = 1.0 / np.sqrt(vs)
+        for i in range(k + 1, n):
+            v[i] *= inv
+        # A ← HAH with H = I − 2vvᵀ: p = 2Av, q = p − (vᵀp)v, A ← A − vqᵀ − qvᵀ
+        kk = 0.0
+        for i in range(k + 1, n):
+            t = 0.0
+            for j in range(k + 1, n):
+                t += a[i, j] * v[j]
+            p[i] = 2.0 * t
+            kk += v[i] * p[i]
+        for i in range(k + 1, n):
+            p[i] -= kk * v[i]
+        for i in range(k + 1, n):
+            for j in range(k + 1, n):
+                a[i, j] -= v[i] * p[j] + p[i] * v[j]
+    d[n - 2] = a[n - 2, n - 2]
+    d[n - 1] = a[n - 1, n - 1]
+    e[n - 2] = a[n - 1, n - 2]
+    return True
+
+
+def _crosses(d, e, n, x, pivmin, below):
+    """Whether the pivots of xI − T show an eigenvalue on the far side of ``x`` (below it
+    when ``below``, above it otherwise): the inertia of xI − T (Sylvester)."""
+    q = x - d[0]
+    for i in range(n):
+        if i > 0:
+            q = x - d[i] - e[i - 1] * e[i - 1] / q
+        if q > pivmin if below else q < -pivmin:
+            return True
+        if abs(q) < pivmin:
+            q = -pivmin
+    return False
+
+
+def _laguerre(d, e, n, x, pivmin, tol, below):
+    """The eigenvalue of the tridiagonal (d, e) nearest to ``x``, which lies outside the
+    spectrum (above it, or below it when ``below``), and whether the iteration settled.
+
+    Near the regular octahedron five of the twelve eigenvalues of RRᵀ are close to 1, and
+    at a cluster of m roots plain Laguerre steps only halve the distance. The step is then
+    taken with the multiplicity m = ⌊G²/H⌋ it estimates (exact at an m-fold root); such a
+    step may pass the root, which the inertia of xI − T at the new point (the signs of
+    the pivots) shows. The root is then bracketed by the last point outside the spectrum
+    (``outer``) and the first inside (``inner``): the next points stay strictly between
+    them, and the iteration ends when they are within ``tol`` of each other."""
+    toward = 1.0 if below else -1.0        # the direction of the root from the start
+    outer = x
+    inner = np.nan                          # none known yet
+    for step in range(_MAX_STEPS):
+        if _crosses(d, e, n, x, pivmin, below):
+            if step == 0:
+                return x, False     # the start is not outside the spectrum
+            inner = x
+        else:
+            outer = x
+        if inner == inner and abs(inner - outer) <= tol:
+            return 0.5 * (inner + outer), True
+        if inner == inner and x == inner:
+            # just crossed: probe a point within rounding of the crossing, then halve
+            probe = inner - toward * 2.0 * tol
+            if toward * (probe - outer) > 0.0 and not _crosses(d, e, n, probe, pivmin,
+                                                               below):
+                return 0.5 * (probe + inner), True
+            x = 0.5 * (outer + inner)
+            continue
+        g, h = _laguerre_sums(d, e, n, x, pivmin)
+        spread = n * h - g * g
+        if not (np.isfinite(g) and np.isfinite(spread)) or g == 0.0:
+            return x, False
+        spread = spread if spread > 0.0 else 0.0
+        plain = n / (g + np.sqrt((n - 1) * spread) if g > 0.0
+                     else g - np.sqrt((n - 1) * spread))
+        if abs(plain) <= tol:
+            return x - plain, True
+        m = np.floor(g * g / h) if h > 0.0 else 1.0
+        if m >= 2.0:
+            root = np.sqrt((n - m) / m * spread)
+            nxt = x - n / (g + root if g > 0.0 else g - root)
+        else:
+            nxt = x - plain
+        if inner == inner and not (toward * (nxt - outer) > 0.0
+                                   and toward * (inner - nxt) > 0.0):
+            nxt = 0.5 * (outer + inner)     # keep within the bracket
+        x = nxt
+    return x, False
+
+
+def _laguerre_sums(d, e, n, x, pivmin):
+    """G = p'/p and H = G² − p''/p at x, from the pivots of xI − T and their derivatives
+    (pivots within ``pivmin`` of zero are taken as −pivmin, as LAPACK's dstebz does)."""
+    q = x - d[0]
+    if abs(q) < pivmin:
+        q = -pivmin
+    dq = 1.0        # d_i'
+    ddq = 0.0       # d_i''
+    g = dq / q
+    h = g * g
+    for i in range(1, n):
+        b2 = e[i - 1] * e[i - 1]
+        r = b2 / q / q          # not b2 / (q * q): q * q may underflow to 0
+        ddq = r * (ddq - 2.0 * dq * dq / q)
+        dq = 1.0 + r * dq
+        q = x - d[i] - b2 / q
+        if abs(q) < pivmin:
+            q = -pivmin
+        t = dq / q
+        g += t
+        h += t * t - ddq / q
+    return g, h
+
+
+def extreme_eigenvalues(g, a, d, e, v, p):
+    """(λ_min, λ_max, ok) of the symmetric matrix ``g`` (n×n, n ≥ 3; not modified):
+    ``a`` (n×n), ``d``, ``e``, ``v``, ``p`` (n) are scratch space. ok is False when the
+    iteration did not settle (the caller then asks LAPACK)."""
+    n = g.shape[0]
+    for i in range(n):
+        for j in range(n):
+            a[i, j] = g[i, j]
+    if not _tridiagonalize(a, d, e, v, p):
+        return 0.0, 0.0, False
+    lo = np.inf
+    hi = -np.inf
+    big = 0.0
+    for i in range(n):
+        r = 0.0
+        if i > 0:
+            r += abs(e[i - 1])
+        if i < n - 1:
+            r += abs(e[i])
+        if d[i] - r < lo:
+            lo = d[i] - r
+        if d[i] + r > hi:
+            hi = d[i] + r
+        big = max(big, abs(d[i]), abs(e[i]) if i < n - 1 else 0.0)
+    if not (np.isfinite(lo) and np.isfinite(hi)):
+        return lo, hi, False
+    pivmin = max(big * big * _EPS * _EPS, 1e-300)
+    # converged when a step is below a few roundings of the largest |eigenvalue| (what a
+    # backward-stable method can resolve); the starts lie just outside the Gershgorin
+    # interval (a start on an eigenvalue would be accepted at once only by chance)
+    size = max(abs(hi), abs(lo), 1e-300)
+    tol = 4.0 * _EPS * size
+    high, ok_hi = _laguerre(d, e, n, hi + 1e-8 * size, pivmin, tol, False)
+    low, ok_lo = _laguerre(d, e, n, lo - 1e-8 * size, pivmin, tol, True)
+    return low, high, ok_hi and ok_lo and low <= high
