@@ -400,10 +400,14 @@ def _metrics_py(poses, triples, face, pairs, sign, ends, out_f, out_i, known):
     gram = np.empty((12, 12))
     scratch = np.empty((12, 12))
     rows = np.empty((4, 12))
+    mid = np.empty((12, 3))
+    half = np.empty(12)
     for k in range(poses.shape[0]):
-        best_angle = np.inf
+        # the smallest node angle is that of the largest cosine (arccos is decreasing): one
+        # arccos per extreme instead of one per angle, the same value
+        best_cos = -np.inf
         best_angle_at = 0
-        best_face = -np.inf
+        face_cos = np.inf
         best_face_at = 0
         for t in range(triples.shape[0]):
             o, a, b = triples[t, 0], triples[t, 1], triples[t, 2]
@@ -418,35 +422,48 @@ def _metrics_py(poses, triples, face, pairs, sign, ends, out_f, out_i, known):
                 den = 1e-12
             c = (ax * bx + ay * by + az * bz) / den
             c = -1.0 if c < -1.0 else (1.0 if c > 1.0 else c)
-            angle = np.degrees(np.arccos(c))
-            if angle < best_angle:
-                best_angle = angle
+            if c > best_cos:
+                best_cos = c
                 best_angle_at = t
-            if face[t] and angle > best_face:
-                best_face = angle
+            if face[t] and c < face_cos:
+                face_cos = c
                 best_face_at = t
-        out_f[0, k] = best_angle
+        out_f[0, k] = np.degrees(np.arccos(best_cos))
         out_i[0, k] = best_angle_at
-        out_f[1, k] = best_face
+        out_f[1, k] = np.degrees(np.arccos(face_cos)) if face_cos < np.inf else -np.inf
         out_i[1, k] = best_face_at
+        for m in range(12):
+            i, j = ends[m, 0], ends[m, 1]
+            x = poses[k, j, 0] - poses[k, i, 0]
+            y = poses[k, j, 1] - poses[k, i, 1]
+            z = poses[k, j, 2] - poses[k, i, 2]
+            ln = np.sqrt(x * x + y * y + z * z)
+            half[m] = 0.5 * ln
+            mid[m, 0] = 0.5 * (poses[k, i, 0] + poses[k, j, 0])
+            mid[m, 1] = 0.5 * (poses[k, i, 1] + poses[k, j, 1])
+            mid[m, 2] = 0.5 * (poses[k, i, 2] + poses[k, j, 2])
+            if ln < 1e-12:
+                ln = 1e-12
+            unit[m, 0] = x / ln
+            unit[m, 1] = y / ln
+            unit[m, 2] = z / ln
         if known[k] == known[k]:          # not NaN
             out_f[2, k] = known[k]
         else:
-            for m in range(12):
-                x = poses[k, ends[m, 1], 0] - poses[k, ends[m, 0], 0]
-                y = poses[k, ends[m, 1], 1] - poses[k, ends[m, 0], 1]
-                z = poses[k, ends[m, 1], 2] - poses[k, ends[m, 0], 2]
-                ln = np.sqrt(x * x + y * y + z * z)
-                if ln < 1e-12:
-                    ln = 1e-12
-                unit[m, 0] = x / ln
-                unit[m, 1] = y / ln
-                unit[m, 2] = z / ln
             out_f[2, k] = _manip_jit(unit, sign, gram, scratch, rows)
+        # a pair whose bounding spheres (midpoint, half length) are farther apart than the
+        # nearest pair so far cannot be nearer: its exact distance is not needed (the slack
+        # keeps rounding of the bound from skipping a pair that ties)
         best_dist = np.inf
         best_dist_at = 0
         for q in range(pairs.shape[0]):
             m1, m2 = pairs[q, 0], pairs[q, 1]
+            cx = mid[m1, 0] - mid[m2, 0]
+            cy = mid[m1, 1] - mid[m2, 1]
+            cz = mid[m1, 2] - mid[m2, 2]
+            bound = np.sqrt(cx * cx + cy * cy + cz * cz) - (half[m1] + half[m2])
+            if bound > best_dist * (1.0 + 1e-9) + 1e-12:
+                continue
             d = _seg_jit(poses[k, ends[m1, 0]], poses[k, ends[m1, 1]],
                          poses[k, ends[m2, 0]], poses[k, ends[m2, 1]])
             if d < best_dist:

@@ -25,8 +25,11 @@ from prtv_bench.search.scalar import Feet, foot_alternatives
 NextLength = Callable[[float, np.ndarray], float]
 
 #: snapshot candidates fetched per planned query (the goal point, asked again and again
-#: while the alternatives nearest to it close one by one, gets _TARGET_K)
-_FIRST_K = 8
+#: while the alternatives nearest to it close one by one, gets _TARGET_K). These three
+#: sizes only decide how the exact answer is found, not the answer (the plans are the
+#: same with any of them); 4 and 16 against 8 and 24 before: PRT on workspace 3, seeds
+#: 0-4, 3.18 against 3.56 s of CPU in all (median of 5 alternating rounds)
+_FIRST_K = 4
 _TARGET_K = 64
 #: at the start of a window of planned queries the buffer of alternatives added since the
 #: snapshot is folded into a new snapshot when (buffer x window) exceeds this; below, the
@@ -34,7 +37,7 @@ _TARGET_K = 64
 _MATRIX_MAX = 1 << 18
 #: alternatives added during a window are checked one by one until this many are
 #: pending, then folded into the window's running bests in one vectorised step
-_PENDING_MAX = 24
+_PENDING_MAX = 16
 #: relative slack between the KD-tree's distances and the exact ones (a few ulps apart):
 #: a candidate, and every point the KD-tree did not return, is provably farther than the
 #: best found only when its KD distance squared exceeds the best by more than this
