@@ -354,14 +354,31 @@ def _clearance(traj: Trajectory, workspace: Workspace | None) -> tuple[np.ndarra
     at = np.zeros(count, dtype=int)
     if workspace is None or not workspace.obstacles:
         return clearance, at
+    # the horizon of an instant is the largest L̂ of its move (step and phase); moves are
+    # measured in blocks of up to _CLEARANCE_BLOCK instants (one numpy pass each, not one
+    # per move): with the block's largest horizon, then each instant cut at its own. The
+    # obstacles the block adds lie beyond that horizon of the move's instants, so the
+    # clearance is the same (the member index is meaningful only where it is finite)
     key = traj.step.astype(np.int64) * 8 + traj.phase
     cuts = np.nonzero(np.diff(key))[0] + 1
+    starts, ends = np.r_[0, cuts], np.r_[cuts, count]
+    horizon = np.empty(count)
+    for lo, hi in zip(starts, ends, strict=True):
+        horizon[lo:hi] = traj.support_length_m[lo:hi].max()
     boxes = obstacle_boxes(workspace)
-    for lo, hi in zip(np.r_[0, cuts], np.r_[cuts, count], strict=True):
-        horizon = float(traj.support_length_m[lo:hi].max())
-        clearance[lo:hi], at[lo:hi] = obstacle_clearance(traj.poses[lo:hi], workspace,
-                                                         horizon=horizon, boxes=boxes)
+    lo = 0
+    for hi in np.r_[ends[:-1][np.diff(starts // _CLEARANCE_BLOCK) > 0], count]:
+        block = slice(int(lo), int(hi))
+        value, at[block] = obstacle_clearance(traj.poses[block], workspace,
+                                              horizon=float(horizon[block].max()),
+                                              boxes=boxes)
+        clearance[block] = np.where(value > horizon[block], np.inf, value)
+        lo = hi
     return clearance, at
+
+
+#: instants measured together by _clearance (whole moves, so up to one move more)
+_CLEARANCE_BLOCK = 64
 
 
 def _angle_where(index: int) -> str:

@@ -297,17 +297,16 @@ class KeyframeGait:
         count = len(poses)
         if not count:
             return
-        mask = np.zeros(N_NODES, dtype=bool)
-        mask[ground] = True
+        mask = np.zeros((count, N_NODES), dtype=bool)
+        mask[:, ground] = True
+        if last_ground is not None:
+            mask[-1] = False
+            mask[-1, last_ground] = True
         out = self.out
-        out.poses.extend(poses)
+        out.poses.append(poses)
         out.phase.extend([phase] * count)
         out.step.extend([step] * count)
-        out.ground.extend([mask] * count)
-        if last_ground is not None:
-            end = np.zeros(N_NODES, dtype=bool)
-            end[last_ground] = True
-            out.ground[-1] = end
+        out.ground.append(mask)
         out.support.extend([support_len] * count)
         out.target.extend([target_len] * count)
 
@@ -344,9 +343,9 @@ class KeyframeGait:
         return self.out
 
     def _record_start(self, pose: np.ndarray, ground: list[int], length: float) -> None:
-        mask = np.zeros(N_NODES, dtype=bool)
-        mask[ground] = True
-        self.out.poses.append(pose)
+        mask = np.zeros((1, N_NODES), dtype=bool)
+        mask[:, ground] = True
+        self.out.poses.append(pose[None])
         self.out.manip.append(math.nan)
         self.out.phase.append(START)
         self.out.step.append(0)

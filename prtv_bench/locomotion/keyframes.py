@@ -79,6 +79,13 @@ class Limits:
     com_margin_m: float
     min_height_m: float
 
+    @functools.cached_property
+    def vector(self) -> np.ndarray:
+        """The fields as the compiled kernel takes them (:func:`.kernels.limit_vector`),
+        computed once per instance (the gait keeps one Limits per L̂, margin and fraction;
+        read only)."""
+        return limit_vector(self)
+
     @classmethod
     def from_params(cls, p: LocomotionParams, scale_m: float, com_margin_ratio: float,
                     fraction: float | None = None, choices: bool = True) -> Limits:
@@ -254,7 +261,7 @@ class KeyframeProblem:
         self.region = region
         self.scale = float(scale_m)
         self.l_ref = float(reference_length_m)
-        key = tuple(int(i) for i in self.free)
+        key = tuple(self.free.tolist())
         index = _free_index(key)
         self.members, self.triples, self.face_triples, self.pairs = index[:4]
         self.block_slices, self.size = _layout(key, len(support[1]), len(region[1]))
@@ -264,7 +271,7 @@ class KeyframeProblem:
             *index[4:], c(self.weights, dtype=np.float64),
             c(support[0], dtype=np.float64).reshape(-1, 2), c(support[1], dtype=np.float64),
             c(region[0], dtype=np.float64).reshape(-1, 2), c(region[1], dtype=np.float64),
-            limit_vector(limits))
+            limits.vector)
 
     # ----------------------------------------------------------------- poses
     def poses(self, x: np.ndarray) -> np.ndarray:

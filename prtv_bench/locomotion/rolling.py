@@ -51,7 +51,7 @@ def roll_keyframes(polygons: list[SupportPolygon], params: LocomotionParams) -> 
     retried = _retry_deeper(out, polygons, p, weights, labels, nodes0)
     if retried is not None:
         out = retried
-    poses = np.array(out.poses)
+    poses = np.concatenate(out.poses)
     if not np.isfinite(poses).all():
         raise SimulationError("non-finite pose in the keyframe gait")
     vec = poses[:, MEMBERS[:, 1]] - poses[:, MEMBERS[:, 0]]
@@ -63,7 +63,7 @@ def roll_keyframes(polygons: list[SupportPolygon], params: LocomotionParams) -> 
         raise SimulationError("member lengths or times overflow (coordinates too large)")
     return Trajectory(
         time_s=times, poses=poses, phase=np.array(out.phase, dtype=np.int8),
-        step=np.array(out.step, dtype=np.int32), ground=np.array(out.ground, dtype=bool),
+        step=np.array(out.step, dtype=np.int32), ground=np.concatenate(out.ground),
         support_length_m=np.array(out.support), target_length_m=np.array(out.target),
         weights=weights, landings=len(labels), landing_errors_m=np.zeros(len(labels)),
         infeasible_steps=out.infeasible_steps,

@@ -43,10 +43,10 @@ class Trajectory:
 class GaitOutput:
     """Instants of the keyframe gait, in the order they happen."""
 
-    poses: list[np.ndarray]
+    poses: list[np.ndarray]     # blocks of instants, (k, 6, 3) each
     phase: list[int]
     step: list[int]
-    ground: list[np.ndarray]
+    ground: list[np.ndarray]    # the blocks' ground contacts, (k, 6) each
     support: list[float]
     target: list[float]
     infeasible_steps: list[dict]
