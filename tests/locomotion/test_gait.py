@@ -261,6 +261,58 @@ def test_a_template_pushed_just_past_a_margin_is_projected_back():
     assert np.abs(again.pose - nudged).max() < 0.1   # a small correction, not a new pose
 
 
+def test_an_optimum_that_misses_its_bounds_by_rounding_is_polished_not_dropped():
+    """SLSQP reports success with active bounds missed by a few 1e-7; such a point moves
+    onto them by about as much as it missed."""
+    from prtv_bench.locomotion.keyframes import (
+        KeyframeProblem,
+        Limits,
+        _polish,
+        halfplanes,
+        solve_keyframe,
+    )
+    from prtv_bench.locomotion.rolling import _node_weights
+
+    poly = strip([1.0, 1.0])
+    feet = np.asarray(poly[0].feet)
+    base = np.zeros((6, 3))
+    base[:3, :2] = feet
+    weights = _node_weights(poly, DEFAULTS)
+    support = halfplanes(feet)
+    region = halfplanes(np.vstack([feet, feet.mean(axis=0) + 0.3 * (feet - feet.mean(0))]))
+
+    def problem(fraction):
+        return KeyframeProblem(base, [3, 4, 5], weights,
+                               Limits.from_params(DEFAULTS, 1.0, 0.09, fraction), support,
+                               region, 1.0, 1.0)
+
+    tight = problem(None)
+    guess = base.copy()
+    guess[3:] = [[0.5, 0.3, 0.8], [0.2, 0.6, 0.8], [0.8, 0.6, 0.8]]
+    sol = solve_keyframe(tight, [guess], problem(0.0), problem(0.01))
+    assert sol.feasible
+    x = tight.encode(sol.pose)
+    eye = 1e-6 * np.eye(len(x))
+    # along a line out of the admissible set, the point where the first bound is missed
+    # by 5e-7 (units of L̂), found by bisection
+    direction = np.random.default_rng(0).standard_normal(len(x))
+
+    def worst_at(t):
+        return float(tight.values(tight.poses(x + t * direction))[0].min())
+
+    lo, hi = 0.0, 1.0
+    assert worst_at(lo) > 0 > worst_at(hi)
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if worst_at(mid) > -5e-7 else (lo, mid)
+    missed = x + hi * direction
+    worst = worst_at(hi)
+    assert -6e-7 < worst < -4e-7
+    polished, after = _polish(tight, missed, eye, worst)
+    assert after >= -1e-7 and tight.values(tight.poses(polished))[0].min() >= -1e-7
+    assert np.abs(polished - missed).max() < 1e-5
+
+
 @pytest.mark.slow
 def test_table1_prt_plan_whose_last_transfer_swept_members_through_each_other_rolls():
     """PRT on workspace 1, condition 0, seed 3 of configs/table1.yaml (635 polygons): its
