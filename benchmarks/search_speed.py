@@ -2,6 +2,7 @@
 
 Usage: python benchmarks/search_speed.py [--seeds 5] [--conditions 5] [--repeat 1]
                                          [--plain-rng]
+       python benchmarks/search_speed.py --baseline REF [--rounds 5] [--seeds 5]
 
 Runs ``prt`` in this process (one core) on workspace 3 (workspaces/ws3_two_passages.yaml)
 for seeds 0..seeds-1 and on workspace 1 (workspaces/ws1_random_circles.yaml) for conditions
@@ -16,13 +17,23 @@ root seed 0), so the plans are the rows a Table I study records; ``--plain-rng``
 ``numpy.random.default_rng(seed)`` instead. With ``--repeat N`` every run is repeated N
 times and its median time is reported. The load average is printed before and after: on
 a shared machine wall-clock times grow with the load while CPU times do not.
+
+``--baseline REF`` times workspace 3's seeds with this checkout and with git revision REF
+(a temporary worktree), in one subprocess per checkout and round, alternating (the order
+flips every round), so both codes see the same phase of a machine whose speed drifts; it
+prints each seed's median ``plan_time_s`` per checkout, the median over the seeds (the
+target's figure), whether the plans are the same (steps and iterations), and the ratios.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -75,6 +86,63 @@ def summary(name: str, walls: list[float], cpus: list[float]) -> tuple[float, fl
     return med, worst
 
 
+_CHILD = """
+import json, sys
+import prtv_bench
+from prtv_bench.params import PlannerParams
+from prtv_bench.planners import run_planner
+from prtv_bench.seeding import run_generator, spawn_key_for
+from prtv_bench.workspace.loader import load_workspace
+ws = load_workspace("workspaces/ws3_two_passages.yaml")
+rows = []
+for seed in range(int(sys.argv[1])):
+    rng = run_generator(0, spawn_key_for("prt", ws.name, ws.condition, seed))
+    plan = run_planner(ws, "prt", PlannerParams(), rng, seed=seed)
+    rows.append([plan.plan_time_s, plan.steps, plan.iterations])
+print(json.dumps({"rows": rows, "source": prtv_bench.__file__}))
+"""
+
+
+def compare_with_baseline(ref: str, rounds: int, seeds: int) -> None:
+    """Workspace 3 seeds with this checkout and with ``ref``, alternating; print both."""
+    with tempfile.TemporaryDirectory(prefix="search-speed-") as tmp:
+        tree = Path(tmp) / "baseline"
+        subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", "--quiet",
+                        str(tree), ref], check=True)
+        try:
+            checkouts = {"current": ROOT, ref: tree}
+            got: dict[str, list[list]] = {name: [] for name in checkouts}
+            for r in range(rounds):
+                for name in (list(checkouts) if r % 2 == 0 else list(checkouts)[::-1]):
+                    path = checkouts[name]
+                    done = subprocess.run([sys.executable, "-c", _CHILD, str(seeds)],
+                                          env={**os.environ, "PYTHONPATH": str(path)},
+                                          cwd=path, capture_output=True, text=True,
+                                          check=True)
+                    row = json.loads(done.stdout.strip().splitlines()[-1])
+                    if not Path(row["source"]).resolve().is_relative_to(path.resolve()):
+                        raise SystemExit(f"imported {row['source']}, not {path}")
+                    got[name].append(row["rows"])
+        finally:
+            subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force",
+                            str(tree)], check=False)
+    print(f"PRT on workspace 3, seeds 0-{seeds - 1}, {rounds} alternating rounds, "
+          f"load average {os.getloadavg()[0]:.2f}")
+    medians = {}
+    for name, runs in got.items():
+        per_seed = [statistics.median(run[s][0] for run in runs) for s in range(seeds)]
+        medians[name] = (statistics.median(per_seed), sum(per_seed))
+        print(f"{name:>10}: per seed " + ", ".join(f"{t:.3f}" for t in per_seed)
+              + f" s; median {medians[name][0]:.3f} s, sum {medians[name][1]:.3f} s")
+    same = all(got["current"][0][s][1:] == got[ref][0][s][1:] for s in range(seeds))
+    print(f"same plans (steps, iterations): {same}")
+    print(f"ratio current / {ref}: median {medians['current'][0] / medians[ref][0]:.2f}, "
+          f"sum {medians['current'][1] / medians[ref][1]:.2f}")
+    print(f"target workspace 3 median <= {TARGET_MEDIAN_S} s: "
+          f"{'met' if medians['current'][0] <= TARGET_MEDIAN_S else 'NOT met'} "
+          f"({medians['current'][0]:.3f} s)")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=5, help="workspace 3 seeds 0..N-1")
@@ -83,7 +151,13 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=1, help="repeats per run (median)")
     ap.add_argument("--plain-rng", action="store_true",
                     help="numpy.random.default_rng(seed) instead of the batch streams")
+    ap.add_argument("--baseline", metavar="REF",
+                    help="also time git revision REF, alternating (workspace 3 only)")
+    ap.add_argument("--rounds", type=int, default=5, help="alternating rounds (--baseline)")
     args = ap.parse_args()
+    if args.baseline:
+        compare_with_baseline(args.baseline, max(args.rounds, 1), max(args.seeds, 1))
+        return
     print(f"PRT search speed, one core, load average {os.getloadavg()[0]:.2f}")
     ws3 = load_workspace(ROOT / "workspaces" / "ws3_two_passages.yaml")
     print("workspace 3 (two passages):")

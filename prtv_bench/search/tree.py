@@ -27,8 +27,8 @@ NextLength = Callable[[float, np.ndarray], float]
 #: snapshot candidates fetched per planned query (the goal point, asked again and again
 #: while the alternatives nearest to it close one by one, gets _TARGET_K). These three
 #: sizes only decide how the exact answer is found, not the answer (the plans are the
-#: same with any of them); 4 and 16 against 8 and 24 before: PRT on workspace 3, seeds
-#: 0-4, 3.18 against 3.56 s of CPU in all (median of 5 alternating rounds)
+#: same with any of them); 4 and 16 replaced 8 and 24 (``benchmarks/search_speed.py
+#: --baseline c3b8df7``: the same plans, 0.91 of the time over workspace 3's seeds 0-4)
 _FIRST_K = 4
 _TARGET_K = 64
 #: at the start of a window of planned queries the buffer of alternatives added since the
