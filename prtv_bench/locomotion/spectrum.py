@@ -36,6 +36,8 @@ rewritten as a whole and has no such stale cache).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 #: Laguerre steps allowed per eigenvalue before the caller falls back to LAPACK
@@ -90,16 +92,17 @@ def _tridiagonalize(a, d, e, v, p):
 
 
 def _crosses(d, e, n, x, pivmin, below):
-    """Whether the pivots of xI − T show an eigenvalue on the far side of ``x`` (below it
-    when ``below``, above it otherwise): the inertia of xI − T (Sylvester)."""
+    """Whether x is not strictly outside the spectrum of the tridiagonal (d, e) on its side:
+    the pivots of xI − T are all negative below the spectrum and all positive above it
+    (Sylvester's inertia), so one of the other sign, or within ``pivmin`` of zero, means
+    an eigenvalue at or beyond x. (A zero pivot means x is an eigenvalue of a leading
+    block, and those interlace with T's: x is then not outside.)"""
     q = x - d[0]
     for i in range(n):
         if i > 0:
             q = x - d[i] - e[i - 1] * e[i - 1] / q
-        if q > pivmin if below else q < -pivmin:
+        if q > -pivmin if below else q < pivmin:
             return True
-        if abs(q) < pivmin:
-            q = -pivmin
     return False
 
 
@@ -185,9 +188,22 @@ def extreme_eigenvalues(g, a, d, e, v, p):
     ``a`` (n×n), ``d``, ``e``, ``v``, ``p`` (n) are scratch space. ok is False when the
     iteration did not settle (the caller then asks LAPACK)."""
     n = g.shape[0]
+    # scaled by a power of two to a largest entry in [0.5, 1), as LAPACK scales too: the
+    # scaling and its undoing are exact, every operation below is homogeneous in the scale,
+    # and no square or threshold can overflow or underflow at any magnitude
+    amax = 0.0
     for i in range(n):
         for j in range(n):
-            a[i, j] = g[i, j]
+            value = g[i, j]
+            if not abs(value) < np.inf:         # inf or NaN
+                return 0.0, 0.0, False
+            amax = max(amax, abs(value))
+    if amax == 0.0:
+        return 0.0, 0.0, False
+    scale = math.ldexp(1.0, -math.frexp(amax)[1])
+    for i in range(n):
+        for j in range(n):
+            a[i, j] = g[i, j] * scale
     if not _tridiagonalize(a, d, e, v, p):
         return 0.0, 0.0, False
     lo = np.inf
@@ -206,7 +222,8 @@ def extreme_eigenvalues(g, a, d, e, v, p):
         big = max(big, abs(d[i]), abs(e[i]) if i < n - 1 else 0.0)
     if not (np.isfinite(lo) and np.isfinite(hi)):
         return lo, hi, False
-    pivmin = max(big * big * _EPS * _EPS, 1e-300)
+    # the smallest pivot magnitude taken as non-zero, in the units of the eigenvalues
+    pivmin = max(big * _EPS * _EPS, 1e-300)
     # converged when a step is below a few roundings of the largest |eigenvalue| (what a
     # backward-stable method can resolve); the starts lie just outside the Gershgorin
     # interval (a start on an eigenvalue would be accepted at once only by chance)
@@ -214,4 +231,4 @@ def extreme_eigenvalues(g, a, d, e, v, p):
     tol = 4.0 * _EPS * size
     high, ok_hi = _laguerre(d, e, n, hi + 1e-8 * size, pivmin, tol, False)
     low, ok_lo = _laguerre(d, e, n, lo - 1e-8 * size, pivmin, tol, True)
-    return low, high, ok_hi and ok_lo and low <= high
+    return low / scale, high / scale, ok_hi and ok_lo and low <= high

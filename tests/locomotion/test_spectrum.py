@@ -96,6 +96,54 @@ def _clustered(rng, n: int, clusters: int, magnitude: float, width: float) -> np
 
 
 @needs_numba
+@settings(max_examples=150, deadline=None, derandomize=True)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(3, 12),
+       magnitude=st.sampled_from([1e-150, 1e-30, 1e18, 1e30, 1e150]))
+def test_matrices_of_any_magnitude_get_lapacks_extremes_or_go_to_lapack(seed, n,
+                                                                        magnitude):
+    """The threshold below which a pivot counts as zero is in the units of the
+    eigenvalues: a threshold growing like the square of the matrix's size (a bug once)
+    returned wrong extremes as settled from about 1e16 on."""
+    rng = np.random.default_rng(seed)
+    b = rng.standard_normal((n, n))
+    _assert_lapack(magnitude * (b + b.T), ulps=32.0, settles=False)
+
+
+#: a 5×5 matrix of five eigenvalues within 1e-15 of each other on which an iterate of the
+#: search for λ_max landed exactly on the first diagonal entry (a zero pivot): the inertia
+#: check once missed that point and returned an eigenvalue 941 roundings inside
+_CLUSTER_5 = [
+    [0.006693162305169755, 6.57226367275178e-16, -5.472926868593895e-16,
+     1.441399367283072e-16, 8.771684167691863e-16],
+    [6.57226367275178e-16, 0.006693162305168838, -5.885932256189919e-16,
+     -1.0539284921581344e-17, 4.450255270707376e-16],
+    [-5.472926868593895e-16, -5.885932256189919e-16, 0.006693162305169126,
+     6.447380490521297e-17, -1.59955426683966e-16],
+    [1.441399367283072e-16, -1.0539284921581344e-17, 6.447380490521297e-17,
+     0.006693162305168774, 3.2179041490121033e-16],
+    [8.771684167691863e-16, 4.450255270707376e-16, -1.59955426683966e-16,
+     3.2179041490121033e-16, 0.006693162305169619]]
+
+
+def _path(n: int) -> np.ndarray:
+    return np.eye(n, k=1) + np.eye(n, k=-1)
+
+
+@needs_numba
+@pytest.mark.parametrize("matrix", [
+    2e12 * np.eye(3) + 1e4 * _path(3),          # an iterate on a diagonal entry: zero pivot
+    -(2e12 * np.eye(3) + 1e4 * _path(3)),
+    np.array(_CLUSTER_5),
+    np.diag([3.0, -1.0, 2.0, 2.0, 0.5]),         # already diagonal, repeated eigenvalues
+    4.0 * np.eye(6) + _path(6),                  # already tridiagonal
+    np.eye(12),                                  # one twelve-fold eigenvalue
+], ids=["zero-pivot", "zero-pivot-negated", "cluster-5", "diagonal", "tridiagonal",
+        "identity"])
+def test_matrices_whose_pivots_vanish_get_lapacks_extremes(matrix):
+    _assert_lapack(matrix, ulps=32.0)
+
+
+@needs_numba
 @pytest.mark.parametrize("matrix", [np.zeros((12, 12)), np.full((12, 12), np.nan),
                                     np.diag([np.inf] + [1.0] * 11)],
                          ids=["zeros", "nan", "inf"])
