@@ -257,7 +257,7 @@ _extremes_jit = None
 def _spectrum_kernel(jit):
     """spectrum.extreme_eigenvalues compiled, with its helpers compiled in its module
     first (it calls them by their module-level names)."""
-    import prtv_bench.locomotion.spectrum as spectrum   # the module, not the package
+    import prtv_bench.locomotion.spectrum as spectrum  # the module, not the package
 
     for name in ("_crosses", "_laguerre_sums", "_tridiagonalize", "_laguerre"):      # callees first
         fn = getattr(spectrum, name)

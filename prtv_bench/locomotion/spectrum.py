@@ -22,9 +22,12 @@ every call. Only the two extremes are needed, so this module computes them direc
 
 Both steps are backward stable; the results agree with LAPACK's to a few units of
 rounding of the largest eigenvalue (``tests/locomotion/test_spectrum.py``), not bit for
-bit. Where the iteration does not settle within ``_MAX_STEPS`` (eigenvalues clustered at an
-extreme, where Laguerre's convergence is only linear) or meets a non-finite value, the
-caller is told to fall back to LAPACK (:func:`extreme_eigenvalues` returns ok = False).
+bit. The matrix is first scaled by a power of two (exact) to a largest entry in [0.5, 1),
+so the routine works alike at any magnitude; a pivot within ``pivmin`` of zero counts as
+"not outside the spectrum" (an iterate exactly on a diagonal entry gives one). Where the
+iteration does not settle within ``_MAX_STEPS`` or meets a non-finite value, and for a
+zero or non-finite matrix, the caller is told to fall back to LAPACK
+(:func:`extreme_eigenvalues` returns ok = False).
 
 The functions are plain Python over numpy arrays, compiled by :mod:`.kernels` with numba
 (they are slow as Python and only used compiled). The numpy fallback of the kernels keeps
