@@ -6,7 +6,7 @@ Jacobian and every check of a straight move evaluates it on a handful of 6×3 po
 numpy spends most of its time in per-call overhead (~30 array operations per evaluation).
 :func:`keyframe_values` computes the same vector in one compiled loop (numba), so one call
 costs little more than its 12×12 eigenvalue problems (the manipulability), whose two
-extremes come from :mod:`.spectrum` (0.59 of the time of LAPACK's ``dsyevd``, which
+extremes come from :mod:`.spectrum` (0.57 of the time of LAPACK's ``dsyevd``, which
 computes all twelve: ``benchmarks/eigen_speed.py``).
 
 The formulas are those of the numpy code in :mod:`.keyframes`, term by term and in the same

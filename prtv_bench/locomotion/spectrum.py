@@ -6,7 +6,7 @@ gait evaluates it at every instant it checks: with LAPACK's ``dsyevd`` (what
 ``np.linalg.eigvalsh`` calls) that was about half of the time a plan of 0.2 m polygons took
 to roll, for a routine that computes all twelve eigenvalues and allocates its workspace on
 every call. Only the two extremes are needed, so this module computes them directly (in
-0.59 of LAPACK's time on the gait's matrices, ``benchmarks/eigen_speed.py``):
+0.57 of LAPACK's time on the gait's matrices, ``benchmarks/eigen_speed.py``):
 
 1. **Householder tridiagonalisation** T = QᵀAQ (Golub & Van Loan, *Matrix Computations*,
    4th ed., Algorithm 8.3.1), eigenvalues only: Q is not formed.
