@@ -1,12 +1,12 @@
 """The smallest and largest eigenvalue of a small symmetric matrix, for the compiled kernels.
 
-The manipulability σ_min/σ_max of the octahedron's rigidity matrix R (LOCOMOTION.md) is the
+The manipulability σ_min/σ_max of the octahedron's rigidity matrix R (docs/locomotion.md) is the
 square root of the ratio of the extreme eigenvalues of the 12×12 Gram matrix RRᵀ, and the
 gait evaluates it at every instant it checks: with LAPACK's ``dsyevd`` (what
-``np.linalg.eigvalsh`` calls) that was about half of the time a plan of 0.2 m polygons took
-to roll, for a routine that computes all twelve eigenvalues and allocates its workspace on
-every call. Only the two extremes are needed, so this module computes them directly (in
-0.57 of LAPACK's time on the gait's matrices, ``benchmarks/eigen_speed.py``):
+``np.linalg.eigvalsh`` calls) that was the largest single cost of rolling a plan, for a
+routine that computes all twelve eigenvalues and allocates its workspace on every call.
+Only the two extremes are needed, so this module computes them directly (in 0.57 of
+LAPACK's time on the gait's matrices, ``benchmarks/eigen_speed.py``):
 
 1. **Householder tridiagonalisation** T = QᵀAQ (Golub & Van Loan, *Matrix Computations*,
    4th ed., Algorithm 8.3.1), eigenvalues only: Q is not formed.

@@ -220,13 +220,11 @@ def test_steps_without_an_admissible_pose_are_not_repaired():
     assert res.metrics["repairs"] <= 2 * len(bad)
 
 
-def test_a_template_pushed_just_past_a_margin_is_projected_back():
-    from prtv_bench.locomotion.keyframes import (
-        KeyframeProblem,
-        Limits,
-        halfplanes,
-        solve_keyframe,
-    )
+def _stand_keyframe():
+    """(problem(fraction), feet, the top nodes' guess) of a stand keyframe on the first
+    polygon of a 1 m strip: the three top nodes free, x_C with the 0.09 margin, shadows in
+    the polygon grown by 30 %; ``problem(None)`` has the solver's tightened limits."""
+    from prtv_bench.locomotion.keyframes import KeyframeProblem, Limits, halfplanes
     from prtv_bench.locomotion.rolling import _node_weights
 
     poly = strip([1.0, 1.0])
@@ -242,9 +240,16 @@ def test_a_template_pushed_just_past_a_margin_is_projected_back():
                                Limits.from_params(DEFAULTS, 1.0, 0.09, fraction), support,
                                region, 1.0, 1.0)
 
-    tight, true, accept = problem(None), problem(0.0), problem(0.01)
     guess = base.copy()
     guess[3:] = [[0.5, 0.3, 0.8], [0.2, 0.6, 0.8], [0.8, 0.6, 0.8]]
+    return problem, feet, guess
+
+
+def test_a_template_pushed_just_past_a_margin_is_projected_back():
+    from prtv_bench.locomotion.keyframes import solve_keyframe
+
+    problem, feet, guess = _stand_keyframe()
+    tight, true, accept = problem(None), problem(0.0), problem(0.01)
     first = solve_keyframe(tight, [guess], true, accept)
     assert first.feasible
     # slide the top nodes toward an edge until x_C is just past its margin
@@ -264,31 +269,10 @@ def test_a_template_pushed_just_past_a_margin_is_projected_back():
 def test_an_optimum_that_misses_its_bounds_by_rounding_is_polished_not_dropped():
     """SLSQP reports success with active bounds missed by a few 1e-7; such a point moves
     onto them by about as much as it missed."""
-    from prtv_bench.locomotion.keyframes import (
-        KeyframeProblem,
-        Limits,
-        _polish,
-        halfplanes,
-        solve_keyframe,
-    )
-    from prtv_bench.locomotion.rolling import _node_weights
+    from prtv_bench.locomotion.keyframes import _polish, solve_keyframe
 
-    poly = strip([1.0, 1.0])
-    feet = np.asarray(poly[0].feet)
-    base = np.zeros((6, 3))
-    base[:3, :2] = feet
-    weights = _node_weights(poly, DEFAULTS)
-    support = halfplanes(feet)
-    region = halfplanes(np.vstack([feet, feet.mean(axis=0) + 0.3 * (feet - feet.mean(0))]))
-
-    def problem(fraction):
-        return KeyframeProblem(base, [3, 4, 5], weights,
-                               Limits.from_params(DEFAULTS, 1.0, 0.09, fraction), support,
-                               region, 1.0, 1.0)
-
+    problem, _, guess = _stand_keyframe()
     tight = problem(None)
-    guess = base.copy()
-    guess[3:] = [[0.5, 0.3, 0.8], [0.2, 0.6, 0.8], [0.8, 0.6, 0.8]]
     sol = solve_keyframe(tight, [guess], problem(0.0), problem(0.01))
     assert sol.feasible
     x = tight.encode(sol.pose)
