@@ -259,7 +259,7 @@ def _spectrum_kernel(jit):
     first (it calls them by their module-level names)."""
     import prtv_bench.locomotion.spectrum as spectrum  # the module, not the package
 
-    for name in ("_crosses", "_laguerre_sums", "_tridiagonalize", "_laguerre"):      # callees first
+    for name in ("_pivot_sums", "_tridiagonalize", "_laguerre"):      # callees first
         fn = getattr(spectrum, name)
         setattr(spectrum, name, jit(getattr(fn, "py_func", fn)))
     fn = spectrum.extreme_eigenvalues

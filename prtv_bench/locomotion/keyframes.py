@@ -390,6 +390,15 @@ class KeyframeProblem:
         return nodes[self.free].ravel() * self.scale + 2.0 * weight * (x - guess)
 
 
+def _forward_jacobian(problem: KeyframeProblem, x: np.ndarray,
+                      eye: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """g at the normalised coordinates x (n,) and its forward-difference Jacobian (size,
+    n), step ``eye[0, 0]``, from one batch of n + 1 poses (the solver, the projection and
+    the polish all linearise g this way)."""
+    g = problem.values(problem.poses(np.vstack([x, x + eye])))
+    return g[0], ((g[1:] - g[0]) / eye[0, 0]).T
+
+
 def _project(problem: KeyframeProblem, accept: KeyframeProblem, x0: np.ndarray,
              eye: np.ndarray, iterations: int = 4, reach: float = 0.05,
              slack: float = 1e-3) -> np.ndarray | None:
@@ -398,19 +407,17 @@ def _project(problem: KeyframeProblem, accept: KeyframeProblem, x0: np.ndarray,
     meets ``accept``, else None (the caller then solves). Only for a guess within
     ``reach`` (units of L̂) of feasibility: a template that a small change of the step
     pushed just past a margin."""
-    step = eye[0, 0]
     x = x0
     active = None
     for _ in range(iterations):
-        g_all = problem.values(problem.poses(np.vstack([x, x + eye])))
-        g = g_all[0]
+        g, jac = _forward_jacobian(problem, x, eye)
         if not g.min() >= -reach:       # far from feasible, or not finite
             return None
         low = g < slack
         active = low if active is None else (active | low)
         if not low.any():
             break
-        jac = ((g_all[1:] - g) / step).T[active]
+        jac = jac[active]
         if not np.isfinite(jac).all():
             return None     # overflowing coordinates: leave the verdict to the full solve
         try:
@@ -435,15 +442,13 @@ def _polish(problem: KeyframeProblem, x: np.ndarray, eye: np.ndarray, worst: flo
     ``target`` (units of L̂) to it: an SLSQP optimum that misses its active bounds by
     rounding-level amounts moves by about as much onto them. (the point, its smallest
     value of g capped at 0); the point as it was when that does not get it to -1e-7."""
-    step = eye[0, 0]
     y = x
     for _ in range(iterations):
-        g_all = problem.values(problem.poses(np.vstack([y, y + eye])))
-        g = g_all[0]
+        g, jac = _forward_jacobian(problem, y, eye)
         if g.min() >= -1e-7:
             return y, float(min(g.min(), 0.0))
         low = g < target
-        jac = ((g_all[1:] - g) / step).T[low]
+        jac = jac[low]
         if not np.isfinite(jac).all():
             break
         d, *_ = np.linalg.lstsq(jac, target - g[low], rcond=None)
@@ -459,15 +464,14 @@ def _most_feasible(problem: KeyframeProblem, x0: np.ndarray, eye: np.ndarray,
     """Phase 1: maximise the smallest slack t of g (up to ``cap``) from ``x0``; return the
     point and its smallest tightened slack (negative: no admissible pose was found)."""
     n = len(x0)
-    step = eye[0, 0]
 
     def cons(y):
         return problem.values(problem.poses(y[:n]))[0] - y[n]
 
     def cons_jac(y):
-        g = problem.values(problem.poses(np.vstack([y[:n], y[:n] + eye])))
-        jac = np.empty((g.shape[1], n + 1))
-        jac[:, :n] = ((g[1:] - g[0]) / step).T
+        g, dg = _forward_jacobian(problem, y[:n], eye)
+        jac = np.empty((len(g), n + 1))
+        jac[:, :n] = dg
         jac[:, n] = -1.0
         return jac
 
@@ -549,8 +553,7 @@ def solve_keyframe(problem: KeyframeProblem, guesses: list[np.ndarray],
         key = x.tobytes()
         if key not in memo:
             memo.clear()
-            g = problem.values(problem.poses(np.vstack([x, x + eye])))
-            memo[key] = (g[0], ((g[1:] - g[0]) / step).T)
+            memo[key] = _forward_jacobian(problem, x, eye)
         return memo[key]
 
     def cons(x):

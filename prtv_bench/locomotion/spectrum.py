@@ -94,21 +94,6 @@ def _tridiagonalize(a, d, e, v, p):
     return True
 
 
-def _crosses(d, e, n, x, pivmin, below):
-    """Whether x is not strictly outside the spectrum of the tridiagonal (d, e) on its side:
-    the pivots of xI − T are all negative below the spectrum and all positive above it
-    (Sylvester's inertia), so one of the other sign, or within ``pivmin`` of zero, means
-    an eigenvalue at or beyond x. (A zero pivot means x is an eigenvalue of a leading
-    block, and those interlace with T's: x is then not outside.)"""
-    q = x - d[0]
-    for i in range(n):
-        if i > 0:
-            q = x - d[i] - e[i - 1] * e[i - 1] / q
-        if q > -pivmin if below else q < pivmin:
-            return True
-    return False
-
-
 def _laguerre(d, e, n, x, pivmin, tol, below):
     """The eigenvalue of the tridiagonal (d, e) nearest to ``x``, which lies outside the
     spectrum (above it, or below it when ``below``), and whether the iteration settled.
@@ -124,7 +109,8 @@ def _laguerre(d, e, n, x, pivmin, tol, below):
     outer = x
     inner = np.nan                          # none known yet
     for step in range(_MAX_STEPS):
-        if _crosses(d, e, n, x, pivmin, below):
+        crossed, g, h = _pivot_sums(d, e, n, x, pivmin, below)
+        if crossed:
             if step == 0:
                 return x, False     # the start is not outside the spectrum
             inner = x
@@ -135,12 +121,11 @@ def _laguerre(d, e, n, x, pivmin, tol, below):
         if inner == inner and x == inner:
             # just crossed: probe a point within rounding of the crossing, then halve
             probe = inner - toward * 2.0 * tol
-            if toward * (probe - outer) > 0.0 and not _crosses(d, e, n, probe, pivmin,
-                                                               below):
+            if toward * (probe - outer) > 0.0 and not _pivot_sums(d, e, n, probe, pivmin,
+                                                                  below)[0]:
                 return 0.5 * (probe + inner), True
             x = 0.5 * (outer + inner)
             continue
-        g, h = _laguerre_sums(d, e, n, x, pivmin)
         spread = n * h - g * g
         if not (np.isfinite(g) and np.isfinite(spread)) or g == 0.0:
             return x, False
@@ -162,12 +147,21 @@ def _laguerre(d, e, n, x, pivmin, tol, below):
     return x, False
 
 
-def _laguerre_sums(d, e, n, x, pivmin):
-    """G = p'/p and H = G² − p''/p at x, from the pivots of xI − T and their derivatives
-    (pivots within ``pivmin`` of zero are taken as −pivmin, as LAPACK's dstebz does)."""
+def _pivot_sums(d, e, n, x, pivmin, below):
+    """(crossed, G, H) at x, from one pass over the pivots of xI − T.
+
+    ``crossed``: x is not strictly outside the spectrum of the tridiagonal (d, e) on its
+    side. The pivots of xI − T are all negative below the spectrum and all positive above
+    it (Sylvester's inertia), so one of the other sign, or within ``pivmin`` of zero, means
+    an eigenvalue at or beyond x. (A zero pivot means x is an eigenvalue of a leading
+    block, and those interlace with T's: x is then not outside.) G and H are then not
+    computed (0).
+
+    Else G = p'/p and H = G² − p''/p, from the pivots and their derivatives (every pivot is
+    then at least ``pivmin`` from zero)."""
     q = x - d[0]
-    if abs(q) < pivmin:
-        q = -pivmin
+    if q > -pivmin if below else q < pivmin:
+        return True, 0.0, 0.0
     dq = 1.0        # d_i'
     ddq = 0.0       # d_i''
     g = dq / q
@@ -178,12 +172,12 @@ def _laguerre_sums(d, e, n, x, pivmin):
         ddq = r * (ddq - 2.0 * dq * dq / q)
         dq = 1.0 + r * dq
         q = x - d[i] - b2 / q
-        if abs(q) < pivmin:
-            q = -pivmin
+        if q > -pivmin if below else q < pivmin:
+            return True, 0.0, 0.0
         t = dq / q
         g += t
         h += t * t - ddq / q
-    return g, h
+    return False, g, h
 
 
 def extreme_eigenvalues(g, a, d, e, v, p):
