@@ -12,6 +12,11 @@ workspace and the target verdicts:
 
 - workspace 3: median ``plan_time_s`` <= 0.5 s and worst <= 2 s.
 
+The last line times, in a fresh process, the one-time load of the compiled grid index
+(``prtv_bench/search/grid_index.py``) that a search moves to once its tree is large: the
+first such search of a process pays it (seed 0 in these runs; in a batch, a worker that has
+already rolled a plan has numba loaded).
+
 Each run's generator is the batch runner's (:func:`prtv_bench.seeding.run_generator` with
 root seed 0), so the plans are the rows a Table I study records; ``--plain-rng`` uses
 ``numpy.random.default_rng(seed)`` instead. With ``--repeat N`` every run is repeated N
@@ -136,11 +141,40 @@ def compare_with_baseline(ref: str, rounds: int, seeds: int) -> None:
               + f" s; median {medians[name][0]:.3f} s, sum {medians[name][1]:.3f} s")
     same = all(got["current"][0][s][1:] == got[ref][0][s][1:] for s in range(seeds))
     print(f"same plans (steps, iterations): {same}")
+    worst = max(statistics.median(run[s][0] for run in got["current"]) for s in range(seeds))
+    print(f"target workspace 3 worst <= {TARGET_WORST_S} s: "
+          f"{'met' if worst <= TARGET_WORST_S else 'NOT met'} ({worst:.3f} s)")
     print(f"ratio current / {ref}: median {medians['current'][0] / medians[ref][0]:.2f}, "
           f"sum {medians['current'][1] / medians[ref][1]:.2f}")
     print(f"target workspace 3 median <= {TARGET_MEDIAN_S} s: "
           f"{'met' if medians['current'][0] <= TARGET_MEDIAN_S else 'NOT met'} "
           f"({medians['current'][0]:.3f} s)")
+    print_grid_load()
+
+
+_LOAD_CHILD = """
+import time
+import numpy, scipy.spatial
+t = time.perf_counter()
+from prtv_bench.search import grid_index
+grid_index._functions()
+print(time.perf_counter() - t, grid_index._state)
+"""
+
+
+def print_grid_load(repeats: int = 3) -> None:
+    """The one-time cost, in a fresh process, of the compiled grid index that a search
+    moves to once its tree is large (numba's import and cache load): the first such
+    search of a process (seed 0 here) has it in its plan_time_s."""
+    times, state = [], "?"
+    for _ in range(repeats):
+        done = subprocess.run([sys.executable, "-c", _LOAD_CHILD], cwd=ROOT,
+                              capture_output=True, text=True, check=True)
+        value, state = done.stdout.split()
+        times.append(float(value))
+    print(f"one-time load of the grid index ({state}) in a fresh process: median "
+          f"{statistics.median(times):.3f} s of {repeats}; it is in the plan_time_s of the "
+          "first search of a process whose tree outgrows the KD-tree index (seed 0 here)")
 
 
 def main() -> None:
@@ -181,6 +215,7 @@ def main() -> None:
           f"{'met' if med3 <= TARGET_MEDIAN_S else 'NOT met'} ({med3:.3f} s)")
     print(f"target workspace 3 worst  <= {TARGET_WORST_S} s: "
           f"{'met' if worst3 <= TARGET_WORST_S else 'NOT met'} ({worst3:.3f} s)")
+    print_grid_load()
 
 
 if __name__ == "__main__":

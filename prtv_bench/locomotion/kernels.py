@@ -24,9 +24,10 @@ random poses). The numpy code stays the reference and the fallback:
 from __future__ import annotations
 
 import logging
-import os
 
 import numpy as np
+
+from prtv_bench.numba_support import njit, numba_disabled
 
 log = logging.getLogger(__name__)
 
@@ -56,7 +57,7 @@ def _ensure() -> None:
     global _kernel, _state
     if _state != "unset":
         return
-    if os.environ.get("PRTV_BENCH_NUMBA", "1").strip().lower() in ("0", "false", "no", "off"):
+    if numba_disabled():
         _state = "numpy"
         log.info("PRTV_BENCH_NUMBA=0: the keyframe constraints use the numpy code")
         return
@@ -208,13 +209,7 @@ _union = None           # the compiled move_kernels._union_py, once built
 def _build():
     """Import numba and compile the kernel (cached on disk where the directory allows)."""
     global _seg_jit
-    import numba
-
-    def jit(fn):
-        try:
-            return numba.njit(cache=True, nogil=True)(fn)
-        except RuntimeError:    # no cache locator (read-only directory): compile each time
-            return numba.njit(cache=False, nogil=True)(fn)
+    jit = njit
 
     global _metrics
     global _manip_jit, _extremes_jit

@@ -490,7 +490,7 @@ class _PolygonSearch:
         for _attempt in range(p.max_resets + 1):
             tree = PolygonTree(root, root_len, next_len, root_entered_by_edge0=root_entered,
                                back_when_resized=self.profile is not None
-                               and p.va_in_place_steps)
+                               and p.va_in_place_steps, box=(lx, ly, lx + sx, ly + sy))
             feet_of, length_of, child_length = tree.feet, tree.length, tree.child_length
             alt_x, alt_y = tree.alt_x, tree.alt_y
             # verdicts known without building the polygon (nothing but time is saved):

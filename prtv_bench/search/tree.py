@@ -5,7 +5,9 @@ Every polygon's three foot alternatives and the nominal length its children get
 they depend on the polygon alone. ``nearest_alternative`` (FootAlts.ClosestTo, line 16) asks a
 spatial index over the *open* alternatives (:class:`OpenAlternatives`) instead of scanning
 every alternative of the tree: the scan cost O(tree) per iteration and dominated PRT's time
-(issue 13).
+(issue 13). Once the tree holds many alternatives (``_GRID_FROM``) it moves them to a
+compiled uniform grid (:mod:`.grid_index`), which gives the same answers with less upkeep
+per iteration; without numba it keeps the KD-tree index.
 
 The tree is stored in Python lists (the search loop reads single values, which numpy
 scalars make slow); :meth:`PolygonTree.feet_array` gives a polygon's feet as the (3, 2)
@@ -20,6 +22,8 @@ from collections.abc import Callable
 import numpy as np
 from scipy.spatial import cKDTree
 
+from prtv_bench.numba_support import numba_loaded
+from prtv_bench.search import grid_index
 from prtv_bench.search.scalar import Feet, foot_alternatives
 
 NextLength = Callable[[float, np.ndarray], float]
@@ -42,6 +46,13 @@ _PENDING_MAX = 16
 #: a candidate, and every point the KD-tree did not return, is provably farther than the
 #: best found only when its KD distance squared exceeds the best by more than this
 _KD_SLACK = 1e-12
+#: alternatives (3 per polygon) from which a tree moves to the compiled grid index: the
+#: KD-tree index is cheap on small trees, and the first use of numba in a process costs
+#: ~0.3 s (import, cache load), so a tree only moves when its search is long enough to
+#: win that back; where numba is already loaded (a batch worker that has rolled a plan) it
+#: moves earlier. The plans are the same either way (tests/search/test_tree_index.py).
+_GRID_FROM = 6144
+_GRID_FROM_LOADED = 768
 
 
 class OpenAlternatives:
@@ -291,8 +302,11 @@ class PolygonTree:
 
     def __init__(self, root_feet: np.ndarray | Feet, root_length: float,
                  next_length: NextLength | float, *, root_entered_by_edge0: bool,
-                 back_when_resized: bool = False):
+                 back_when_resized: bool = False,
+                 box: tuple[float, float, float, float] | None = None):
         self._next_length = next_length
+        self._box = box                 # the sampling box (x_min, y_min, x_max, y_max)
+        self._grid_tried = False
         self._back_when_resized = back_when_resized
         self.feet: list[Feet] = []
         self.length: list[float] = []
@@ -301,7 +315,8 @@ class PolygonTree:
         self.alt_x: list[float] = []
         self.alt_y: list[float] = []
         self.alt_open = bytearray()
-        self._index = OpenAlternatives(self.alt_x, self.alt_y, self.alt_open)
+        self._index: OpenAlternatives | grid_index.GridAlternatives = OpenAlternatives(
+            self.alt_x, self.alt_y, self.alt_open)
         self.add(root_feet, root_length, -1, entered_by_edge0=root_entered_by_edge0)
 
     def __len__(self) -> int:
@@ -359,7 +374,20 @@ class PolygonTree:
     def plan_queries(self, qx: np.ndarray, qy: np.ndarray, goal: list[bool]) -> None:
         """The objective points of the next iterations, in order (see
         :meth:`OpenAlternatives.plan`); :meth:`next_nearest` answers them in turn."""
+        self._maybe_grid()
         self._index.plan(qx, qy, goal)
+
+    def _maybe_grid(self) -> None:
+        """Move to the compiled grid index once the tree is large (``_GRID_FROM``); only
+        between windows of planned queries (the grid answers the next window)."""
+        if self._grid_tried:
+            return
+        if len(self.alt_x) < (_GRID_FROM_LOADED if numba_loaded() else _GRID_FROM):
+            return
+        self._grid_tried = True
+        grid = grid_index.grid_index(self.alt_x, self.alt_y, self.alt_open, self._box)
+        if grid is not None:
+            self._index = grid
 
     def next_nearest(self) -> int:
         """:meth:`nearest_alternative` of the next planned objective point."""
