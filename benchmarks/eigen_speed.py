@@ -1,21 +1,29 @@
 """The manipulability's eigenvalues: LAPACK's ``eigvalsh`` against the compiled extreme
 eigenvalues of ``prtv_bench/locomotion/spectrum.py``, per 12×12 Gram matrix RRᵀ.
 
-    python benchmarks/eigen_speed.py [--poses 20000] [--repeats 5]
+    python benchmarks/eigen_speed.py [--poses 20000] [--repeats 5] [--baseline REF]
 
 The matrices are those of random poses about the regular octahedron (node spreads of 0.01,
 0.1 and 0.3·L̂, a third each), built once; both are timed as compiled loops over all of
 them (numba: ``np.linalg.eigvalsh`` calls LAPACK's ``dsyevd``), alternating, ``--repeats``
 times. Printed: the median time per matrix of each, their ratio, the largest difference
 of the extremes relative to the largest eigenvalue, and how many matrices the compiled
-routine handed to LAPACK (it does when it does not settle).
+routine handed to LAPACK (it does when it does not settle). ``--baseline REF`` also times
+``spectrum.py`` as it is at git revision REF (``git show``, compiled the same way) in the
+same alternation, prints its median and the ratio, and whether both give the same extremes
+to the bit.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -24,6 +32,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--poses", type=int, default=20000)
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--baseline", metavar="REF", help="also time spectrum.py of revision REF")
     args = ap.parse_args(argv)
 
     import numba
@@ -70,6 +79,12 @@ def main(argv: list[str] | None = None) -> int:
     lapack(grams[:2], want[:2])
     compiled(grams[:2], got[:2])
     times: dict[str, list[float]] = {"LAPACK dsyevd": [], "spectrum.py": []}
+    old = old_got = None
+    if args.baseline:
+        old = _baseline_loop(args.baseline, numba)
+        old_got = np.empty((len(grams), 2))
+        old(grams[:2], old_got[:2])
+        times[f"{args.baseline}"] = []
     handed = 0
     for _ in range(args.repeats):
         t = time.perf_counter()
@@ -78,6 +93,10 @@ def main(argv: list[str] | None = None) -> int:
         t = time.perf_counter()
         handed = compiled(grams, got)
         times["spectrum.py"].append(time.perf_counter() - t)
+        if old is not None:
+            t = time.perf_counter()
+            old(grams, old_got)
+            times[f"{args.baseline}"].append(time.perf_counter() - t)
     per = {name: 1e6 * statistics.median(ts) / len(grams) for name, ts in times.items()}
     error = float((np.abs(got - want) / want[:, 1:]).max())
     print(f"{len(grams)} Gram matrices of random poses, {args.repeats} alternating rounds")
@@ -86,7 +105,42 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  ratio spectrum.py / LAPACK: {per['spectrum.py'] / per['LAPACK dsyevd']:.2f}")
     print(f"  largest difference of the extremes / largest eigenvalue: {error:.1e} "
           f"({error / np.finfo(float).eps:.0f} roundings); handed to LAPACK: {handed}")
+    if old is not None:
+        ratio = per["spectrum.py"] / per[args.baseline]
+        print(f"  ratio spectrum.py / {args.baseline}'s: {ratio:.2f}; the same extremes to the "
+              f"bit: {bool(np.array_equal(got, old_got))}")
     return 0
+
+
+def _baseline_loop(ref: str, numba):
+    """The loop of ``compiled`` over spectrum.py as it is at git revision ``ref``."""
+    root = Path(__file__).resolve().parent.parent
+    source = subprocess.run(["git", "-C", str(root), "show",
+                             f"{ref}:prtv_bench/locomotion/spectrum.py"],
+                            capture_output=True, text=True, check=True).stdout
+    path = Path(tempfile.mkdtemp(prefix="eigen-speed-")) / "spectrum_baseline.py"
+    path.write_text(source)
+    spec = importlib.util.spec_from_file_location("spectrum_baseline", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["spectrum_baseline"] = module
+    spec.loader.exec_module(module)
+    for name in ("_pivot_sums", "_tridiagonalize", "_laguerre"):      # callees first
+        setattr(module, name, numba.njit(cache=False)(getattr(module, name)))
+    extremes = numba.njit(cache=False)(module.extreme_eigenvalues)
+
+    @numba.njit(cache=False)
+    def loop(grams, out):
+        scratch = np.empty((12, 12))
+        rows = np.empty((4, 12))
+        for k in range(grams.shape[0]):
+            low, high, ok = extremes(grams[k], scratch, rows[0], rows[1], rows[2], rows[3])
+            if not ok:
+                eig = np.linalg.eigvalsh(grams[k])
+                low, high = eig[0], eig[-1]
+            out[k, 0] = low
+            out[k, 1] = high
+
+    return loop
 
 
 if __name__ == "__main__":

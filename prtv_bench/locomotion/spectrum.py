@@ -75,19 +75,26 @@ def _tridiagonalize(a, d, e, v, p):
         inv = 1.0 / np.sqrt(vs)
         for i in range(k + 1, n):
             v[i] *= inv
-        # A ← HAH with H = I − 2vvᵀ: p = 2Av, q = p − (vᵀp)v, A ← A − vqᵀ − qvᵀ
+        # A ← HAH with H = I − 2vvᵀ: p = 2Av, q = p − (vᵀp)v, A ← A − vqᵀ − qvᵀ, on the
+        # lower triangle only: A stays exactly symmetric (a[i, j] and a[j, i] are the same
+        # two products summed, and IEEE addition commutes), so a[j, i] read for j > i is
+        # the value a full update would have left in a[i, j], and p is the same to the bit
         kk = 0.0
         for i in range(k + 1, n):
             t = 0.0
-            for j in range(k + 1, n):
+            for j in range(k + 1, i + 1):
                 t += a[i, j] * v[j]
+            for j in range(i + 1, n):
+                t += a[j, i] * v[j]
             p[i] = 2.0 * t
             kk += v[i] * p[i]
         for i in range(k + 1, n):
             p[i] -= kk * v[i]
         for i in range(k + 1, n):
-            for j in range(k + 1, n):
-                a[i, j] -= v[i] * p[j] + p[i] * v[j]
+            vi = v[i]               # held in registers: a's stores cannot change them
+            pi = p[i]
+            for j in range(k + 1, i + 1):
+                a[i, j] -= vi * p[j] + pi * v[j]
     d[n - 2] = a[n - 2, n - 2]
     d[n - 1] = a[n - 1, n - 1]
     e[n - 2] = a[n - 1, n - 2]
