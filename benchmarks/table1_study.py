@@ -51,7 +51,7 @@ def issue_config(config: Path, folder: Path) -> Path:
     base = config.parent
     workspaces = []
     for entry in data["workspaces"]:
-        entry = dict(entry)
+        entry = dict(entry) if isinstance(entry, dict) else {"path": entry}
         entry["path"] = str((base / entry["path"]).resolve())
         if ISSUE_WORKSPACE in Path(entry["path"]).name:
             workspaces.append(entry)
