@@ -59,6 +59,7 @@ from prtv_bench.locomotion.guesses import (
 from prtv_bench.locomotion.keyframes import (
     KeyframeProblem,
     Limits,
+    accepted_guess,
     halfplanes,
     intersect_regions,
     segments_in_union,
@@ -152,9 +153,6 @@ class KeyframeGait:
         L̂ made a growing step carry x_C farther than the limit asks)."""
         margin = self.p.keyframe_margin_fraction
         com = com_margin_ratio * com_scale
-        prob = self._problem(base, free, support, region, scale, l_ref, com)
-        true = self._problem(base, free, support, region, scale, l_ref,
-                             self.p.stability_margin_ratio * com_scale, 0.0)
         accept = self._problem(base, free, support, region, scale, l_ref, com,
                                ACCEPT_FRACTION * margin)
         poses = []
@@ -162,7 +160,13 @@ class KeyframeGait:
             pose = base.copy()
             pose[free] = guess
             poses.append(pose)
-        sol = solve_keyframe(prob, poses, true, accept, weight=weight)
+        sol = accepted_guess(accept, poses)     # most keyframes: a template fits as it is
+        if sol is not None:
+            return sol
+        prob = self._problem(base, free, support, region, scale, l_ref, com)
+        true = self._problem(base, free, support, region, scale, l_ref,
+                             self.p.stability_margin_ratio * com_scale, 0.0)
+        sol = solve_keyframe(prob, poses, true, accept, weight=weight, guesses_checked=True)
         if sol.feasible or len(poses) < 2 or self._fresh_budget <= 0:
             return sol
         self._fresh_budget -= 1

@@ -198,6 +198,8 @@ def _tables() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 _SIGN = _sign_matrix()
+#: the ±1/0 sign pattern of RRᵀ (never written; the numpy code of keyframes.py uses it too)
+GRAM_SIGN = _SIGN
 _MEMBER_ENDS = _member_ends()
 _TRIPLES, _FACE, _PAIRS = _tables()
 _metrics = None         # the compiled _metrics_py, once built

@@ -21,9 +21,8 @@ straight-line motion between two keyframes has room before any limit is reached.
 :func:`solve_keyframe` first tries the initial guess it is given (a template carried over
 from an earlier step of the same kind, transformed into this step's frame): when it already
 satisfies every tightened bound it is taken as it is (most steps of a plan). A guess that a
-small change of the step pushed just past a margin is corrected by a few minimum-norm
-Gauss-Newton steps on the constraints near their bounds (a projection, ~4 evaluations of g
-instead of ~25 for a full solve: the guess is already a solved shape). Otherwise SLSQP
+small change of the step pushed just past a margin gets a few minimum-norm Gauss-Newton
+steps on the constraints near their bounds (~4 evaluations of g, a solve ~25). Else SLSQP
 (scipy) minimises the shape objective Σ(L/L_ref − 1)² + w·‖x − x_guess‖² under ``g ≥ 0``,
 in units of L̂ (poses scale with the nominal length, so one normalised problem serves every
 size). The finite-difference Jacobian is computed for all perturbations in one vectorised
@@ -41,6 +40,7 @@ import numpy as np
 from scipy.optimize import minimize
 
 from prtv_bench.locomotion.kernels import (
+    GRAM_SIGN,
     first_violation,
     keyframe_values,
     limit_vector,
@@ -497,13 +497,7 @@ def _most_feasible(problem: KeyframeProblem, x0: np.ndarray, eye: np.ndarray,
 def _manipulability(poses: np.ndarray, vec: np.ndarray, lengths: np.ndarray) -> np.ndarray:
     """σ_min/σ_max of R for a batch, from RRᵀ (12×12) built directly from unit vectors."""
     unit = vec / np.maximum(lengths[..., None], _EPS)                # (K, 12, 3)
-    ends = MEMBERS
-    same_a = ends[:, 0][:, None] == ends[None, :, 0]
-    same_b = ends[:, 1][:, None] == ends[None, :, 1]
-    a_b = ends[:, 0][:, None] == ends[None, :, 1]
-    b_a = ends[:, 1][:, None] == ends[None, :, 0]
-    sign = (same_a.astype(float) + same_b - a_b - b_a)               # (12, 12)
-    gram = np.einsum("kic,kjc->kij", unit, unit) * sign[None]
+    gram = np.einsum("kic,kjc->kij", unit, unit) * GRAM_SIGN[None]   # sign pattern of RRᵀ
     eig = np.linalg.eigvalsh(gram)
     return np.sqrt(np.maximum(eig[:, 0], 0.0) / np.maximum(eig[:, -1], _EPS))
 
@@ -517,23 +511,36 @@ class KeyframeSolution:
     worst: float          # most negative tightened g (0 when all hold)
 
 
+def accepted_guess(accept: KeyframeProblem,
+                   guesses: list[np.ndarray]) -> KeyframeSolution | None:
+    """The first of ``guesses`` (poses) meeting every bound of ``accept``, as it is, or None
+    (poses and encoding depend on base, free nodes and scale: any problem's are the same)."""
+    xs = np.array([accept.encode(g) for g in guesses])
+    gs = accept.values(accept.poses(xs))
+    for x, g in zip(xs, gs, strict=True):
+        if g.min() >= -1e-7:
+            return KeyframeSolution(accept.poses(x)[0], False, True, [], 0.0)
+    return None
+
+
 def solve_keyframe(problem: KeyframeProblem, guesses: list[np.ndarray],
                    true_problem: KeyframeProblem, accept: KeyframeProblem | None = None, *,
-                   weight: float = 0.05, max_iterations: int = 80) -> KeyframeSolution:
+                   weight: float = 0.05, max_iterations: int = 80,
+                   guesses_checked: bool = False) -> KeyframeSolution:
     """The first guess that meets every bound of ``accept`` (the limits tightened by half
     the solver's margin, so a template solved at the margin survives small changes of the
     step), else the first guess corrected by a few Gauss-Newton steps (:func:`_project`)
     when that meets ``accept``, else the SLSQP optimum of ``problem`` from each guess in
     turn, stopping at the first that meets the true limits.
 
-    ``true_problem`` is the same keyframe with untightened limits (for the verdict).
+    ``true_problem`` is the same keyframe with untightened limits (for the verdict);
+    ``guesses_checked``: :func:`accepted_guess` already found no guess meeting ``accept``.
     """
     xs = [problem.encode(g) for g in guesses]
-    if accept is not None:
-        gs = accept.values(accept.poses(np.array(xs)))
-        for x, g in zip(xs, gs, strict=True):
-            if g.min() >= -1e-7:
-                return KeyframeSolution(problem.poses(x)[0], False, True, [], 0.0)
+    if accept is not None and not guesses_checked:
+        sol = accepted_guess(accept, guesses)
+        if sol is not None:
+            return sol
     best: tuple[float, np.ndarray] | None = None
     n = len(xs[0])
     step = 1e-6
