@@ -48,10 +48,14 @@ _PENDING_MAX = 16
 _KD_SLACK = 1e-12
 #: alternatives (3 per polygon) from which a tree moves to the compiled grid index: the
 #: KD-tree index is cheap on small trees, and the first use of numba in a process costs
-#: ~0.3 s (import, cache load), so a tree only moves when its search is long enough to
-#: win that back; where numba is already loaded (a batch worker that has rolled a plan) it
-#: moves earlier. The plans are the same either way (tests/search/test_tree_index.py).
-_GRID_FROM = 6144
+#: 0.35-0.5 s (import, cache load), which the grid wins back only over ~50,000 more
+#: iterations (it saves ~8 µs each on PRT's workspace-3 trees); so a tree moves when it is
+#: large, and much earlier where numba is already loaded (a batch worker that has rolled
+#: a plan). Measured one search per fresh process, PRT on workspace 3, seeds 0-4: from
+#: 6,144 the small searches (seeds 3, 4: 0.30 and 0.12 s on the KD-tree) took 0.70 and
+#: 0.65 s; from 24,576 they do not move, and seeds 1 and 2 took 1.47 and 1.00 s against
+#: 2.15 and 1.38 s. The plans are the same either way (tests/search/test_grid_index.py).
+_GRID_FROM = 24576
 _GRID_FROM_LOADED = 768
 
 

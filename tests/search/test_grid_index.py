@@ -172,11 +172,13 @@ def test_plans_with_the_grid_from_the_first_window_are_the_pinned_ones(key, monk
 
 
 def test_without_numba_a_large_search_keeps_the_kd_tree_and_the_pinned_plan():
-    """PRTV_BENCH_NUMBA=0: the tree of PRT on workspace 3 (seed 1, 32,464 iterations)
-    outgrows the grid threshold, stays on the KD-tree index and plans the pinned plan."""
+    """PRTV_BENCH_NUMBA=0: the trees of PRT on workspace 3 (seed 1, 32,464 iterations) ask
+    for the grid from their first window (threshold 0), stay on the KD-tree index and plan
+    the pinned plan."""
     script = (
         "import sys; sys.path.insert(0, sys.argv[1]); import test_pinned_plans as t\n"
-        "from prtv_bench.search import grid_index\n"
+        "from prtv_bench.search import grid_index, tree\n"
+        "tree._GRID_FROM = tree._GRID_FROM_LOADED = 0\n"
         "key = (t.WS3, None, 'prt', 1)\n"
         "plan = t.run_case(*key)\n"
         "assert grid_index._state == 'off', grid_index._state\n"
