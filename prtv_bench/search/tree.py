@@ -46,17 +46,15 @@ _PENDING_MAX = 16
 #: a candidate, and every point the KD-tree did not return, is provably farther than the
 #: best found only when its KD distance squared exceeds the best by more than this
 _KD_SLACK = 1e-12
-#: alternatives (3 per polygon) from which a tree moves to the compiled grid index: the
-#: KD-tree index is cheap on small trees, and the first use of numba in a process costs
-#: 0.35-0.5 s (import, cache load), which the grid wins back only over ~50,000 more
-#: iterations (it saves ~8 µs each on PRT's workspace-3 trees); so a tree moves when it is
-#: large, and much earlier where numba is already loaded (a batch worker that has rolled
-#: a plan). Measured one search per fresh process, PRT on workspace 3, seeds 0-4: from
-#: 6,144 the small searches (seeds 3, 4: 0.30 and 0.12 s on the KD-tree) took 0.70 and
-#: 0.65 s; from 24,576 they do not move, and seeds 1 and 2 took 1.47 and 1.00 s against
-#: 2.15 and 1.38 s. The plans are the same either way (tests/search/test_grid_index.py).
-_GRID_FROM = 24576
-_GRID_FROM_LOADED = 768
+#: a tree moves to the compiled grid index once it holds this many alternatives (3 per
+#: polygon; the KD-tree index is cheap on small trees) ...
+_GRID_FROM = 768
+#: ... and, where numba is not loaded yet, once it has answered this many queries: the
+#: first use of numba in a process costs 0.35-0.5 s (import, cache load), which the grid
+#: (~8 µs less per iteration on PRT's workspace-3 trees) only wins back over a long search;
+#: a batch worker that has rolled a plan has it loaded. The plans are the same either way
+#: (tests/search/test_grid_index.py).
+_GRID_COLD_AFTER = 16384
 
 
 class OpenAlternatives:
@@ -311,6 +309,7 @@ class PolygonTree:
         self._next_length = next_length
         self._box = box                 # the sampling box (x_min, y_min, x_max, y_max)
         self._grid_tried = False
+        self._queries = 0               # objective points planned so far
         self._back_when_resized = back_when_resized
         self.feet: list[Feet] = []
         self.length: list[float] = []
@@ -379,14 +378,16 @@ class PolygonTree:
         """The objective points of the next iterations, in order (see
         :meth:`OpenAlternatives.plan`); :meth:`next_nearest` answers them in turn."""
         self._maybe_grid()
+        self._queries += len(qx)
         self._index.plan(qx, qy, goal)
 
     def _maybe_grid(self) -> None:
-        """Move to the compiled grid index once the tree is large (``_GRID_FROM``); only
-        between windows of planned queries (the grid answers the next window)."""
-        if self._grid_tried:
+        """Move to the compiled grid index once the tree is large (``_GRID_FROM``, and
+        ``_GRID_COLD_AFTER`` queries where numba is not loaded); only between windows of
+        planned queries (the grid answers the next window)."""
+        if self._grid_tried or len(self.alt_x) < _GRID_FROM:
             return
-        if len(self.alt_x) < (_GRID_FROM_LOADED if numba_loaded() else _GRID_FROM):
+        if self._queries < _GRID_COLD_AFTER and not numba_loaded():
             return
         self._grid_tried = True
         grid = grid_index.grid_index(self.alt_x, self.alt_y, self.alt_open, self._box)

@@ -137,7 +137,7 @@ def test_the_tree_moves_to_the_grid_only_when_it_is_large(monkeypatch):
     small.plan_queries(np.zeros(1), np.zeros(1), [False])
     assert isinstance(small._index, tree.OpenAlternatives)
     monkeypatch.setattr(tree, "_GRID_FROM", 0)
-    monkeypatch.setattr(tree, "_GRID_FROM_LOADED", 0)
+    monkeypatch.setattr(tree, "_GRID_COLD_AFTER", 0)
     large = tree.PolygonTree(root, 1.0, 1.0, root_entered_by_edge0=False,
                              box=(-3.0, -3.0, 3.0, 3.0))
     large.plan_queries(np.array([0.5, 2.0]), np.array([2.0, -2.0]), [False, False])
@@ -162,7 +162,7 @@ def test_plans_with_the_grid_from_the_first_window_are_the_pinned_ones(key, monk
              "mixed-prt-v-off": ("mixed", None, "prt-v", 0, False),
              "ws1-prt-va-1": (pinned.WS1, 0, "prt-va", 1)}
     monkeypatch.setattr(tree, "_GRID_FROM", 0)
-    monkeypatch.setattr(tree, "_GRID_FROM_LOADED", 0)
+    monkeypatch.setattr(tree, "_GRID_COLD_AFTER", 0)
     case = cases[key]
     plan = pinned.run_case(*case)
     status, iterations, tree_size, resets, backtracks, digest = pinned.PINNED[case]
@@ -178,7 +178,7 @@ def test_without_numba_a_large_search_keeps_the_kd_tree_and_the_pinned_plan():
     script = (
         "import sys; sys.path.insert(0, sys.argv[1]); import test_pinned_plans as t\n"
         "from prtv_bench.search import grid_index, tree\n"
-        "tree._GRID_FROM = tree._GRID_FROM_LOADED = 0\n"
+        "tree._GRID_FROM = tree._GRID_COLD_AFTER = 0\n"
         "key = (t.WS3, None, 'prt', 1)\n"
         "plan = t.run_case(*key)\n"
         "assert grid_index._state == 'off', grid_index._state\n"
