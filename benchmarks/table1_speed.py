@@ -2,7 +2,7 @@
 invocation (issue 13: the Table I study in three minutes on two cores).
 
     python benchmarks/table1_speed.py --baseline REF [--every 10] [--rounds 3]
-                                      [--config configs/table1.yaml]
+                                      [--config configs/table1.yaml] [--paired]
 
 The whole study takes minutes and this machine's speed drifts by up to 1.9x from one run
 to the next, so two studies run at different times do not compare codes. This script
@@ -16,6 +16,12 @@ the rounds of the sample's CPU time (process time; the planning and simulation s
 from the rows' own timers), the verdicts (solved, locomotion-feasible), and the ratio of
 the medians, current / baseline. Multiplying a full study's wall time by that ratio
 estimates the study of the other code in the same phase of the machine.
+
+``--paired`` runs the two checkouts' subprocesses *at the same time*, each pinned to a core
+of its own (the cores swap every round), and prints each round's ratio and their median:
+on this machine, whose speed swings by 1.5x within minutes, one round of the alternating
+mode ran 15 s and the next 26 s, while the two halves of a pair see the same moment
+(needs two cores; what one process does to the other's caches is the same both ways).
 """
 
 from __future__ import annotations
@@ -52,14 +58,39 @@ print(json.dumps({
 """
 
 
-def _child(path: Path, config: Path, every: int) -> dict:
+def _start(path: Path, config: Path, every: int, core: int | None = None):
     env = {**os.environ, "PYTHONPATH": str(path)}
-    done = subprocess.run([sys.executable, "-c", _CHILD, str(config), str(every)], env=env,
-                          cwd=path, capture_output=True, text=True, check=True)
-    row = json.loads(done.stdout.strip().splitlines()[-1])
+
+    def pin():
+        os.sched_setaffinity(0, {core})
+
+    return subprocess.Popen([sys.executable, "-c", _CHILD, str(config), str(every)],
+                            env=env, cwd=path, stdout=subprocess.PIPE, text=True,
+                            preexec_fn=pin if core is not None else None)
+
+
+def _finish(proc, path: Path) -> dict:
+    out, _ = proc.communicate()
+    if proc.returncode:
+        raise SystemExit(f"the run of {path} failed ({proc.returncode})")
+    row = json.loads(out.strip().splitlines()[-1])
     if not Path(row["source"]).resolve().is_relative_to(path.resolve()):
         raise SystemExit(f"imported {row['source']}, not the checkout {path}")
     return row
+
+
+def _child(path: Path, config: Path, every: int) -> dict:
+    return _finish(_start(path, config, every), path)
+
+
+def _paired_round(checkouts: dict[str, Path], config: Path, every: int,
+                  r: int) -> dict[str, dict]:
+    """Both checkouts at once, on cores 0 and 1 (swapped on odd rounds)."""
+    names = list(checkouts)
+    cores = [0, 1] if r % 2 == 0 else [1, 0]
+    procs = {name: _start(checkouts[name], config, every, core)
+             for name, core in zip(names, cores, strict=True)}
+    return {name: _finish(proc, checkouts[name]) for name, proc in procs.items()}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -68,6 +99,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--config", type=Path, default=ROOT / "configs" / "table1.yaml")
     ap.add_argument("--every", type=int, default=10, help="take every N-th run (>= 1)")
     ap.add_argument("--rounds", type=int, default=3, help="alternating rounds (>= 1)")
+    ap.add_argument("--paired", action="store_true",
+                    help="run both checkouts at the same time, one core each")
     args = ap.parse_args(argv)
     if args.every < 1 or args.rounds < 1:
         ap.error("--every and --rounds must be >= 1")
@@ -80,6 +113,14 @@ def main(argv: list[str] | None = None) -> int:
             checkouts = {"current": ROOT, args.baseline: tree}
             rows: dict[str, list[dict]] = {name: [] for name in checkouts}
             for r in range(args.rounds):
+                if args.paired:
+                    pair = _paired_round(checkouts, config, args.every, r)
+                    for name, row in pair.items():
+                        rows[name].append(row)
+                    cur, base = pair["current"]["cpu"], pair[args.baseline]["cpu"]
+                    print(f"round {r + 1}: current {cur:.1f} s, {args.baseline} {base:.1f} s "
+                          f"CPU at the same time, ratio {cur / base:.3f}", flush=True)
+                    continue
                 order = list(checkouts) if r % 2 == 0 else list(checkouts)[::-1]
                 for name in order:
                     rows[name].append(_child(checkouts[name], config, args.every))
@@ -101,6 +142,11 @@ def main(argv: list[str] | None = None) -> int:
               f"{sim:.1f} s); solved {items[-1]['solved']}, locomotion-feasible "
               f"{items[-1]['feasible']}")
     print(f"ratio current / {args.baseline}: {medians['current'] / medians[args.baseline]:.2f}")
+    if args.paired:
+        ratios = [a["cpu"] / b["cpu"] for a, b in zip(rows["current"], rows[args.baseline],
+                                                        strict=True)]
+        print(f"paired: median of the rounds' ratios {statistics.median(ratios):.3f} "
+              f"(rounds {', '.join(f'{x:.3f}' for x in ratios)})")
     return 0
 
 
