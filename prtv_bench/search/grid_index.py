@@ -3,10 +3,10 @@
 :class:`~prtv_bench.search.tree.OpenAlternatives` (a KD-tree snapshot plus a buffer,
 driven from Python) answers FootAlts.ClosestTo (Algorithm 4, line 16) exactly, but pays
 Python and numpy overhead on every insert, close and query: on PRT's long searches
-(workspace 3, 60,000-90,000 iterations, trees of 20,000 polygons) that upkeep was more than
-half of the search time. :class:`GridAlternatives` keeps the same exact answer, the open
-alternative of smallest ``dx*dx + dy*dy`` with ties broken by the lowest flat index, with
-every operation one call of a small compiled loop (numba):
+(workspace 3: 58,000-94,000 iterations over trees of 3,500-6,100 polygons, reset 2-3
+times) that upkeep was more than half of the search time. :class:`GridAlternatives` keeps
+the same exact answer, the open alternative of smallest ``dx*dx + dy*dy`` with ties broken
+by the lowest flat index, with every operation one call of a small compiled loop (numba):
 
 - the alternatives sit in the cells of a uniform grid over the search's sampling box (at
   most ``_MAX_CELLS`` cells), each cell a doubly linked list, so insert and close are O(1);
@@ -18,10 +18,10 @@ every operation one call of a small compiled loop (numba):
   above rounding, so no point that could tie or win is skipped.
 
 :class:`~prtv_bench.search.tree.PolygonTree` switches to it once its tree is large (see
-``tree._GRID_FROM``); the plans are the same with either index (tests/search). Without
-numba (``PRTV_BENCH_NUMBA=0``, see :mod:`prtv_bench.numba_support`) :func:`grid_index`
-returns None and the tree keeps the KD-tree index; the plain-Python functions below run
-uncompiled in the tests.
+``tree._GRID_FROM``, ``tree._GRID_COLD_AFTER``); the plans are the same with either index
+(tests/search). Without numba (``PRTV_BENCH_NUMBA=0``, see :mod:`prtv_bench.numba_support`)
+:func:`grid_index` returns None and the tree keeps the KD-tree index; the plain-Python
+functions below run uncompiled in the tests.
 """
 
 from __future__ import annotations
