@@ -36,9 +36,20 @@ def _cluster(n_workers: int = 2):
 
 
 @pytest.fixture(scope="module")
-def scheduler():
+def cluster():
     with _cluster() as cluster:
-        yield cluster.scheduler_address
+        yield cluster
+
+
+@pytest.fixture
+def scheduler(cluster):
+    """The module's cluster, once both its workers are up: a test kills workers and the
+    nanny restarts them, which beside 8 busy processes took longer than the backend's own
+    30 s wait for a worker (the next two tests failed with "has no worker")."""
+    with distributed.Client(cluster.scheduler_address, timeout=wall_slack(5.0),
+                            set_as_default=False) as client:
+        client.wait_for_workers(2, timeout=wall_slack(5.0))
+    return cluster.scheduler_address
 
 
 def _comparable(df: pd.DataFrame) -> pd.DataFrame:
