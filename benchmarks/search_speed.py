@@ -3,6 +3,7 @@
 Usage: python benchmarks/search_speed.py [--seeds 5] [--conditions 5] [--repeat 1]
                                          [--plain-rng]
        python benchmarks/search_speed.py --baseline REF [--rounds 5] [--seeds 5]
+       python benchmarks/search_speed.py --index-ab [--rounds 4]
 
 Runs ``prt`` in this process (one core) on workspace 3 (workspaces/ws3_two_passages.yaml)
 for seeds 0..seeds-1 and on workspace 1 (workspaces/ws1_random_circles.yaml) for conditions
@@ -11,6 +12,12 @@ plan records) and the CPU seconds of the run, then the median and the worst of e
 workspace and the target verdicts:
 
 - workspace 3: median ``plan_time_s`` <= 0.5 s and worst <= 2 s.
+
+``--index-ab`` compares the two indexes of the open alternatives in this process, numba
+loaded first (as in a batch worker): PRT and PRT w/ stopover on workspace 1 (conditions 0-9,
+seeds 0 and 1) and PRT on workspace 3 (seeds 0-4), each set once with the trees moving to
+the compiled grid (``tree._GRID_FROM``, the default) and once kept on the KD-tree index,
+alternating round by round; it prints the median CPU seconds of each set and the ratio.
 
 The last line times, in a fresh process, the one-time load of the compiled grid index
 (``prtv_bench/search/grid_index.py``) that a search moves to once its tree is large: the
@@ -177,6 +184,42 @@ def print_grid_load(repeats: int = 3) -> None:
           "first search of a process whose tree outgrows the KD-tree index (seed 0 here)")
 
 
+def index_ab(rounds: int) -> None:
+    """The grid against the KD-tree index, in this process (see the module docstring)."""
+    from prtv_bench.locomotion import kernels
+    from prtv_bench.search import grid_index, tree
+
+    kernels.backend()                       # numba loaded, as in a batch worker
+    if grid_index._functions() is None:
+        raise SystemExit("numba is off or unavailable: there is no grid to compare")
+    ws1 = [load_workspace(ROOT / "workspaces" / "ws1_random_circles.yaml", condition=c)
+           for c in range(10)]
+    ws3 = [load_workspace(ROOT / "workspaces" / "ws3_two_passages.yaml")]
+    sets = {"prt, workspace 1": ("prt", ws1, range(2)),
+            "prt-stopover, workspace 1": ("prt-stopover", ws1, range(2)),
+            "prt, workspace 3": ("prt", ws3, range(5))}
+    default = tree._GRID_FROM
+    cpu: dict[tuple[str, str], list[float]] = {}
+    for r in range(rounds):
+        for mode in (["grid", "kd-tree"] if r % 2 == 0 else ["kd-tree", "grid"]):
+            tree._GRID_FROM = default if mode == "grid" else 1 << 62
+            for name, (planner, worlds, seeds) in sets.items():
+                t = time.process_time()
+                for ws in worlds:
+                    for seed in seeds:
+                        rng = run_generator(0, spawn_key_for(planner, ws.name, ws.condition,
+                                                             seed))
+                        run_planner(ws, planner, PlannerParams(), rng, seed=seed)
+                cpu.setdefault((name, mode), []).append(time.process_time() - t)
+    tree._GRID_FROM = default
+    print(f"the two indexes, {rounds} alternating rounds, numba loaded, load average "
+          f"{os.getloadavg()[0]:.2f}")
+    for name in sets:
+        grid = statistics.median(cpu[(name, "grid")])
+        kd = statistics.median(cpu[(name, "kd-tree")])
+        print(f"  {name:26s} grid {grid:6.3f} s, KD-tree {kd:6.3f} s CPU; ratio {grid / kd:.2f}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=5, help="workspace 3 seeds 0..N-1")
@@ -188,7 +231,12 @@ def main() -> None:
     ap.add_argument("--baseline", metavar="REF",
                     help="also time git revision REF, alternating (workspace 3 only)")
     ap.add_argument("--rounds", type=int, default=5, help="alternating rounds (--baseline)")
+    ap.add_argument("--index-ab", action="store_true",
+                    help="the grid against the KD-tree index, in this process")
     args = ap.parse_args()
+    if args.index_ab:
+        index_ab(max(args.rounds, 1))
+        return
     if args.baseline:
         compare_with_baseline(args.baseline, max(args.rounds, 1), max(args.seeds, 1))
         return
