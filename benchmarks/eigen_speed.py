@@ -59,20 +59,7 @@ def main(argv: list[str] | None = None) -> int:
             out[k, 0] = eig[0]
             out[k, 1] = eig[-1]
 
-    @numba.njit(cache=False)
-    def compiled(grams, out):
-        scratch = np.empty((12, 12))
-        rows = np.empty((4, 12))
-        handed = 0
-        for k in range(grams.shape[0]):
-            low, high, ok = extremes(grams[k], scratch, rows[0], rows[1], rows[2], rows[3])
-            if not ok:
-                handed += 1
-                eig = np.linalg.eigvalsh(grams[k])
-                low, high = eig[0], eig[-1]
-            out[k, 0] = low
-            out[k, 1] = high
-        return handed
+    compiled = _extremes_loop(numba, extremes)
 
     want = np.empty((len(grams), 2))
     got = np.empty((len(grams), 2))
@@ -126,19 +113,27 @@ def _baseline_loop(ref: str, numba):
     spec.loader.exec_module(module)
     for name in ("_pivot_sums", "_tridiagonalize", "_laguerre"):      # callees first
         setattr(module, name, numba.njit(cache=False)(getattr(module, name)))
-    extremes = numba.njit(cache=False)(module.extreme_eigenvalues)
+    return _extremes_loop(numba, numba.njit(cache=False)(module.extreme_eigenvalues))
+
+
+def _extremes_loop(numba, extremes):
+    """A compiled loop over the Gram matrices: the extremes from ``extremes`` (LAPACK where
+    it does not settle) into ``out``; returns how many it handed to LAPACK."""
 
     @numba.njit(cache=False)
     def loop(grams, out):
         scratch = np.empty((12, 12))
         rows = np.empty((4, 12))
+        handed = 0
         for k in range(grams.shape[0]):
             low, high, ok = extremes(grams[k], scratch, rows[0], rows[1], rows[2], rows[3])
             if not ok:
+                handed += 1
                 eig = np.linalg.eigvalsh(grams[k])
                 low, high = eig[0], eig[-1]
             out[k, 0] = low
             out[k, 1] = high
+        return handed
 
     return loop
 

@@ -536,11 +536,11 @@ def solve_keyframe(problem: KeyframeProblem, guesses: list[np.ndarray],
     ``true_problem`` is the same keyframe with untightened limits (for the verdict);
     ``guesses_checked``: :func:`accepted_guess` already found no guess meeting ``accept``.
     """
-    xs = [problem.encode(g) for g in guesses]
     if accept is not None and not guesses_checked:
         sol = accepted_guess(accept, guesses)
         if sol is not None:
             return sol
+    xs = [problem.encode(g) for g in guesses]
     best: tuple[float, np.ndarray] | None = None
     n = len(xs[0])
     step = 1e-6

@@ -45,15 +45,28 @@ _compiled: tuple | None = None
 _state = "unset"        # "unset" | "numba" | "off"
 
 
+def _axis_cell_py(v, origin, h, n):
+    """(the cell index of coordinate ``v`` along one axis, clamped into 0..n-1; whether it
+    needed no clamping)."""
+    i = int(math.floor((v - origin) / h))
+    if i < 0:
+        return 0, False
+    if i >= n:
+        return n - 1, False
+    return i, True
+
+
+#: what the loops below call: the compiled _axis_cell_py once _functions has built it
+_axis_cell = _axis_cell_py
+
+
 def _insert_py(a, x, y, xy, nxt, prv, cell_of, head, geom, dims):
     """Index alternative ``a`` at (x, y)."""
     xy[a, 0] = x
     xy[a, 1] = y
-    i = int(math.floor((x - geom[0]) / geom[2]))
-    j = int(math.floor((y - geom[1]) / geom[2]))
-    nx, ny = dims[0], dims[1]
-    i = 0 if i < 0 else (nx - 1 if i >= nx else i)
-    j = 0 if j < 0 else (ny - 1 if j >= ny else j)
+    nx = dims[0]
+    i = _axis_cell(x, geom[0], geom[2], nx)[0]
+    j = _axis_cell(y, geom[1], geom[2], dims[1])[0]
     c = j * nx + i
     if i < dims[3]:             # the cell range that holds points (never shrinks)
         dims[3] = i
@@ -97,11 +110,9 @@ def _nearest_py(qx, qy, xy, nxt, head, geom, dims, slack):
     x0, y0, h = geom[0], geom[1], geom[2]
     nx, ny = dims[0], dims[1]
     i_min, i_max, j_min, j_max = dims[3], dims[4], dims[5], dims[6]
-    ci = int(math.floor((qx - x0) / h))
-    cj = int(math.floor((qy - y0) / h))
-    inside = 0 <= ci < nx and 0 <= cj < ny
-    ci = 0 if ci < 0 else (nx - 1 if ci >= nx else ci)
-    cj = 0 if cj < 0 else (ny - 1 if cj >= ny else cj)
+    ci, inside_x = _axis_cell(qx, x0, h, nx)
+    cj, inside_y = _axis_cell(qy, y0, h, ny)
+    inside = inside_x and inside_y
     # rings below `first` hold no cell of the occupied range, rings above `last` none
     first = max(0, i_min - ci, ci - i_max, j_min - cj, cj - j_max)
     last = max(ci - i_min, i_max - ci, cj - j_min, j_max - cj)
@@ -153,6 +164,8 @@ def _functions() -> tuple | None:
             _state = "off"
         else:
             try:
+                global _axis_cell
+                _axis_cell = njit(_axis_cell_py)        # the callee first
                 fns = (njit(_insert_py), njit(_remove_py), njit(_nearest_py))
                 _warm_up(*fns)
                 _compiled = fns
@@ -169,7 +182,7 @@ def _warm_up(insert, remove, nearest) -> None:
     grid = GridAlternatives([0.5], [0.5], (0.0, 0.0, 1.0, 1.0), 4, (insert, remove, nearest))
     grid.insert(0)
     grid.nearest(0.0, 0.0)
-    grid.remove(0)
+    grid.close(0)
 
 
 class GridAlternatives:
@@ -227,12 +240,10 @@ class GridAlternatives:
         self._insert(k, self._xs[k], self._ys[k], self._xy, self._nxt, self._prv,
                      self._cell_of, self._head, self._geom, self._dims)
 
-    def remove(self, k: int) -> None:
-        """Forget alternative ``k`` (closed)."""
+    def close(self, k: int) -> None:
+        """Forget alternative ``k`` (closed; nothing when it is not indexed)."""
         if k < len(self._cell_of):
             self._remove(k, self._nxt, self._prv, self._cell_of, self._head, self._dims)
-
-    close = remove
 
     def nearest(self, qx: float, qy: float) -> int:
         """Nearest open alternative to (qx, qy), or -1."""
