@@ -43,6 +43,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -54,6 +55,8 @@ from prtv_bench.locomotion.guesses import (
     compact_stand_guess,
     cross2,
     foot_index,
+    guess_groups,
+    placed,
     shape_key,
 )
 from prtv_bench.locomotion.keyframes import (
@@ -156,13 +159,12 @@ class KeyframeGait:
         accept = self._problem(base, free, support, region, scale, l_ref, com,
                                ACCEPT_FRACTION * margin)
         poses = []
-        for guess in guesses:
-            pose = base.copy()
-            pose[free] = guess
-            poses.append(pose)
-        sol = accepted_guess(accept, poses)     # most keyframes: a template fits as it is
-        if sol is not None:
-            return sol
+        for group in guess_groups(guesses):     # built on demand, see guesses.LazyGuesses
+            fresh = [placed(base, free, guess) for guess in group]
+            sol = accepted_guess(accept, fresh) if fresh else None
+            if sol is not None:                 # most keyframes: a template fits as it is
+                return sol
+            poses += fresh
         prob = self._problem(base, free, support, region, scale, l_ref, com)
         true = self._problem(base, free, support, region, scale, l_ref,
                              self.p.stability_margin_ratio * com_scale, 0.0)
@@ -379,18 +381,16 @@ class KeyframeGait:
         inward /= max(float(np.linalg.norm(inward)), 1e-300)
         target = 0.5 * (pa + pb) + inward * (p.touchdown_margin_ratio + 0.04) * l_old
         shape = shape_key(frame, base[[r, f], :2], pa, l_old, l_new)
-        guesses = (self.kept.same_shape("touchdown", shape, frame, base, [t1, t2])
-                   + self.kept.last("touchdown", frame, base, [t1, t2])
-                   + [balanced_guess(base, (t1, t2), self.w, target, spread, 0.45 * l_old)])
+        guesses = self.kept.guesses("touchdown", shape, frame, base, [t1, t2], partial(
+            balanced_guess, base, (t1, t2), self.w, target, spread, 0.45 * l_old))
         touch = self._keyframe("touchdown", k, base, [t1, t2], self.tri[k], hull, l_span,
                                l_ref, p.touchdown_margin_ratio, guesses,
                                com_scale=l_old / l_span)
         self.kept.keep("touchdown", frame, touch, [t1, t2], shape)
         hover = self._hover(k, touch, f, [t1, t2], hull, l_span, l_ref, l_old)
         target = 0.5 * (pa + pb) - inward * (p.liftoff_margin_ratio + 0.04) * l_new
-        guesses = (self.kept.same_shape("liftoff", shape, frame, touch, [t1, t2])
-                   + self.kept.last("liftoff", frame, touch, [t1, t2])
-                   + [balanced_guess(touch, (t1, t2), self.w, target, spread, 0.45 * l_new)])
+        guesses = self.kept.guesses("liftoff", shape, frame, touch, [t1, t2], partial(
+            balanced_guess, touch, (t1, t2), self.w, target, spread, 0.45 * l_new))
         lift = self._keyframe("lift-off", k, touch, [t1, t2], self.tri[k + 1], hull, l_span,
                               l_ref, p.liftoff_margin_ratio, guesses,
                               com_scale=l_new / l_span)

@@ -4,6 +4,7 @@ keyframes are solved from."""
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -106,6 +107,14 @@ class Templates:
         """A pose solved earlier in this plan for a step of the same shape."""
         return self.place(self.shapes.get((key, shape)), frame, base, free)[:1]
 
+    def guesses(self, key: str, shape: tuple, frame: EdgeFrame, base: np.ndarray,
+                free: list[int], fallback: Callable[[], np.ndarray]) -> LazyGuesses:
+        """The first guesses of a keyframe of kind ``key``: the pose kept for steps of
+        ``shape``, then (built only when that one is not taken) the last solution of the
+        kind and ``fallback()``."""
+        return LazyGuesses(self.same_shape(key, shape, frame, base, free),
+                           lambda: self.last(key, frame, base, free) + [fallback()])
+
     def place(self, kept, frame: EdgeFrame, base: np.ndarray,
               free: list[int]) -> list[np.ndarray]:
         """A kept solution in ``frame``: shifted so that x_C sits where it sat in the
@@ -132,6 +141,36 @@ class Templates:
         self.templates[key] = (frame.to_local(pose[free]), com_local)
         if shape is not None:
             self.shapes[(key, shape)] = self.templates[key]
+
+
+@dataclass
+class LazyGuesses:
+    """The first guesses of a keyframe in two groups: ``first`` (the pose kept for a step
+    of the same shape, when there is one) and ``rest()``, built only when no pose of
+    ``first`` is taken as it is. Most keyframes take the first guess (PRT on workspace 1,
+    condition 0: 1,118 of 1,217 template checks), and placing the other templates and the
+    balanced guess was about a tenth of the time of rolling such a plan; a keyframe sees
+    the same guesses in the same order either way, so it gets the same pose."""
+
+    first: list[np.ndarray]
+    rest: Callable[[], list[np.ndarray]]
+
+
+def guess_groups(guesses: LazyGuesses | list[np.ndarray]) -> Iterator[list[np.ndarray]]:
+    """The groups of ``guesses`` in order, each built when it is asked for (a plain list is
+    one group)."""
+    if isinstance(guesses, LazyGuesses):
+        yield guesses.first
+        yield guesses.rest()
+    else:
+        yield guesses
+
+
+def placed(base: np.ndarray, free: list[int], guess: np.ndarray) -> np.ndarray:
+    """``base`` with the free nodes at ``guess``."""
+    pose = base.copy()
+    pose[free] = guess
+    return pose
 
 
 def cross2(u: np.ndarray, v: np.ndarray) -> float:

@@ -476,3 +476,39 @@ def test_a_growing_step_lands_with_x_c_at_the_margin_of_its_own_polygon():
     normal = np.array([b[1] - a[1], a[0] - b[0]]) / np.linalg.norm(b - a)
     depth = abs(float((s.com_xy[end] - a) @ normal)) / lengths[step]
     assert DEFAULTS.stability_margin_ratio <= depth < 0.085
+
+
+# ------------------------------------------------------------------ guesses on demand
+def test_later_guesses_are_built_only_when_the_first_misses_and_the_roll_is_the_same(
+        monkeypatch):
+    """Keyframes take the template of a step of the same shape as it is where it fits; the
+    other templates and the balanced guess are then never built, and the plan rolls to the
+    same instants as when every guess is built up front and checked in one batch."""
+    from prtv_bench.locomotion import gait
+    from prtv_bench.locomotion.guesses import LazyGuesses
+
+    plan = make_plan(strip([1.25] * 14, distortion=0.0, seed=5))
+    built = {"rest": 0, "lazy": 0}
+    lazy_groups = gait.guess_groups
+
+    def counting(guesses):
+        if isinstance(guesses, LazyGuesses):
+            built["lazy"] += 1
+            rest = guesses.rest
+            guesses = LazyGuesses(guesses.first, lambda: (built.__setitem__(
+                "rest", built["rest"] + 1), rest())[1])
+        yield from lazy_groups(guesses)
+
+    def eager(guesses):
+        yield (guesses.first + guesses.rest() if isinstance(guesses, LazyGuesses)
+               else guesses)
+
+    monkeypatch.setattr(gait, "guess_groups", counting)
+    lazy = simulate_plan(plan)
+    monkeypatch.setattr(gait, "guess_groups", eager)
+    up_front = simulate_plan(plan)
+    assert lazy.feasible and up_front.feasible
+    assert built["rest"] < built["lazy"] // 2       # most keyframes took the first guess
+    for name, series in vars(lazy.series).items():
+        if isinstance(series, np.ndarray):
+            np.testing.assert_array_equal(series, getattr(up_front.series, name), err_msg=name)
