@@ -48,6 +48,7 @@ from typing import Any
 
 import numpy as np
 
+from prtv_bench.locomotion.direct_lift import lift_candidates
 from prtv_bench.locomotion.guesses import (
     EdgeFrame,
     Templates,
@@ -79,7 +80,7 @@ from prtv_bench.locomotion.trajectory import (
     TRANSFER,
     GaitOutput,
 )
-from prtv_bench.locomotion.truss import ANTIPODE, MEMBERS, N_NODES, member_lengths
+from prtv_bench.locomotion.truss import ANTIPODE, MEMBERS, N_NODES
 from prtv_bench.plan import SupportPolygon
 
 
@@ -489,27 +490,12 @@ class KeyframeGait:
         heights = sorted(set(DIRECT_LIFT_HEIGHTS) | {float(self.p.lift_height_ratio)})
         res = self.p.time_step_ratio * c.l_new
         steps = self.p.max_phase_steps
-        start = c.lift[None]
-        candidates = []
-        for h in heights:
-            raised = c.lift.copy()
-            raised[c.r, 2] = h * c.l_new
+        for _, h, raised in lift_candidates(c.lift, nxt.hover, c.r, c.l_new, heights, res,
+                                            steps):
             up = (straight_samples(c.lift, raised, res, steps) if h > 0
                   else np.zeros((0, N_NODES, 3)))
             across = straight_samples(raised, nxt.hover, res, steps)
-            moves = np.concatenate([up, across])
-            candidates.append([h, up, across, moves, np.concatenate([start, moves])])
-        # member lengths of every candidate in one call; a candidate's time is the sum
-        # over its instants of the largest member change (what roll_keyframes paces)
-        every = member_lengths(np.concatenate([item.pop() for item in candidates]))
-        at = 0
-        for item in candidates:
-            n = len(item[3]) + 1
-            item.insert(0, float(np.abs(np.diff(every[at:at + n], axis=0)).max(axis=1).sum()))
-            at += n
-        candidates.sort(key=lambda item: item[:2])
-        for _, _, up, across, moves in candidates:
-            ok, manip = self._direct_ok(moves, free_s, k, c.l_new)
+            ok, manip = self._direct_ok(np.concatenate([up, across]), free_s, k, c.l_new)
             if ok:
                 return up, across, manip
         return None

@@ -156,6 +156,31 @@ def move_samples(p0: np.ndarray, p1: np.ndarray, res: float,
     return out
 
 
+def chain_changes(start: np.ndarray, moves: list[tuple[np.ndarray, np.ndarray]],
+                  res: float, max_steps: int) -> np.ndarray | None:
+    """The largest member change between consecutive instants of ``start`` followed by
+    the :func:`~.keyframes.straight_samples` of straight moves (p0, p1) one after the
+    other: the same floats as ``np.abs(np.diff(member_lengths(...), axis=0)).max(axis=1)``
+    of those instants, without building them; None when the numpy code is in use or a
+    pose is not finite."""
+    _ensure()
+    if _chain is None:
+        return None
+    c = np.ascontiguousarray
+    moves = [(c(p0, dtype=np.float64), c(p1, dtype=np.float64)) for p0, p1 in moves]
+    counts = [_sample_count(p0, p1, float(res), int(max_steps), _MEMBER_ENDS)
+              for p0, p1 in moves]
+    if min(counts) < 0:
+        return None
+    out = np.empty(sum(counts))
+    prev = np.empty(12)
+    _lengths(c(start, dtype=np.float64), _MEMBER_ENDS, prev)
+    at = 0
+    for (p0, p1), count in zip(moves, counts, strict=True):
+        at = _chain(p0, p1, count, prev, out, at, _MEMBER_ENDS)
+    return out
+
+
 def segments_covered(starts: np.ndarray, ends: np.ndarray, region_a, region_b,
                      eps: float) -> bool | None:
     """:func:`~.keyframes.segments_in_union` from the compiled loop, or None when the
@@ -206,6 +231,8 @@ _metrics = None         # the compiled _metrics_py, once built
 _samples = None         # the compiled move_kernels._samples_py, once built
 _sample_count = None    # the compiled move_kernels._sample_count_py, once built
 _union = None           # the compiled move_kernels._union_py, once built
+_chain = None           # the compiled move_kernels._chain_py, once built
+_lengths = None         # the compiled move_kernels._lengths_py, once built
 
 
 def _build():
@@ -215,9 +242,11 @@ def _build():
 
     global _metrics
     global _manip_jit, _extremes_jit
-    global _samples, _sample_count, _union
+    global _samples, _sample_count, _union, _chain, _lengths
     from prtv_bench.locomotion.move_kernels import (
+        _chain_py,
         _interval_py,
+        _lengths_py,
         _sample_count_py,
         _samples_py,
         _union_py,
@@ -235,7 +264,11 @@ def _build():
     samples = jit(_samples_py)
     pose = np.zeros((6, 3))
     samples(pose, pose, count(pose, pose, 1.0, 2, _MEMBER_ENDS), np.empty((2, 6, 3)))
-    _sample_count, _samples = count, samples
+    lengths, chain = jit(_lengths_py), jit(_chain_py)
+    prev = np.empty(12)
+    lengths(pose, _MEMBER_ENDS, prev)
+    chain(pose, pose, 2, prev, np.empty(2), 0, _MEMBER_ENDS)
+    _sample_count, _samples, _lengths, _chain = count, samples, lengths, chain
     _union_py.__globals__["_interval_jit"] = jit(_interval_py)    # what _union_py calls
     union = jit(_union_py)
     square = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]])

@@ -58,6 +58,45 @@ def _samples_py(p0, p1, count, out):
                 out[k, i, c] = p0[i, c] + lam * (p1[i, c] - p0[i, c])
 
 
+def _lengths_py(pose, ends, out):
+    """truss.member_lengths of one pose into ``out`` (x² + y² + z² left to right)."""
+    for m in range(12):
+        i, j = ends[m, 0], ends[m, 1]
+        x = pose[j, 0] - pose[i, 0]
+        y = pose[j, 1] - pose[i, 1]
+        z = pose[j, 2] - pose[i, 2]
+        out[m] = np.sqrt(x * x + y * y + z * z)
+
+
+def _chain_py(p0, p1, count, prev, out, at, ends):
+    """The largest member change between consecutive instants of the straight move p0 → p1
+    (``count`` instants, placed as _samples_py places them), written to ``out[at:at +
+    count]``; ``prev`` holds the member lengths of the instant before the first (p0, or the
+    last instant of the move before) and receives those of the last; returns ``at +
+    count``. The same floats as the numpy code (truss.member_lengths of the samples, then
+    np.diff, abs and max)."""
+    step = 1.0 / count
+    pose = np.empty((6, 3))
+    for k in range(count):
+        lam = (k + 1) * step if k < count - 1 else 1.0
+        for i in range(6):
+            for c in range(3):
+                pose[i, c] = p0[i, c] + lam * (p1[i, c] - p0[i, c])
+        top = 0.0
+        for m in range(12):
+            i, j = ends[m, 0], ends[m, 1]
+            x = pose[j, 0] - pose[i, 0]
+            y = pose[j, 1] - pose[i, 1]
+            z = pose[j, 2] - pose[i, 2]
+            length = np.sqrt(x * x + y * y + z * z)
+            change = abs(length - prev[m])
+            if not change <= top:
+                top = change
+            prev[m] = length
+        out[at + k] = top
+    return at + count
+
+
 def _interval_py(px, py, qx, qy, normal, offset):
     """inside_interval of one segment: its [lo, hi] in the region N x <= c (lo > hi:
     none of it), with the numpy code's operations."""

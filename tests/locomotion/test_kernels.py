@@ -268,3 +268,35 @@ def test_compiled_segment_cover_is_the_numpy_verdict(seed, count, overlap):
     with numpy_code("_union"):
         want = keyframes.segments_in_union(starts, ends, a, b)
     assert got == want
+
+
+@needs_numba
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(seed=st.integers(0, 2**32 - 1), spread=st.sampled_from([0.0, 1e-3, 0.05, 0.5]),
+       rise=st.sampled_from([0.0, 0.1, 0.3]), res=st.sampled_from([0.02, 0.1]))
+def test_compiled_lift_times_are_the_numpy_times_bit_for_bit(seed, spread, rise, res):
+    """The direct lift's candidate times (the largest member change between consecutive
+    instants of a rise and a move across, summed) from the compiled loop, which does not
+    build the instants, are the numpy code's floats, so the gait tries the heights in the
+    same order with either backend and rolls the same plan."""
+    from prtv_bench.locomotion import keyframes
+    from prtv_bench.locomotion.direct_lift import lift_candidates
+    from prtv_bench.locomotion.truss import member_lengths
+
+    rng = np.random.default_rng(seed)
+    lift = regular_octahedron(1.25) + 0.1 * rng.standard_normal((6, 3))
+    hover = lift + spread * rng.standard_normal((6, 3))
+    raised = lift.copy()
+    raised[2, 2] = rise * 1.25
+    moves = ([(lift, raised)] if rise else []) + [(raised, hover)]
+    got = kernels.chain_changes(lift, moves, res, 200)
+    instants = np.concatenate([lift[None]] + [keyframes.straight_samples(p0, p1, res, 200)
+                                              for p0, p1 in moves])
+    want = np.abs(np.diff(member_lengths(instants), axis=0)).max(axis=1)
+    assert np.array_equal(got, want)
+    heights = [0.0, 0.1, 0.2, 0.3]
+    compiled = lift_candidates(lift, hover, 2, 1.25, heights, res, 200)
+    with numpy_code("_chain"):
+        fallback = lift_candidates(lift, hover, 2, 1.25, heights, res, 200)
+    assert [(t, h) for t, h, _ in compiled] == [(t, h) for t, h, _ in fallback]
+    assert [t for t, _, _ in compiled] == sorted(t for t, _, _ in compiled)
