@@ -104,8 +104,9 @@ class KeyframeGait:
         # via pose can make the step feasible, and searching for one is most of the cost of
         # rolling a plan of infeasible steps)
         self._bad_steps: set[int] = set()
-        #: (p0, p1, samples, true problem, first violation, manipulability) of the move
-        #: _clean just checked
+        #: (p0, p1, samples, true problem, first violation, manipulability, arch: the
+        #: lowest clean arch (instants, manipulability) or None, when it was tried) of the
+        #: move _clean just checked
         self._checked: tuple | None = None
         self.out = GaitOutput([], [], [], [], [], [], [], 0, 0, 0)
         self._limits: dict[tuple, Limits] = {}  # Limits by (L̂, x_C margin, fraction)
@@ -213,8 +214,9 @@ class KeyframeGait:
         p = self.p
         checked = self._checked
         self._checked = None
+        arch = _UNTRIED
         if checked is not None and checked[0] is p0 and checked[1] is p1:
-            _, _, poses, true, at, manip = checked      # _clean checked this very move
+            _, _, poses, true, at, manip, arch = checked    # _clean checked this very move
         else:
             poses = self._samples(p0, p1, support_len)
             true = self._problem(p0, problem_args["free"], problem_args["support"],
@@ -227,16 +229,19 @@ class KeyframeGait:
             self._append(poses, phase, step, ground, support_len, target_len, last_ground,
                          manip)
             return
-        g = true.values(poses)
-        worst = g.min(axis=1)
-        bad = worst < -_TOL
-        if bad[:-1].any() and step not in self._bad_steps:
-            arched = self._arch(poses, p0, p1, problem_args["free"], support_len, true)
-            if arched is not None:
+        # an arch _clean found is taken as it is (an instant before the last missed a limit)
+        known = arch is not _UNTRIED and arch is not None and step not in self._bad_steps
+        if not known:
+            g = true.values(poses)
+            worst = g.min(axis=1)
+            bad = worst < -_TOL
+        if known or (bad[:-1].any() and step not in self._bad_steps):
+            if arch is _UNTRIED:
+                arch = self._arch(poses, p0, p1, problem_args["free"], support_len, true)
+            if arch is not None:
                 self.out.arches += 1
-                arched, manip = arched
-                self._append(arched, phase, step, ground, support_len, target_len,
-                             last_ground, manip)
+                self._append(arch[0], phase, step, ground, support_len, target_len,
+                             last_ground, arch[1])
                 return
         if (bad[:-1].any() and depth < p.max_repair_depth and self._repair_budget > 0
                 and step not in self._bad_steps):
@@ -508,11 +513,11 @@ class KeyframeGait:
         true = self._problem(p0, args["free"], args["support"], args["region"], support_len,
                              target_len, self.p.stability_margin_ratio, 0.0)
         at, manip = true.check(poses, _TOL)
+        arch = (_UNTRIED if at in (-1, len(poses) - 1)     # the end pose may miss (_emit)
+                else self._arch(poses, p0, p1, args["free"], support_len, true))
         # kept for _emit, which is called next with the same move (not checked twice)
-        self._checked = (p0, p1, poses, true, at, manip)
-        if at in (-1, len(poses) - 1):      # the end pose may miss (see _emit)
-            return True
-        return self._arch(poses, p0, p1, args["free"], support_len, true) is not None
+        self._checked = (p0, p1, poses, true, at, manip, arch)
+        return arch is _UNTRIED or arch is not None
 
     def _closer_liftoff(self, k: int, c: _Contacts, args_t) -> _Contacts:
         """A lift-off pose solved from the touchdown pose itself, taken when the transfer
@@ -584,3 +589,5 @@ _REPAIRS_PER_MOVE = 12
 _FRESH_SOLVES_PER_PLAN = 4
 #: slack tolerance (units of L̂): a node exactly on a hull vertex is inside
 _TOL = 1e-7
+#: a move's arch not tried yet (see _clean)
+_UNTRIED = object()
