@@ -3,6 +3,7 @@ in one process, run by run interleaved (issue 13: the Table I study in three min
 
     python benchmarks/table1_ab.py --baseline REF [--every 20] [--rounds 5]
                                    [--config configs/table1.yaml]
+    python benchmarks/table1_ab.py --baseline REF --plan plan.json [--rounds 15]
 
 This machine's speed swings by up to 1.9x within minutes, and even two subprocesses run at
 the same time on one core each (``table1_speed.py --paired``) gave round ratios of
@@ -17,6 +18,10 @@ untimed (numba's compile or cache load, first-call costs). Printed: each round's
 (process time) per code and their ratio, the median and quartiles of the ratios, the
 simulation's share and time per support polygon of the current code per planner, and
 whether both codes gave the same rows (steps, locomotion verdict and time).
+
+``--plan FILE`` times the simulation of one plan file instead (the default locomotion
+parameters, as ``prtv-bench simulate`` rolls it), both codes one right after the other in
+every round; printed the same way, with whether both codes gave the same locomotion time.
 """
 
 from __future__ import annotations
@@ -51,6 +56,18 @@ def unpack_baseline(ref: str, dest: Path) -> None:
         path.write_text(_NAME.sub(BASELINE, path.read_text()))
 
 
+def check_sources(baseline_root: Path) -> None:
+    """Exit when a module of either code was imported from the other's folder (a name the
+    renaming missed would run the current code twice and time nothing)."""
+    for name, module in list(sys.modules.items()):
+        path = getattr(module, "__file__", None)
+        if not path or name.split(".")[0] not in ("prtv_bench", BASELINE):
+            continue
+        inside = Path(path).resolve().is_relative_to(baseline_root.resolve())
+        if inside != name.startswith(BASELINE):
+            raise SystemExit(f"{name} was imported from {path}")
+
+
 def load_code(package: str, config: Path, every: int):
     """(execute_run, the sampled run specs) of one package."""
     runner = importlib.import_module(f"{package}.runner.config")
@@ -58,6 +75,40 @@ def load_code(package: str, config: Path, every: int):
     worker = importlib.import_module(f"{package}.runner.worker")
     specs = runs.expand_runs(runner.load_run_config(config))[::every]
     return worker.execute_run, specs
+
+
+def plan_ab(baseline: str, baseline_root: Path, plan_file: Path, rounds: int) -> int:
+    """The ``--plan`` mode: one plan file rolled by both codes, interleaved."""
+    codes = {}
+    for name, package in (("current", "prtv_bench"), (baseline, BASELINE)):
+        loc = importlib.import_module(f"{package}.locomotion")
+        plan = importlib.import_module(f"{package}.plan").read_plan(plan_file)
+        args = (plan, loc.LocomotionParams(), loc.workspace_of(plan, source=str(plan_file)))
+        codes[name] = (loc.simulate_plan, args, loc.simulate_plan(*args))   # warm-up
+    check_sources(baseline_root)
+    (_, _, a), (_, _, b) = codes.values()
+    names = list(codes)
+    cpu: dict[str, list[float]] = {name: [] for name in names}
+    for r in range(rounds):
+        for name in (names if r % 2 == 0 else names[::-1]):
+            simulate, args, _ = codes[name]
+            t = time.process_time()
+            simulate(*args)
+            cpu[name].append(time.process_time() - t)
+    ratios = [x / y for x, y in zip(cpu["current"], cpu[baseline], strict=True)]
+    quart = statistics.quantiles(ratios, n=4) if rounds > 1 else [ratios[0]] * 3
+    steps = len(codes["current"][1][0].polygons)
+    print(f"{plan_file.name}: {steps} polygons, {rounds} rounds, load average "
+          f"{os.getloadavg()[0]:.2f}")
+    for name in names:
+        med = statistics.median(cpu[name])
+        print(f"{name:>10}: CPU median {med:.3f} s ({med / steps * 1e3:.2f} ms per polygon)")
+    print(f"ratio current / {baseline}: median {statistics.median(ratios):.3f} (quartiles "
+          f"{quart[0]:.3f}-{quart[2]:.3f})")
+    print("same locomotion time and verdict:",
+          a.metrics["locomotion_time_s"] == b.metrics["locomotion_time_s"]
+          and a.feasible == b.feasible)
+    return 0
 
 
 def _same(a: dict, b: dict) -> bool:
@@ -72,6 +123,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--config", type=Path, default=ROOT / "configs" / "table1.yaml")
     ap.add_argument("--every", type=int, default=20, help="take every N-th run (>= 1)")
     ap.add_argument("--rounds", type=int, default=5, help="interleaved rounds (>= 1)")
+    ap.add_argument("--plan", type=Path, help="time the simulation of this plan file")
     args = ap.parse_args(argv)
     if args.every < 1 or args.rounds < 1:
         ap.error("--every and --rounds must be >= 1")
@@ -79,9 +131,12 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory(prefix="table1-ab-") as tmp:
         unpack_baseline(args.baseline, Path(tmp))
         sys.path.insert(0, tmp)
+        if args.plan is not None:
+            return plan_ab(args.baseline, Path(tmp), args.plan.resolve(), args.rounds)
         codes = {"current": load_code("prtv_bench", config, args.every),
                  args.baseline: load_code(BASELINE, config, args.every)}
         first = {name: [run(spec) for spec in specs] for name, (run, specs) in codes.items()}
+        check_sources(Path(tmp))        # after the first runs: most imports are lazy
         names = list(codes)
         count = len(codes["current"][1])
         per_round: dict[str, list[float]] = {name: [] for name in names}
