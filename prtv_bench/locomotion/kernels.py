@@ -181,6 +181,17 @@ def chain_changes(start: np.ndarray, moves: list[tuple[np.ndarray, np.ndarray]],
     return out
 
 
+def hull_halfplanes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """:func:`~.keyframes.halfplanes` from the compiled loop (the same floats), or None when
+    the numpy code is in use or fewer than three points are distinct."""
+    _ensure()
+    if _halfplanes is None:
+        return None
+    normal, offset = np.empty((len(points), 2)), np.empty(len(points))
+    count = _halfplanes(np.ascontiguousarray(points, dtype=np.float64), normal, offset)
+    return None if count < 0 else (normal[:count], offset[:count])
+
+
 def segments_covered(starts: np.ndarray, ends: np.ndarray, region_a, region_b,
                      eps: float) -> bool | None:
     """:func:`~.keyframes.segments_in_union` from the compiled loop, or None when the
@@ -230,9 +241,8 @@ _TRIPLES, _FACE, _PAIRS = _tables()
 _metrics = None         # the compiled _metrics_py, once built
 _samples = None         # the compiled move_kernels._samples_py, once built
 _sample_count = None    # the compiled move_kernels._sample_count_py, once built
-_union = None           # the compiled move_kernels._union_py, once built
-_chain = None           # the compiled move_kernels._chain_py, once built
-_lengths = None         # the compiled move_kernels._lengths_py, once built
+#: the compiled move_kernels._union_py, _chain_py, _lengths_py, _halfplanes_py, once built
+_union = _chain = _lengths = _halfplanes = None
 
 
 def _build():
@@ -242,9 +252,11 @@ def _build():
 
     global _metrics
     global _manip_jit, _extremes_jit
-    global _samples, _sample_count, _union, _chain, _lengths
+    global _samples, _sample_count, _union, _chain, _lengths, _halfplanes
     from prtv_bench.locomotion.move_kernels import (
         _chain_py,
+        _cross_py,
+        _halfplanes_py,
         _interval_py,
         _lengths_py,
         _sample_count_py,
@@ -270,10 +282,13 @@ def _build():
     chain(pose, pose, 2, prev, np.empty(2), 0, _MEMBER_ENDS)
     _sample_count, _samples, _lengths, _chain = count, samples, lengths, chain
     _union_py.__globals__["_interval_jit"] = jit(_interval_py)    # what _union_py calls
+    _union_py.__globals__["_cross_jit"] = jit(_cross_py)          # and _halfplanes_py
+    halfplanes = jit(_halfplanes_py)
+    halfplanes(np.eye(3)[:, :2].copy(), np.empty((3, 2)), np.empty(3))
     union = jit(_union_py)
     square = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]])
     union(np.zeros((1, 2)), np.zeros((1, 2)), square, np.ones(4), square, np.ones(4), 1e-9)
-    _union = union
+    _union, _halfplanes = union, halfplanes
     return kernel
 
 

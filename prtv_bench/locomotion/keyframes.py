@@ -42,6 +42,7 @@ from scipy.optimize import minimize
 from prtv_bench.locomotion.kernels import (
     GRAM_SIGN,
     first_violation,
+    hull_halfplanes,
     keyframe_values,
     limit_vector,
     move_samples,
@@ -114,7 +115,10 @@ class Limits:
 
 def halfplanes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Outward unit normals N (m, 2) and offsets c (m,) of the convex hull of ``points``:
-    a point p is inside when N p ≤ c."""
+    a point p is inside when N p ≤ c (from the compiled loop where numba is in use)."""
+    got = hull_halfplanes(points)
+    if got is not None:
+        return got
     pts = np.asarray(points, dtype=float)
     hull = convex_hull(pts)
     nxt = np.concatenate((hull[1:], hull[:1]))          # np.roll(hull, -1, axis=0)

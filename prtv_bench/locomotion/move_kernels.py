@@ -8,8 +8,10 @@ from __future__ import annotations
 
 import numpy as np
 
-#: the compiled _interval_py, which the compiled _union_py calls (set by kernels._build)
+#: the compiled _interval_py and _cross_py, which the compiled _union_py and
+#: _halfplanes_py call (set by kernels._build)
 _interval_jit = None
+_cross_jit = None
 
 
 def _sample_count_py(p0, p1, res, max_steps, ends):
@@ -95,6 +97,74 @@ def _chain_py(p0, p1, count, prev, out, at, ends):
             prev[m] = length
         out[at + k] = top
     return at + count
+
+
+def _cross_py(ox, oy, ax, ay, bx, by):
+    return (ax - ox) * (by - oy) - (ay - oy) * (bx - ox)
+
+
+def _halfplanes_py(points, normal, offset):
+    """keyframes.halfplanes of (n, 2) ``points`` into ``normal`` (n, 2) and ``offset``
+    (n,): the convex hull by Andrew's monotone chain over the points sorted (x, then y)
+    with exact duplicates dropped, its edges' outward unit normals and offsets, with the
+    numpy code's operations; returns the number of edges (-1: fewer than three distinct
+    points, which the numpy code handles)."""
+    n = points.shape[0]
+    order = np.arange(n)
+    for i in range(1, n):           # insertion sort (stable), lexicographic
+        j = i
+        while j > 0:
+            a, b = order[j - 1], order[j]
+            if points[a, 0] > points[b, 0] or (points[a, 0] == points[b, 0]
+                                               and points[a, 1] > points[b, 1]):
+                order[j - 1], order[j] = b, a
+                j -= 1
+            else:
+                break
+    px = np.empty(n)
+    py = np.empty(n)
+    m = 0
+    for i in range(n):
+        x, y = points[order[i], 0], points[order[i], 1]
+        if m > 0 and px[m - 1] == x and py[m - 1] == y:
+            continue
+        px[m], py[m] = x, y
+        m += 1
+    if m < 3:
+        return -1
+    hx = np.empty(2 * m)
+    hy = np.empty(2 * m)
+    k = 0
+    for i in range(m):                      # lower chain
+        while k >= 2 and _cross_jit(hx[k - 2], hy[k - 2], hx[k - 1], hy[k - 1], px[i],
+                                    py[i]) <= 0:
+            k -= 1
+        hx[k], hy[k] = px[i], py[i]
+        k += 1
+    lower = k - 1
+    ux = np.empty(m)
+    uy = np.empty(m)
+    k = 0
+    for i in range(m - 1, -1, -1):          # upper chain
+        while k >= 2 and _cross_jit(ux[k - 2], uy[k - 2], ux[k - 1], uy[k - 1], px[i],
+                                    py[i]) <= 0:
+            k -= 1
+        ux[k], uy[k] = px[i], py[i]
+        k += 1
+    for i in range(k - 1):
+        hx[lower + i], hy[lower + i] = ux[i], uy[i]
+    count = lower + k - 1
+    for e in range(count):
+        nxt = e + 1 if e + 1 < count else 0
+        nx = hy[nxt] - hy[e]                # (edge_y, -edge_x): outward for a CCW hull
+        ny = -(hx[nxt] - hx[e])
+        length = np.sqrt(nx * nx + ny * ny)
+        if not length >= 1e-12:             # np.maximum(length, _EPS)
+            length = 1e-12 if length == length else length
+        normal[e, 0] = nx / length
+        normal[e, 1] = ny / length
+        offset[e] = normal[e, 0] * hx[e] + normal[e, 1] * hy[e]
+    return count
 
 
 def _interval_py(px, py, qx, qy, normal, offset):
