@@ -182,13 +182,13 @@ def chain_changes(start: np.ndarray, moves: list[tuple[np.ndarray, np.ndarray]],
 
 
 def hull_halfplanes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-    """:func:`~.keyframes.halfplanes` from the compiled loop (the same floats), or None when
-    the numpy code is in use or fewer than three points are distinct."""
+    """:func:`~.keyframes.halfplanes` compiled (the same floats); None: use the numpy code."""
     _ensure()
-    if _halfplanes is None:
+    pts = np.ascontiguousarray(points, dtype=np.float64)
+    if _halfplanes is None or not np.isfinite(pts).all():   # (NaN: the numpy code's sort)
         return None
-    normal, offset = np.empty((len(points), 2)), np.empty(len(points))
-    count = _halfplanes(np.ascontiguousarray(points, dtype=np.float64), normal, offset)
+    normal, offset = np.empty((2 * len(pts), 2)), np.empty(2 * len(pts))  # see _py
+    count = _halfplanes(pts, normal, offset)
     return None if count < 0 else (normal[:count], offset[:count])
 
 

@@ -108,7 +108,8 @@ def _halfplanes_py(points, normal, offset):
     (n,): the convex hull by Andrew's monotone chain over the points sorted (x, then y)
     with exact duplicates dropped, its edges' outward unit normals and offsets, with the
     numpy code's operations; returns the number of edges (-1: fewer than three distinct
-    points, which the numpy code handles)."""
+    points, or more edges than ``offset`` holds, which the numpy code handles). Crosses
+    that overflow (feet near 1e300) pop nothing, so a chain can hold up to 2n − 2 edges."""
     n = points.shape[0]
     order = np.arange(n)
     for i in range(1, n):           # insertion sort (stable), lexicographic
@@ -154,6 +155,8 @@ def _halfplanes_py(points, normal, offset):
     for i in range(k - 1):
         hx[lower + i], hy[lower + i] = ux[i], uy[i]
     count = lower + k - 1
+    if count > offset.shape[0]:             # (compiled code does not check bounds)
+        return -1
     for e in range(count):
         nxt = e + 1 if e + 1 < count else 0
         nx = hy[nxt] - hy[e]                # (edge_y, -edge_x): outward for a CCW hull

@@ -305,12 +305,14 @@ def test_compiled_lift_times_are_the_numpy_times_bit_for_bit(seed, spread, rise,
 @needs_numba
 @settings(max_examples=150, deadline=None, derandomize=True)
 @given(seed=st.integers(0, 2**32 - 1), count=st.integers(1, 7),
-       kind=st.sampled_from(["random", "duplicates", "collinear", "grid", "zeros"]))
+       kind=st.sampled_from(["random", "duplicates", "collinear", "grid", "zeros",
+                             "huge"]))
 def test_compiled_support_halfplanes_are_the_numpy_ones_bit_for_bit(seed, count, kind):
     """The half-planes of a support polygon and of the hull of two (the gait's support,
     transfer and shadow regions) from the compiled loop are the numpy code's floats, in
     its order, on random feet, repeated feet, collinear feet, feet on a grid (ties in the
-    sort) and signed zeros; fewer than three distinct points are left to the numpy code."""
+    sort), signed zeros and feet near 1e300 (overflowing crosses, whose chain once wrote past
+    its arrays); fewer than three distinct points are left to the numpy code."""
     from prtv_bench.locomotion import keyframes
 
     rng = np.random.default_rng(seed)
@@ -323,11 +325,14 @@ def test_compiled_support_halfplanes_are_the_numpy_ones_bit_for_bit(seed, count,
         pts = rng.integers(-1, 2, size=(count, 2)).astype(float)
     elif kind == "zeros":
         pts = rng.choice([-0.0, 0.0, 1.0], size=(count, 2))
+    elif kind == "huge":        # crosses overflow to inf and NaN (a hostile plan file)
+        pts = pts * 3e300
     got = kernels.hull_halfplanes(pts)
-    with numpy_code("_halfplanes"):
+    with numpy_code("_halfplanes"), np.errstate(all="ignore"):
         want = keyframes.halfplanes(pts)
     if got is None:
         assert len({(float(x), float(y)) for x, y in pts}) < 3
         return
     assert got[0].shape == want[0].shape
-    assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])
+    assert np.array_equal(got[0], want[0], equal_nan=True)
+    assert np.array_equal(got[1], want[1], equal_nan=True)
