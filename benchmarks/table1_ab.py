@@ -19,6 +19,10 @@ untimed (numba's compile or cache load, first-call costs). Printed: each round's
 simulation's share and time per support polygon of the current code per planner, and
 whether both codes gave the same rows (steps, locomotion verdict and time).
 
+The renaming covers the package's own imports; a config that loads plugins by entry point
+would load them against the current package in both codes (``configs/table1.yaml`` has
+none).
+
 ``--plan FILE`` times the simulation of one plan file instead (the default locomotion
 parameters, as ``prtv-bench simulate`` rolls it), both codes one right after the other in
 every round; printed the same way, with whether both codes gave the same locomotion time.
