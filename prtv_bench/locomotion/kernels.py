@@ -272,11 +272,11 @@ def _build():
     metrics(np.zeros((1, 6, 3)), _TRIPLES, _FACE, _PAIRS, _SIGN, _MEMBER_ENDS,
             np.empty((4, 1)), np.empty((3, 1), dtype=np.int64), np.full(1, np.nan))
     _metrics = metrics
-    count = jit(_sample_count_py)
-    samples = jit(_samples_py)
+    lengths = jit(_lengths_py)
+    _union_py.__globals__["_lengths_jit"] = lengths     # what _sample_count_py, _chain_py call
+    count, samples, chain = jit(_sample_count_py), jit(_samples_py), jit(_chain_py)
     pose = np.zeros((6, 3))
     samples(pose, pose, count(pose, pose, 1.0, 2, _MEMBER_ENDS), np.empty((2, 6, 3)))
-    lengths, chain = jit(_lengths_py), jit(_chain_py)
     prev = np.empty(12)
     lengths(pose, _MEMBER_ENDS, prev)
     chain(pose, pose, 2, prev, np.empty(2), 0, _MEMBER_ENDS)

@@ -8,10 +8,11 @@ from __future__ import annotations
 
 import numpy as np
 
-#: the compiled _interval_py and _cross_py, which the compiled _union_py and
-#: _halfplanes_py call (set by kernels._build)
+#: the compiled _interval_py, _cross_py and _lengths_py, which the compiled _union_py,
+#: _halfplanes_py, _sample_count_py and _chain_py call (set by kernels._build)
 _interval_jit = None
 _cross_jit = None
+_lengths_jit = None
 
 
 def _sample_count_py(p0, p1, res, max_steps, ends):
@@ -24,18 +25,13 @@ def _sample_count_py(p0, p1, res, max_steps, ends):
             v = abs(p1[i, c] - p0[i, c])
             if not v <= disp:
                 disp = v
+    l0 = np.empty(12)
+    l1 = np.empty(12)
+    _lengths_jit(p0, ends, l0)
+    _lengths_jit(p1, ends, l1)
     change = 0.0
     for m in range(12):
-        i, j = ends[m, 0], ends[m, 1]
-        x = p0[j, 0] - p0[i, 0]
-        y = p0[j, 1] - p0[i, 1]
-        z = p0[j, 2] - p0[i, 2]
-        l0 = np.sqrt(x * x + y * y + z * z)
-        x = p1[j, 0] - p1[i, 0]
-        y = p1[j, 1] - p1[i, 1]
-        z = p1[j, 2] - p1[i, 2]
-        l1 = np.sqrt(x * x + y * y + z * z)
-        v = abs(l1 - l0)
+        v = abs(l1[m] - l0[m])
         if not v <= change:
             change = v
     top = disp if disp > change else change
@@ -79,22 +75,19 @@ def _chain_py(p0, p1, count, prev, out, at, ends):
     np.diff, abs and max)."""
     step = 1.0 / count
     pose = np.empty((6, 3))
+    lengths = np.empty(12)
     for k in range(count):
         lam = (k + 1) * step if k < count - 1 else 1.0
         for i in range(6):
             for c in range(3):
                 pose[i, c] = p0[i, c] + lam * (p1[i, c] - p0[i, c])
+        _lengths_jit(pose, ends, lengths)
         top = 0.0
         for m in range(12):
-            i, j = ends[m, 0], ends[m, 1]
-            x = pose[j, 0] - pose[i, 0]
-            y = pose[j, 1] - pose[i, 1]
-            z = pose[j, 2] - pose[i, 2]
-            length = np.sqrt(x * x + y * y + z * z)
-            change = abs(length - prev[m])
+            change = abs(lengths[m] - prev[m])
             if not change <= top:
                 top = change
-            prev[m] = length
+            prev[m] = lengths[m]
         out[at + k] = top
     return at + count
 
