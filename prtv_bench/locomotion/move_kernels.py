@@ -35,9 +35,12 @@ def _sample_count_py(p0, p1, res, max_steps, ends):
         if not v <= change:
             change = v
     top = disp if disp > change else change
-    if not (np.isfinite(disp) and np.isfinite(change)):
+    ratio = top / res
+    if not (np.isfinite(disp) and np.isfinite(change) and np.isfinite(ratio)):
         return -1
-    count = int(np.ceil(top / res))
+    if ratio >= max_steps:      # (int() of a ratio past 2^63 is undefined in compiled code)
+        return max_steps
+    count = int(np.ceil(ratio))
     if count < 2:
         count = 2
     if count > max_steps:
@@ -159,7 +162,7 @@ def _halfplanes_py(points, normal, offset):
             length = 1e-12 if length == length else length
         normal[e, 0] = nx / length
         normal[e, 1] = ny / length
-        offset[e] = normal[e, 0] * hx[e] + normal[e, 1] * hy[e]
+        offset[e] = (0.0 + normal[e, 0] * hx[e]) + normal[e, 1] * hy[e]  # numpy's sum
     return count
 
 

@@ -15,7 +15,7 @@ import time
 
 import numpy as np
 
-from prtv_bench.errors import SimulationError
+from prtv_bench.errors import PlanFileError, SimulationError
 from prtv_bench.locomotion.checks import LocomotionResult, evaluate
 from prtv_bench.locomotion.params import LocomotionParams
 from prtv_bench.locomotion.steps import _node_weights, step_labels
@@ -29,6 +29,11 @@ from prtv_bench.plan import Plan, SupportPolygon
 from prtv_bench.workspace.model import Workspace
 
 log = logging.getLogger(__name__)
+
+#: the smallest nominal length (m) simulate_plan rolls: the gait's instants, limits and
+#: tolerances are ratios of L̂, and at sizes like 1e-320 m (a hostile plan file) they
+#: underflow; no truss the limits describe comes near it (members of at least 0.1 m)
+MIN_NOMINAL_LENGTH_M = 1e-6
 
 def roll(polygons: list[SupportPolygon], params: LocomotionParams) -> Trajectory:
     """Simulate the rolling along ``polygons`` with the gait ``params.gait``."""
@@ -115,13 +120,20 @@ def simulate_plan(plan: Plan, params: LocomotionParams | None = None,
     the result small (a 500-polygon plan has ~40 000 instants).
 
     Raises :class:`PlanFileError` (an InputError) for a plan that cannot be simulated (no
-    polygons, consecutive polygons not sharing two feet), the loader's WorkspaceError for a
+    polygons, consecutive polygons not sharing two feet, a nominal length below
+    ``MIN_NOMINAL_LENGTH_M``), the loader's WorkspaceError for a
     bad ``workspace_spec`` and :class:`SimulationError` when the simulation breaks down
     numerically. An infeasible plan is not an error: see ``result.feasible``.
     """
     params = params or LocomotionParams()
     if record_every < 1:
         raise ValueError("record_every must be >= 1")
+    for k, polygon in enumerate(plan.polygons):
+        if not polygon.nominal_length_m >= MIN_NOMINAL_LENGTH_M:
+            raise PlanFileError(
+                f"{polygon.nominal_length_m:g} m is below {MIN_NOMINAL_LENGTH_M:g} m, the "
+                "smallest size the simulation rolls (it works in units of L̂)",
+                field=f"polygons[{k}].nominal_length")
     if workspace is None:
         workspace = workspace_of(plan)
     started = time.perf_counter()
@@ -130,7 +142,8 @@ def simulate_plan(plan: Plan, params: LocomotionParams | None = None,
         rolled = time.perf_counter()
         result = evaluate(traj, params, list(plan.polygons), workspace,
                           record_every=record_every)
-    except (OverflowError, FloatingPointError, ZeroDivisionError) as err:
+    except (OverflowError, FloatingPointError, ZeroDivisionError,
+            np.linalg.LinAlgError) as err:
         raise SimulationError(f"numerical breakdown ({type(err).__name__}: {err})") from None
     done = time.perf_counter()
     result.metrics["simulation_time_s"] = done - started

@@ -196,6 +196,7 @@ EXPLICIT_SIMULATE = {
     "feet_1e300": _plan_with(feet=lambda f: [[x * 1e300 for x in p] for p in f]),
     "nominal_length_1e300": _plan_with(nominal_length=lambda _: 1e300),
     "nominal_length_1e-3": _plan_with(nominal_length=lambda _: 1e-3),
+    "nominal_length_1e-320": _plan_with(nominal_length=lambda _: 1e-320),
     "stopovers_is_a_number": json.dumps({**BASE_PLANS["prt-v"], "stopovers": 5}),
     "plan_time_is_text": json.dumps({**BASE_PLANS["prt-v"], "plan_time_s": "abc"}),
     "workspace_spec_empty": json.dumps({**BASE_PLANS["prt-v"], "workspace_spec": {}}),

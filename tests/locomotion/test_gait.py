@@ -482,12 +482,15 @@ def test_a_growing_step_lands_with_x_c_at_the_margin_of_its_own_polygon():
 def test_later_guesses_are_built_only_when_the_first_misses_and_the_roll_is_the_same(
         monkeypatch):
     """Keyframes take the template of a step of the same shape as it is where it fits; the
-    other templates and the balanced guess are then never built, and the plan rolls to the
-    same instants as when every guess is built up front and checked in one batch."""
+    other templates and the balanced guess are then never built. And a plan rolls to the
+    same instants as when every guess is built up front, in the documented order (the
+    template of the step's shape, the last template of the kind both shifted and as it
+    is, the balanced guess) and checked in one batch: on a distorted strip, whose rolls
+    change when that order does."""
     from prtv_bench.locomotion import gait
-    from prtv_bench.locomotion.guesses import LazyGuesses
+    from prtv_bench.locomotion.guesses import LazyGuesses, Templates
 
-    plan = make_plan(strip([1.25] * 14, distortion=0.0, seed=5))
+    steady = make_plan(strip([1.25] * 14, distortion=0.0, seed=5))
     built = {"rest": 0, "lazy": 0}
     lazy_groups = gait.guess_groups
 
@@ -499,16 +502,20 @@ def test_later_guesses_are_built_only_when_the_first_misses_and_the_roll_is_the_
                 "rest", built["rest"] + 1), rest())[1])
         yield from lazy_groups(guesses)
 
-    def eager(guesses):
-        yield (guesses.first + guesses.rest() if isinstance(guesses, LazyGuesses)
-               else guesses)
-
     monkeypatch.setattr(gait, "guess_groups", counting)
-    lazy = simulate_plan(plan)
-    monkeypatch.setattr(gait, "guess_groups", eager)
-    up_front = simulate_plan(plan)
-    assert lazy.feasible and up_front.feasible
+    assert simulate_plan(steady).feasible
     assert built["rest"] < built["lazy"] // 2       # most keyframes took the first guess
+
+    def up_front(self, key, shape, frame, base, free, fallback):
+        return LazyGuesses([], lambda: (self.same_shape(key, shape, frame, base, free)
+                                        + self.last(key, frame, base, free) + [fallback()]))
+
+    distorted = make_plan(strip([1.25] * 12, distortion=0.1, seed=1))
+    lazy = simulate_plan(distorted)
+    monkeypatch.setattr(Templates, "guesses", up_front)
+    reference = simulate_plan(distorted)
+    assert lazy.feasible and reference.feasible
     for name, series in vars(lazy.series).items():
         if isinstance(series, np.ndarray):
-            np.testing.assert_array_equal(series, getattr(up_front.series, name), err_msg=name)
+            np.testing.assert_array_equal(series, getattr(reference.series, name),
+                                          err_msg=name)

@@ -214,11 +214,13 @@ def test_the_checks_reuse_the_gaits_manipulability_and_report_the_same():
 @needs_numba
 @settings(max_examples=80, deadline=None, derandomize=True)
 @given(seed=st.integers(0, 2**32 - 1), spread=st.sampled_from([0.0, 1e-3, 0.05, 0.5, 3.0]),
-       res=st.sampled_from([0.005, 0.02, 0.1]), max_steps=st.sampled_from([2, 50, 2000]))
+       res=st.sampled_from([0.005, 0.02, 0.1, 1e-19]), max_steps=st.sampled_from([2, 50, 2000]))
 def test_compiled_move_samples_are_the_numpy_samples_bit_for_bit(seed, spread, res,
                                                                  max_steps):
     """The instants of a straight move (how many, and where) from the compiled loop are
-    the numpy code's floats exactly, so a plan rolls the same with either."""
+    the numpy code's floats exactly, so a plan rolls the same with either; also where the
+    move over the resolution passes 2^63 (res 1e-19), which compiled code once turned into
+    two instants instead of max_steps."""
     from prtv_bench.locomotion import keyframes
 
     rng = np.random.default_rng(seed)
@@ -336,3 +338,5 @@ def test_compiled_support_halfplanes_are_the_numpy_ones_bit_for_bit(seed, count,
     assert got[0].shape == want[0].shape
     assert np.array_equal(got[0], want[0], equal_nan=True)
     assert np.array_equal(got[1], want[1], equal_nan=True)
+    assert np.array_equal(np.signbit(got[0]), np.signbit(want[0]))      # -0.0 is not 0.0
+    assert np.array_equal(np.signbit(got[1]), np.signbit(want[1]))
