@@ -247,17 +247,15 @@ _union = _chain = _lengths = _halfplanes = None
 
 def _build():
     """Import numba and compile the kernel (cached on disk where the directory allows)."""
-    global _seg_jit
-    jit = njit
-
-    global _metrics
-    global _manip_jit, _extremes_jit
+    global _seg_jit, _metrics, _manip_jit, _extremes_jit
     global _samples, _sample_count, _union, _chain, _lengths, _halfplanes
+    jit = njit
     from prtv_bench.locomotion.move_kernels import (
         _chain_py,
         _cross_py,
         _halfplanes_py,
         _interval_py,
+        _largest_change_py,
         _lengths_py,
         _sample_count_py,
         _samples_py,
@@ -274,6 +272,7 @@ def _build():
     _metrics = metrics
     lengths = jit(_lengths_py)
     _union_py.__globals__["_lengths_jit"] = lengths     # what _sample_count_py, _chain_py call
+    _union_py.__globals__["_largest_change_jit"] = jit(_largest_change_py)
     count, samples, chain = jit(_sample_count_py), jit(_samples_py), jit(_chain_py)
     pose = np.zeros((6, 3))
     samples(pose, pose, count(pose, pose, 1.0, 2, _MEMBER_ENDS), np.empty((2, 6, 3)))

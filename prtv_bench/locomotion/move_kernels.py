@@ -8,11 +8,12 @@ from __future__ import annotations
 
 import numpy as np
 
-#: the compiled _interval_py, _cross_py and _lengths_py, which the compiled _union_py,
-#: _halfplanes_py, _sample_count_py and _chain_py call (set by kernels._build)
+#: the compiled _interval_py, _cross_py, _lengths_py and _largest_change_py, which the
+#: compiled _union_py, _halfplanes_py, _sample_count_py and _chain_py call (kernels._build)
 _interval_jit = None
 _cross_jit = None
 _lengths_jit = None
+_largest_change_jit = None
 
 
 def _sample_count_py(p0, p1, res, max_steps, ends):
@@ -29,11 +30,7 @@ def _sample_count_py(p0, p1, res, max_steps, ends):
     l1 = np.empty(12)
     _lengths_jit(p0, ends, l0)
     _lengths_jit(p1, ends, l1)
-    change = 0.0
-    for m in range(12):
-        v = abs(l1[m] - l0[m])
-        if not v <= change:
-            change = v
+    change = _largest_change_jit(l1, l0)
     top = disp if disp > change else change
     ratio = top / res
     if not (np.isfinite(disp) and np.isfinite(change) and np.isfinite(ratio)):
@@ -69,6 +66,16 @@ def _lengths_py(pose, ends, out):
         out[m] = np.sqrt(x * x + y * y + z * z)
 
 
+def _largest_change_py(a, b):
+    """max |a − b| over the 12 members (NaN when one is NaN, as numpy's max)."""
+    top = 0.0
+    for m in range(12):
+        change = abs(a[m] - b[m])
+        if not change <= top:
+            top = change
+    return top
+
+
 def _chain_py(p0, p1, count, prev, out, at, ends):
     """The largest member change between consecutive instants of the straight move p0 → p1
     (``count`` instants, placed as _samples_py places them), written to ``out[at:at +
@@ -85,13 +92,8 @@ def _chain_py(p0, p1, count, prev, out, at, ends):
             for c in range(3):
                 pose[i, c] = p0[i, c] + lam * (p1[i, c] - p0[i, c])
         _lengths_jit(pose, ends, lengths)
-        top = 0.0
-        for m in range(12):
-            change = abs(lengths[m] - prev[m])
-            if not change <= top:
-                top = change
-            prev[m] = lengths[m]
-        out[at + k] = top
+        out[at + k] = _largest_change_jit(lengths, prev)
+        prev[:] = lengths
     return at + count
 
 
