@@ -250,17 +250,7 @@ def _build():
     global _seg_jit, _metrics, _manip_jit, _extremes_jit
     global _samples, _sample_count, _union, _chain, _lengths, _halfplanes
     jit = njit
-    from prtv_bench.locomotion.move_kernels import (
-        _chain_py,
-        _cross_py,
-        _halfplanes_py,
-        _interval_py,
-        _largest_change_py,
-        _lengths_py,
-        _sample_count_py,
-        _samples_py,
-        _union_py,
-    )
+    import prtv_bench.locomotion.move_kernels as moves  # the module: its callees are set
     _seg_jit = jit(_segment_distance_py)
     _extremes_jit = _spectrum_kernel(jit)
     _manip_jit = jit(_manipulability_py)
@@ -270,21 +260,23 @@ def _build():
     metrics(np.zeros((1, 6, 3)), _TRIPLES, _FACE, _PAIRS, _SIGN, _MEMBER_ENDS,
             np.empty((4, 1)), np.empty((3, 1), dtype=np.int64), np.full(1, np.nan))
     _metrics = metrics
-    lengths = jit(_lengths_py)
-    _union_py.__globals__["_lengths_jit"] = lengths     # what _sample_count_py, _chain_py call
-    _union_py.__globals__["_largest_change_jit"] = jit(_largest_change_py)
-    count, samples, chain = jit(_sample_count_py), jit(_samples_py), jit(_chain_py)
+    # callees first, as module globals of move_kernels (compiled code reads them there)
+    moves._lengths_jit = lengths = jit(moves._lengths_py)
+    moves._largest_change_jit = jit(moves._largest_change_py)
+    moves._lerp_jit = jit(moves._lerp_py)
+    moves._interval_jit = jit(moves._interval_py)
+    moves._cross_jit = jit(moves._cross_py)
+    count, samples = jit(moves._sample_count_py), jit(moves._samples_py)
+    chain = jit(moves._chain_py)
     pose = np.zeros((6, 3))
     samples(pose, pose, count(pose, pose, 1.0, 2, _MEMBER_ENDS), np.empty((2, 6, 3)))
     prev = np.empty(12)
     lengths(pose, _MEMBER_ENDS, prev)
     chain(pose, pose, 2, prev, np.empty(2), 0, _MEMBER_ENDS)
     _sample_count, _samples, _lengths, _chain = count, samples, lengths, chain
-    _union_py.__globals__["_interval_jit"] = jit(_interval_py)    # what _union_py calls
-    _union_py.__globals__["_cross_jit"] = jit(_cross_py)          # and _halfplanes_py
-    halfplanes = jit(_halfplanes_py)
+    halfplanes = jit(moves._halfplanes_py)
     halfplanes(np.eye(3)[:, :2].copy(), np.empty((3, 2)), np.empty(3))
-    union = jit(_union_py)
+    union = jit(moves._union_py)
     square = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]])
     union(np.zeros((1, 2)), np.zeros((1, 2)), square, np.ones(4), square, np.ones(4), 1e-9)
     _union, _halfplanes = union, halfplanes

@@ -8,12 +8,9 @@ from __future__ import annotations
 
 import numpy as np
 
-#: the compiled _interval_py, _cross_py, _lengths_py and _largest_change_py, which the
-#: compiled _union_py, _halfplanes_py, _sample_count_py and _chain_py call (kernels._build)
-_interval_jit = None
-_cross_jit = None
-_lengths_jit = None
-_largest_change_jit = None
+#: the compiled callees of the loops below (_interval_py, _cross_py, _lengths_py,
+#: _largest_change_py, _lerp_py; set by kernels._build before it compiles their callers)
+_interval_jit = _cross_jit = _lengths_jit = _largest_change_jit = _lerp_jit = None
 
 
 def _sample_count_py(p0, p1, res, max_steps, ends):
@@ -45,15 +42,19 @@ def _sample_count_py(p0, p1, res, max_steps, ends):
     return count
 
 
+def _lerp_py(p0, p1, k, count, pose):
+    """Instant k of ``count`` on the move p0 → p1 into ``pose``: p0 + λ (p1 − p0) with
+    λ = (k + 1)·(1/count), the last 1, as numpy's linspace computes them."""
+    lam = (k + 1) * (1.0 / count) if k < count - 1 else 1.0
+    for i in range(6):
+        for c in range(3):
+            pose[i, c] = p0[i, c] + lam * (p1[i, c] - p0[i, c])
+
+
 def _samples_py(p0, p1, count, out):
-    """p0 + λ (p1 − p0) for λ = 1/count, 2/count, ..., 1 (λ_k = k·(1/count), the last 1,
-    as numpy's linspace computes them)."""
-    step = 1.0 / count
+    """The ``count`` instants of the move p0 → p1 (p0 excluded) into ``out``."""
     for k in range(count):
-        lam = (k + 1) * step if k < count - 1 else 1.0
-        for i in range(6):
-            for c in range(3):
-                out[k, i, c] = p0[i, c] + lam * (p1[i, c] - p0[i, c])
+        _lerp_jit(p0, p1, k, count, out[k])
 
 
 def _lengths_py(pose, ends, out):
@@ -78,19 +79,15 @@ def _largest_change_py(a, b):
 
 def _chain_py(p0, p1, count, prev, out, at, ends):
     """The largest member change between consecutive instants of the straight move p0 → p1
-    (``count`` instants, placed as _samples_py places them), written to ``out[at:at +
+    (``count`` instants, placed by _lerp_py as _samples_py places them), written to ``out[at:at +
     count]``; ``prev`` holds the member lengths of the instant before the first (p0, or the
     last instant of the move before) and receives those of the last; returns ``at +
     count``. The same floats as the numpy code (truss.member_lengths of the samples, then
     np.diff, abs and max)."""
-    step = 1.0 / count
     pose = np.empty((6, 3))
     lengths = np.empty(12)
     for k in range(count):
-        lam = (k + 1) * step if k < count - 1 else 1.0
-        for i in range(6):
-            for c in range(3):
-                pose[i, c] = p0[i, c] + lam * (p1[i, c] - p0[i, c])
+        _lerp_jit(p0, p1, k, count, pose)
         _lengths_jit(pose, ends, lengths)
         out[at + k] = _largest_change_jit(lengths, prev)
         prev[:] = lengths
@@ -102,8 +99,8 @@ def _cross_py(ox, oy, ax, ay, bx, by):
 
 
 def _halfplanes_py(points, normal, offset):
-    """keyframes.halfplanes of (n, 2) ``points`` into ``normal`` (n, 2) and ``offset``
-    (n,): the convex hull by Andrew's monotone chain over the points sorted (x, then y)
+    """keyframes.halfplanes of (n, 2) ``points`` into ``normal`` (m, 2) and ``offset``
+    (m,), m ≥ 2n − 2: the convex hull by Andrew's monotone chain over the points sorted (x, then y)
     with exact duplicates dropped, its edges' outward unit normals and offsets, with the
     numpy code's operations; returns the number of edges (-1: fewer than three distinct
     points, or more edges than ``offset`` holds, which the numpy code handles). Crosses

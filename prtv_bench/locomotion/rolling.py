@@ -35,6 +35,7 @@ log = logging.getLogger(__name__)
 #: underflow; no truss the limits describe comes near it (members of at least 0.1 m)
 MIN_NOMINAL_LENGTH_M = 1e-6
 
+
 def roll(polygons: list[SupportPolygon], params: LocomotionParams) -> Trajectory:
     """Simulate the rolling along ``polygons`` with the gait ``params.gait``."""
     if params.gait == "shape_pull":
