@@ -2,6 +2,7 @@
 
     python benchmarks/locomotion_pace.py [--conditions 0 2 5 9 13 17] [--seed 1]
                                          [--set keyframe_min_member_ratio=0 ...]
+    python benchmarks/locomotion_pace.py --results results/table1 [--reference PRT]
 
 Plans PRT-V and PRT on workspace 1 (the given generator conditions, one planner seed),
 rolls every plan with the keyframe gait (``--set`` overrides a LocomotionParams field, to
@@ -16,6 +17,17 @@ measure a gait choice against the default on the very same plans) and prints per
 Under the member speed limit a step of a truss twice as large takes twice as long and goes
 twice as far, so "time per step and metre of L̂" is what the gait decides and "Σ L̂" what
 the planner decides; their product is the locomotion time.
+
+``--results DIR`` makes the same split for a finished study instead (a results folder whose
+runs were simulated, with its plan files): per workspace and planner label, over the
+locomotion-feasible runs, the mean locomotion time, centre path, Σ L̂ (each step at the
+larger of its two sizes, as above) and the time per metre of L̂. The last column is a
+bound: the planner's Σ L̂ with each step at the *smaller* of its two sizes, times the
+``--reference`` planner's time per metre of L̂, i.e. the mean locomotion time the planner
+would have if its steps cost no more per metre of L̂ than the reference's and every size
+change were free. For PRT-V against PRT (a fixed size, so both sums agree), a bound above
+PRT's own time means no gait that rolls PRT-V's steps as fast as PRT's gets PRT-V below PRT
+on those plans.
 """
 
 from __future__ import annotations
@@ -88,6 +100,39 @@ def pace(planner: str, conditions: list[int], seed: int, params: LocomotionParam
               f"metre of L^ ({split})")
 
 
+def study_split(folder: Path, reference: str) -> None:
+    """The time split of a finished study (``--results``), from its rows and plan files."""
+    from prtv_bench.plan import read_plan
+    from prtv_bench.results.folder import load_results
+
+    runs = load_results(folder, allow_empty=False).runs
+    ok = runs[runs["locomotion_feasible"].fillna(False).astype(bool)
+              & runs["plan_file"].notna()]
+    rows = []
+    for run in ok.itertuples():
+        nominal = np.array([p.nominal_length_m
+                            for p in read_plan(folder / run.plan_file).polygons])
+        rows.append((run.workspace, run.planner_label, float(run.locomotion_time_s),
+                     float(run.path_length_m),
+                     float(np.maximum(nominal[:-1], nominal[1:]).sum()),
+                     float(np.minimum(nominal[:-1], nominal[1:]).sum())))
+    header = (f"{'workspace':20s} {'planner':26s} {'runs':>4s} {'time s':>7s} {'path m':>6s} "
+              f"{'sum L^ m':>8s} {'s/m of L^':>9s} {'sum smaller L^':>14s} {'bound s':>7s}")
+    for workspace in sorted({r[0] for r in rows}):
+        mine = [r for r in rows if r[0] == workspace]
+        labels = list(dict.fromkeys(r[1] for r in mine))
+        table = {label: np.array([r[2:] for r in mine if r[1] == label]) for label in labels}
+        cost = {label: sel[:, 0].sum() / sel[:, 2].sum() for label, sel in table.items()}
+        print(header)
+        for label, sel in table.items():
+            bound = (f"{sel[:, 3].mean() * cost[reference]:7,.0f}" if reference in cost
+                     else "")
+            print(f"{workspace:20s} {label:26s} {len(sel):4d} {sel[:, 0].mean():7,.0f} "
+                  f"{sel[:, 1].mean():6.1f} {sel[:, 2].mean():8.1f} {cost[label]:9.2f} "
+                  f"{sel[:, 3].mean():14.1f} {bound}")
+        print()
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--conditions", type=int, nargs="+", default=[0, 2, 5, 9, 13, 17])
@@ -95,7 +140,19 @@ def main() -> None:
     ap.add_argument("--planners", nargs="+", default=["prt-v", "prt"])
     ap.add_argument("--set", dest="sets", action="append", default=[],
                     metavar="NAME=VALUE", help="override a LocomotionParams field")
+    ap.add_argument("--results", type=Path, help="split a finished study's time instead")
+    ap.add_argument("--reference", default="PRT",
+                    help="planner label whose time per metre of L^ the bound uses")
     args = ap.parse_args()
+    if args.results is not None:
+        from prtv_bench.errors import PrtvBenchError
+
+        try:
+            study_split(args.results, args.reference)
+        except PrtvBenchError as err:
+            raise SystemExit(f"error: {err} (--results wants the folder of a finished "
+                             "`prtv-bench run` with simulate: true)") from None
+        return
     params = LocomotionParams().with_overrides(parse_set_options(tuple(args.sets)),
                                                where="--set")
     for planner in args.planners:
