@@ -153,8 +153,8 @@ def _run(config_file: str | None, *, jobs, out, time_limit, force, no_figures, q
     counts = result.counts()
     if not quiet:
         summary = ", ".join(f"{v} {k}" for k, v in sorted(counts.items()))
-        done = f"{result.ran} run now" + (f", {result.skipped} already recorded"
-                                          if result.skipped else "")
+        done = (f"{result.ran} run{'' if result.ran == 1 else 's'} this time"
+                + (f", {result.skipped} already recorded" if result.skipped else ""))
         click.echo(f"done in {result.wall_time_s:.1f} s ({done}): {summary}", err=True)
         for line in _unsolved_lines(result.rows):
             click.echo(line, err=True)
@@ -348,7 +348,8 @@ def schema_command(kind, output):
     """Print the JSON Schema of a workspace file or a run config (for editors).
 
     With the YAML language server, start a file with
-    `# yaml-language-server: $schema=prtv-bench-config.schema.json`.
+    `# yaml-language-server: $schema=config.schema.json` (the file `prtv-bench schema config
+    --output config.schema.json` writes; `configs/` ships it).
     """
     import json
 

@@ -26,7 +26,7 @@ def writing(path: str):
 @click.command("plan")
 @click.argument("workspace_file", metavar="WORKSPACE", type=click.Path(dir_okay=False))
 @click.option("--planner", default="prt-v", show_default=True,
-              help="prt, prt-stopover or prt-v.")
+              help="prt, prt-stopover, prt-v, prt-va, or a planner a plugin registers.")
 @click.option("--seed", type=int, default=0, show_default=True,
               help="Planner seed, as in a run config's seeds.")
 @click.option("--root-seed", type=int, default=0, show_default=True,

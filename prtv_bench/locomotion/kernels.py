@@ -13,12 +13,14 @@ The formulas are those of the numpy code in :mod:`.keyframes`, term by term and 
 order, so the two agree to rounding (``tests/locomotion/test_kernels.py`` compares them on
 random poses). The numpy code stays the reference and the fallback:
 
-- numba is imported on first use only (it costs ~0.7 s), so commands that never roll a plan
-  do not pay for it;
+- numba is imported on first use only (0.34-0.39 s, then 0.7-0.8 s to load these kernels
+  from the cache, the locomotion package's own imports included), so commands that never
+  roll a plan do not pay for it;
 - ``PRTV_BENCH_NUMBA=0`` in the environment, a missing numba or a kernel that fails to
-  compile selects the numpy code (logged once); the compiled code is cached on disk next to
-  this module (numba's ``cache=True``) or, where that directory is read-only, compiled
-  anew in each process.
+  compile selects the numpy code (logged once); the compiled code is cached on disk in a
+  per-user folder keyed to the sources of every compiled module
+  (:mod:`prtv_bench.numba_support`), or compiled anew in each process where no such folder
+  can be written.
 """
 
 from __future__ import annotations
@@ -246,7 +248,7 @@ _union = _chain = _lengths = _halfplanes = None
 
 
 def _build():
-    """Import numba and compile the kernel (cached on disk where the directory allows)."""
+    """Import numba and compile the kernel (cached on disk, see numba_support.njit)."""
     global _seg_jit, _metrics, _manip_jit, _extremes_jit
     global _samples, _sample_count, _union, _chain, _lengths, _halfplanes
     jit = njit

@@ -31,10 +31,9 @@ zero or non-finite matrix, the caller is told to fall back to LAPACK
 
 The functions are plain Python over numpy arrays, compiled by :mod:`.kernels` with numba
 (they are slow as Python and only used compiled). The numpy fallback of the kernels keeps
-``np.linalg.eigvalsh``. numba's on-disk cache of the kernels in ``kernels.py`` embeds this
-code but is keyed to ``kernels.py`` alone: after editing this file in a source checkout,
-delete ``prtv_bench/locomotion/__pycache__/*.nbi`` and ``*.nbc`` (an installed copy is
-rewritten as a whole and has no such stale cache).
+``np.linalg.eigvalsh``. The compiled kernels embed this code; their on-disk cache is keyed
+to this file too (:data:`prtv_bench.numba_support.COMPILED_MODULES`), so an edit here is
+compiled afresh.
 """
 
 from __future__ import annotations

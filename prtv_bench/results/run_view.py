@@ -71,11 +71,13 @@ def describe_run(results: Results, row: pd.Series) -> list[str]:
     for key, fmt in (("plan_time_s", "plan time {:.3g} s"), ("time_limit_s", "limit {:g} s"),
                      ("steps", "{} steps"), ("iterations", "{} iterations"),
                      ("resets", "{} resets"), ("backtracks", "{} backtracks"),
-                     ("path_length_m", "path {:.2f} m"),
-                     ("min_nominal_length", "L̂ {:.3g}"),
-                     ("max_nominal_length", "to {:.3g} m")):
+                     ("path_length_m", "path {:.2f} m")):
         if v(key) is not None:
             numbers.append(fmt.format(v(key)))
+    low, high = v("min_nominal_length"), v("max_nominal_length")
+    if low is not None and high is not None:
+        numbers.append(f"L̂ {low:.3g} m" if f"{low:.3g}" == f"{high:.3g}"
+                       else f"L̂ {low:.3g}-{high:.3g} m")
     lines.append("  " + ", ".join(numbers))
     lines.append(f"  random stream: root seed {v('seed_entropy')}, spawn key "
                  f"({v('spawn_key')})")
@@ -93,7 +95,8 @@ def describe_run(results: Results, row: pd.Series) -> list[str]:
     elif v("locomotion_error"):
         lines.append(f"  locomotion: {v('locomotion_error')}")
     elif v("status") == "solved":
-        lines.append("  locomotion: not simulated (simulate: false in the config)")
+        lines.append("  locomotion: not simulated (the config's `simulate:` leaves this "
+                     "planner out)")
     plan = plan_path(results, row)
     if plan is not None:
         lines.append(f"  plan file: {plan}")

@@ -50,7 +50,7 @@ _KD_SLACK = 1e-12
 #: polygon; the KD-tree index is cheap on small trees) ...
 _GRID_FROM = 768
 #: ... and, where numba is not loaded yet, once it has answered this many queries: the
-#: first use of numba in a process costs 0.35-0.5 s (import, cache load), which the grid
+#: first use of numba in a process costs 0.75-0.83 s (import, cache load), which the grid
 #: (~8 µs less per iteration on PRT's workspace-3 trees) only wins back over a long search;
 #: a batch worker that has rolled a plan has it loaded. The plans are the same either way
 #: (tests/search/test_grid_index.py).

@@ -56,10 +56,10 @@ def test_run_writes_the_results_folder_and_prints_table1(results):
 def test_rerun_resumes_and_a_smaller_config_reuses_the_records(results, tmp_path):
     cfg, out, _ = results
     again = invoke("run", cfg, "--out", out)
-    assert again.exit_code == 0 and "0 run now, 24 already recorded" in again.output
+    assert again.exit_code == 0 and "0 runs this time, 24 already recorded" in again.output
     other = write_config(tmp_path, seeds=[0])
     res = invoke("run", other, "--out", out, "--no-figures")
-    assert res.exit_code == 0 and "0 run now, 3 already recorded" in res.output
+    assert res.exit_code == 0 and "0 runs this time, 3 already recorded" in res.output
     invoke("run", cfg, "--out", out, "-q")        # the module's folder as it was
 
 

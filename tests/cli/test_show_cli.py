@@ -39,6 +39,9 @@ def test_show_a_solved_run(folder):
     assert lines[0].startswith("run fake|open|c-|s0: ")
     assert "random stream: root seed 0, spawn key (" in res.output
     assert "parameters: " in res.output and "alpha=0.5" in res.output
+    sizes = [part for part in lines[2].split(", ") if part.startswith("L̂ ")]
+    assert len(sizes) == 1 and sizes[0].endswith(" m"), lines[2]     # "L̂ 0.3-2.4 m"
+    assert "not simulated (the config's `simulate:` leaves this planner out)" in res.output
 
 
 def test_show_an_error_run_gives_its_error(folder):

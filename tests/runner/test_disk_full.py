@@ -63,7 +63,7 @@ def test_tables_that_cannot_be_written_are_a_warning_and_rewritten_later(tmp_pat
     assert len(record_lines(out)) == 3 and not (out / "runs.parquet").exists()
     monkeypatch.undo()
     again = CliRunner().invoke(cli, ["run", str(cfg), "--out", str(out), "--no-figures"])
-    assert again.exit_code == 0 and "0 run now, 3 already recorded" in again.output
+    assert again.exit_code == 0 and "0 runs this time, 3 already recorded" in again.output
     assert (out / "runs.parquet").is_file()
 
 

@@ -198,12 +198,12 @@ def test_cli_bad_selection_is_one_line_exit_2(tmp_path, args, expect):
 def test_cli_a_study_grown_by_one_seed_runs_only_the_new_runs(tmp_path):
     out = tmp_path / "o"
     first = invoke("run", write_config(tmp_path, seeds=[0]), "--out", out, "--no-figures")
-    assert first.exit_code == 0 and "3 run now" in first.output
+    assert first.exit_code == 0 and "3 runs this time" in first.output
     before = (out / "runs.jsonl").read_bytes()
     grown = invoke("run", write_config(tmp_path, "grown.yaml", seeds=[0, 1]), "--out", out,
                    "--no-figures")
     assert grown.exit_code == 0, grown.output
-    assert "(3 run now, 3 already recorded)" in grown.output
+    assert "(3 runs this time, 3 already recorded)" in grown.output
     assert (out / "runs.jsonl").read_bytes().startswith(before)
 
 

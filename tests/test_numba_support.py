@@ -1,0 +1,122 @@
+"""Where the compiled loops are cached (prtv_bench.numba_support)."""
+
+from __future__ import annotations
+
+import importlib.util
+import shutil
+import sys
+from pathlib import Path
+
+import pytest
+
+from prtv_bench import numba_support
+from prtv_bench.numba_support import COMPILED_MODULES
+
+numba = pytest.importorskip("numba")
+pytestmark = pytest.mark.skipif(numba_support.numba_disabled(),
+                                reason="PRTV_BENCH_NUMBA=0: nothing is compiled")
+
+
+def _load(path, name):
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_cache_goes_to_the_user_folder_not_next_to_the_module(tmp_path, monkeypatch):
+    """An installed package must hold only what pip installed: a cache written next to its
+    modules outlived `pip uninstall` and hid a later editable install."""
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    monkeypatch.setattr(numba.core.config, "CACHE_DIR", "")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    source = tmp_path / "pkg" / "fast.py"
+    source.parent.mkdir()
+    source.write_text("def twice_py(x):\n    return 2.0 * x\n")
+    module = _load(source, "prtv_cache_probe")
+    try:
+        compiled = numba_support.njit(module.twice_py)
+        assert compiled(1.5) == 3.0
+    finally:
+        sys.modules.pop("prtv_cache_probe", None)
+    written = list((tmp_path / "xdg" / "prtv-bench" / "numba").rglob("fast.twice_py-*.nbi"))
+    assert len(written) == 1
+    assert written[0].is_relative_to(numba_support.cache_dir())
+    assert not list(source.parent.rglob("*.nb[ic]"))
+    # the setting was for that decoration only
+    assert numba.core.config.CACHE_DIR == ""
+
+
+def test_a_user_numba_cache_dir_is_respected(tmp_path, monkeypatch):
+    monkeypatch.setattr(numba.core.config, "CACHE_DIR", str(tmp_path / "mine"))
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    source = tmp_path / "pkg" / "fast2.py"
+    source.parent.mkdir()
+    source.write_text("def thrice_py(x):\n    return 3.0 * x\n")
+    module = _load(source, "prtv_cache_probe2")
+    try:
+        assert numba_support.njit(module.thrice_py)(2.0) == 6.0
+    finally:
+        sys.modules.pop("prtv_cache_probe2", None)
+    assert list((tmp_path / "mine").rglob("fast2.thrice_py-*.nbi"))
+    assert not (tmp_path / "xdg").exists()
+
+
+def test_editing_any_compiled_module_starts_a_fresh_cache(tmp_path, monkeypatch):
+    """numba keys a cache to the caller's file alone; a changed callee (spectrum.py,
+    move_kernels.py) must not load the old machine code."""
+    copy = tmp_path / "prtv_bench"
+    for name in COMPILED_MODULES:
+        (copy / name).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(numba_support._PACKAGE / name, copy / name)
+    monkeypatch.setattr(numba_support, "_PACKAGE", copy)
+    numba_support._digest.cache_clear()
+    try:
+        before = numba_support._digest("0.0")
+        assert numba_support._digest("0.1") != before          # another numba
+        for name in COMPILED_MODULES:
+            text = (copy / name).read_text()
+            (copy / name).write_text(text + "\n# edited\n")
+            numba_support._digest.cache_clear()
+            assert numba_support._digest("0.0") != before, name
+            (copy / name).write_text(text)
+        numba_support._digest.cache_clear()
+        assert numba_support._digest("0.0") == before
+    finally:
+        numba_support._digest.cache_clear()
+
+
+def test_compiled_modules_lists_every_module_whose_code_is_compiled(monkeypatch):
+    """Every function the package compiles (callees included) lives in a module of
+    COMPILED_MODULES, else editing it would not refresh the cache."""
+    from prtv_bench.locomotion import kernels
+    from prtv_bench.search import grid_index
+
+    compiled_from = set()
+
+    def recording(fn):
+        compiled_from.add(str(Path(sys.modules[fn.__module__].__file__).resolve()))
+        return numba_support.njit(fn)
+
+    for name in ("_seg_jit", "_metrics", "_manip_jit", "_extremes_jit", "_samples",
+                 "_sample_count", "_union", "_chain", "_lengths", "_halfplanes"):
+        monkeypatch.setattr(kernels, name, getattr(kernels, name))   # restored after
+    import prtv_bench.locomotion.move_kernels as moves
+    import prtv_bench.locomotion.spectrum as spectrum
+    for module in (moves, spectrum):
+        for name, value in vars(module).copy().items():
+            if callable(value) and not isinstance(value, type):
+                monkeypatch.setattr(module, name, value)
+    monkeypatch.setattr(kernels, "njit", recording)
+    kernels._build()
+    monkeypatch.setattr(grid_index, "njit", recording)
+    monkeypatch.setattr(grid_index, "_state", "unset")
+    monkeypatch.setattr(grid_index, "_compiled", None)
+    monkeypatch.setattr(grid_index, "_axis_cell", grid_index._axis_cell)
+    assert grid_index._functions() is not None
+    package = numba_support._PACKAGE
+    listed = {str(package / name) for name in COMPILED_MODULES}
+    assert compiled_from, "nothing was compiled"
+    assert compiled_from <= listed, sorted(compiled_from - listed)
+    assert len(compiled_from) == len(listed)         # no stale entry either
