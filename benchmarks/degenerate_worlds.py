@@ -1,4 +1,4 @@
-"""Degenerate and extreme worlds through every paper planner (issue 5, part 2).
+"""Degenerate and extreme worlds through every paper planner (robustness to hostile input).
 
 Usage: python benchmarks/degenerate_worlds.py [--time-limit 3] [--seed 0] [--only TEXT]
 

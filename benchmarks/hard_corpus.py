@@ -67,4 +67,12 @@ def main(path: str = "results/hard") -> None:
 
 
 if __name__ == "__main__":
-    main(*sys.argv[1:2])
+    if any(arg in ("-h", "--help") for arg in sys.argv[1:]):
+        print(__doc__)
+        sys.exit(0)
+    from prtv_bench.errors import PrtvBenchError
+
+    try:
+        main(*sys.argv[1:2])
+    except PrtvBenchError as err:
+        sys.exit(f"error: {err}")

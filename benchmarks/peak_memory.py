@@ -1,4 +1,4 @@
-"""Peak memory (RSS) of planner runs, one fresh process per run (issue 5, part 3).
+"""Peak memory (RSS) of planner runs, one fresh process per run (robustness: memory).
 
 Usage: python benchmarks/peak_memory.py [--time-limit 300] [--jobs 2] [--skip-quick-config]
 

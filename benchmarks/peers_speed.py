@@ -1,4 +1,4 @@
-"""PRT-V beside OMPL RRT-Connect, in one run on the same workspaces (issues 6 and 13).
+"""PRT-V beside OMPL RRT-Connect, in one run on the same workspaces (a fair validity check).
 
 Usage: python benchmarks/peers_speed.py [--conditions 5] [--seeds 5] [--time-limit 60]
                                         [--checker both|field|shapely]
@@ -9,12 +9,12 @@ For every instance (workspace 1 conditions 0..N-1, workspaces 2 and 3) and seed 
 PRT-V and then OMPL RRT-Connect with each selected state checker, in this process (one
 core), with the same run generator ``numpy.random.default_rng([seed, condition])``:
 ``field`` (the clearance field, the default) and ``shapely`` (the exact check per state, as
-before issue 13); ``--checker both`` measures both in one run. Each OMPL run is planned
+before the clearance field); ``--checker both`` measures both in one run. Each OMPL run is planned
 twice with the same seed (the same path): once as in a batch, for the plan time, and once
 with ``time_callbacks=True``, for the share of its plan time spent inside the Python checks
 (timing every call costs about 0.1 µs a call, so it is kept out of the plan times).
 
-The disk robot's radius is by default the issue's: the circumradius of the smallest support
+The disk robot's radius is by default the circumradius of the smallest support
 polygon that PRT-V run used plus its clearance margin (``--disk-radius default``: the L̂_min
 disk, 0.1355 m, for every run); the output states the radii used. The clearance field is
 built once per workspace and radius in the process (as the workspace's STRtree is), and the

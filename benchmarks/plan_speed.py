@@ -1,4 +1,4 @@
-"""Plan speed of the three planners on workspace 1 (issue 2's targets).
+"""Plan speed of the three planners on workspace 1 (the plan-speed targets).
 
 Usage: python benchmarks/plan_speed.py [--conditions 10] [--seed 0]
 

@@ -1,4 +1,4 @@
-"""PRT-V plan time from 40 to 400 random circles at equal density (issue 13, item 2).
+"""PRT-V plan time from 40 to 400 random circles at equal density (target exponent 1.1).
 
 Usage: python benchmarks/roadmap_scaling.py [--sizes 40 80 160 400] [--seeds 5]
                                             [--repeat 1] [--profile N]

@@ -1,4 +1,4 @@
-"""Polygon-search speed of PRT (the fixed 0.2 m planner), issue 13 item 1 ("Search").
+"""Polygon-search speed of PRT (the fixed 0.2 m planner); target on workspace 3: 0.5 s, worst 2 s.
 
 Usage: python benchmarks/search_speed.py [--seeds 5] [--conditions 5] [--repeat 1]
                                          [--plain-rng]

@@ -1,4 +1,4 @@
-"""Start-up time of the command line (issue 13, item 4): `prtv-bench --help` and a short
+"""Start-up time of the command line (targets 0.1 s and 0.3 s): `prtv-bench --help` and a short
 `prtv-bench plan` of PRT-V, each as a whole process, as a user runs them.
 
 Usage: python benchmarks/startup.py [--repeats 7] [--top 25] [--world FILE] [--baseline REF|DIR]

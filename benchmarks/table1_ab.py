@@ -1,5 +1,5 @@
 """CPU time of a sample of Table I's runs, this checkout against a git revision, both codes
-in one process, run by run interleaved (issue 13: the Table I study in three minutes).
+in one process, run by run interleaved (target: the Table I study in three minutes).
 
     python benchmarks/table1_ab.py --baseline REF [--every 20] [--rounds 5]
                                    [--config configs/table1.yaml]

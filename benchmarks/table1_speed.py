@@ -1,5 +1,5 @@
 """CPU time of a sample of Table I's runs, this checkout against a git revision, in one
-invocation (issue 13: the Table I study in three minutes on two cores).
+invocation (target: the Table I study in three minutes on two cores).
 
     python benchmarks/table1_speed.py --baseline REF [--every 10] [--rounds 3]
                                       [--config configs/table1.yaml] [--paired]

@@ -1,4 +1,4 @@
-"""Wall time of the Table I study, as `prtv-bench run` runs it (issue 13: "the whole Table I
+"""Wall time of the Table I study, as `prtv-bench run` runs it (target: "the whole Table I
 study in three minutes on two cores").
 
     python benchmarks/table1_study.py [--config configs/table1.yaml] [--out DIR] [--jobs N]
@@ -6,17 +6,17 @@ study in three minutes on two cores").
 The study runs in two stages into one results folder, each one ``prtv-bench run`` process
 timed as a whole (wall clock, and the CPU time of it and its workers):
 
-1. **the 400 runs issue 13 timed**: the config at the time the issue was filed had four
+1. **the 400 runs of the original target**: the config when the three-minute target was set had four
    planners (PRT, PRT w/ stopover, PRT-V, PRT-V with ``prune_narrow`` off) on workspace 1
    (20 conditions x 5 seeds); this stage runs the current config's entries of those four
    labels on workspace 1 only (a config derived from ``--config``, written to a temporary
    folder);
 2. **the rest of the current config**: ``prtv-bench run`` of ``--config`` itself on the same
    folder, which resumes and runs only the runs stage 1 did not (workspaces 2 and 3, the
-   paper-rules PRT-V and ``prt-va``, which the executable-plans issue added).
+   paper-rules PRT-V and ``prt-va``, added with the executable step rules).
 
 Printed: each stage's runs, wall and CPU time, the load average before and after, the
-total, and the verdict against 180 s for stage 1 (the issue's figure) and for the total.
+total, and the verdict against 180 s for stage 1 (the original target's study) and for the total.
 The results folder (``--out``, default a temporary one that is removed) holds the whole
 study, the same rows as one ``prtv-bench run`` of the config (a run's result does not
 depend on which other runs a config holds), so ``prtv-bench compare`` can check it against
@@ -39,28 +39,28 @@ from pathlib import Path
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
-#: the planners of configs/table1.yaml when issue 13 was filed (commit 5d24503)
-ISSUE_LABELS = ("PRT", "PRT w/ stopover", "PRT-V", "PRT-V (prune_narrow off)")
-ISSUE_WORKSPACE = "ws1_random_circles"
+#: the planners of configs/table1.yaml when the three-minute target was set (commit 5d24503)
+TARGET400_LABELS = ("PRT", "PRT w/ stopover", "PRT-V", "PRT-V (prune_narrow off)")
+TARGET400_WORKSPACE = "ws1_random_circles"
 TARGET_S = 180.0
 
 
-def issue_config(config: Path, folder: Path) -> Path:
-    """The part of ``config`` issue 13 timed, as a config file in ``folder``."""
+def target400_config(config: Path, folder: Path) -> Path:
+    """The part of ``config`` the original target timed, as a config file in ``folder``."""
     data = yaml.safe_load(config.read_text())
     base = config.parent
     workspaces = []
     for entry in data["workspaces"]:
         entry = dict(entry) if isinstance(entry, dict) else {"path": entry}
         entry["path"] = str((base / entry["path"]).resolve())
-        if ISSUE_WORKSPACE in Path(entry["path"]).name:
+        if TARGET400_WORKSPACE in Path(entry["path"]).name:
             workspaces.append(entry)
-    planners = [p for p in data["planners"] if p.get("label") in ISSUE_LABELS]
-    if len(planners) != len(ISSUE_LABELS) or not workspaces:
-        raise SystemExit(f"{config}: expected the planners {ISSUE_LABELS} and "
-                         f"{ISSUE_WORKSPACE}; found {[p.get('label') for p in planners]}")
-    data.update(workspaces=workspaces, planners=planners, name=f"{data['name']}-issue13")
-    out = folder / "issue13.yaml"
+    planners = [p for p in data["planners"] if p.get("label") in TARGET400_LABELS]
+    if len(planners) != len(TARGET400_LABELS) or not workspaces:
+        raise SystemExit(f"{config}: expected the planners {TARGET400_LABELS} and "
+                         f"{TARGET400_WORKSPACE}; found {[p.get('label') for p in planners]}")
+    data.update(workspaces=workspaces, planners=planners, name=f"{data['name']}-target400")
+    out = folder / "target400.yaml"
     out.write_text(yaml.safe_dump(data, sort_keys=False))
     return out
 
@@ -99,9 +99,10 @@ def main(argv: list[str] | None = None) -> int:
         out = args.out.resolve() if args.out else folder / "results"
         print(f"{config.name}: {os.cpu_count()} cores, load average "
               f"{os.getloadavg()[0]:.2f}", flush=True)
-        wall1, cpu1 = timed_run(issue_config(config, folder), out, args.jobs, force=True)
+        wall1, cpu1 = timed_run(target400_config(config, folder), out, args.jobs, force=True)
         n1 = count_runs(out)
-        print(f"stage 1, the {n1} runs issue 13 timed: wall {wall1:.1f} s, CPU {cpu1:.1f} s; "
+        print(f"stage 1, the {n1} runs of the original target: wall {wall1:.1f} s, "
+              f"CPU {cpu1:.1f} s; "
               f"target {TARGET_S:.0f} s {'met' if wall1 <= TARGET_S else 'NOT met'}",
               flush=True)
         wall2, cpu2 = timed_run(config, out, args.jobs, force=False)

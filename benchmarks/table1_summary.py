@@ -46,8 +46,10 @@ def summary(df: pd.DataFrame) -> str:
             feasible = solved[solved["locomotion_feasible"] == True]  # noqa: E712
             n = len(runs)
             lo, hi = wilson_interval(len(feasible), n)
+            simulated = solved["locomotion_feasible"].notna().any()
             cols.append([
-                f"{100 * len(feasible) / n:.1f}% [{100 * lo:.0f}, {100 * hi:.0f}]",
+                (f"{100 * len(feasible) / n:.1f}% [{100 * lo:.0f}, {100 * hi:.0f}]"
+                 if simulated or solved.empty else "– (not simulated)"),
                 f"{100 * len(solved) / n:.0f}%",
                 _fmt(solved["steps"].median()),
                 _fmt(solved["locomotion_time_per_m"].median()),

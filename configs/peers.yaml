@@ -1,5 +1,5 @@
 # yaml-language-server: $schema=config.schema.json
-# Table I with OMPL peers beside PRT / PRT-V (issue 6).
+# Table I with OMPL peers beside PRT / PRT-V (prtv_bench/peers).
 #
 # The paper's study (configs/table1.yaml: workspace 1, 20 random conditions x 5 planner
 # seeds = 100 runs per planner, failure = over 20 minutes) plus OMPL's sampling-based
@@ -13,7 +13,7 @@
 #   prtv-bench export results/peers --ompl-log results/peers/arena.log
 #   ompl_benchmark_statistics -d results/peers/arena.db results/peers/arena-*.log
 #
-# The disk robot (prtv_bench/peers/ompl.py): its radius is the circumradius of the smallest
+# The disk robot (prtv_bench/peers/ompl/): its radius is the circumradius of the smallest
 # support polygon, edge L_min = min_nominal_length_m (0.2 m), plus its clearance margin
 # clearance_margin_ratio x L_min: 0.2/sqrt(3) + 0.02 = 0.1355 m. steps = waypoints of the
 # simplified path, path_length_m its length; no locomotion simulation (a disk-robot plan

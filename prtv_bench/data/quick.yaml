@@ -3,8 +3,8 @@
 #
 # All three planners of Table I on a few conditions of workspace 1 plus workspaces 2 and 3:
 # 3 planners x (6 conditions of ws1 + ws2 + ws3) x 2 seeds = 48 runs, well under a minute
-# on 2 cores. Only PRT-V's plans are simulated: simulating a 0.2 m PRT plan of ~550 steps takes
-# 10-20 s, more than planning it (table1.yaml simulates every plan).
+# on 2 cores. Only PRT-V's plans are simulated: rolling a 0.2 m PRT plan of ~550 steps takes
+# 0.6-1.6 s, ten times as long as planning it (table1.yaml simulates every plan).
 #
 # The packaged copy prtv_bench/data/quick.yaml must stay byte-identical to this file (a
 # test checks it); its ../workspaces/ paths then find the packaged workspaces.

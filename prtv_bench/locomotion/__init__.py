@@ -1,4 +1,4 @@
-"""Kinematic locomotion of the octahedral VTT along a support-polygon plan (issue 4).
+"""Kinematic locomotion of the octahedral VTT along a support-polygon plan.
 
 - :mod:`.truss`: kinematics (eqs. 1-3) and the constraint quantities, vectorised.
 - :mod:`.gait`: the keyframe gait (default); :mod:`.shape_pull`: the first gait, kept to

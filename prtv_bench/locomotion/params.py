@@ -51,9 +51,10 @@ def _masses(count: int):
 
 
 class LocomotionParams(ParamsModel):
-    """Limits checked at every simulated instant (docs/locomotion.md, "Constraints"), the
-    mass model (eq. 2, x_C = M x) and the gait settings (:mod:`prtv_bench.locomotion.gait`,
-    :mod:`prtv_bench.locomotion.shape_pull`). Each field's description says what it does."""
+    """Limits checked at every simulated instant (docs/locomotion.md, "The limits
+    (assumptions)"), the mass model (eq. 2, x_C = M x) and the gait settings
+    (:mod:`prtv_bench.locomotion.gait`, :mod:`prtv_bench.locomotion.shape_pull`). Each field's
+    description says what it does."""
 
     override_where = "locomotion"
 

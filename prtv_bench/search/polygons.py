@@ -6,8 +6,9 @@ those two feet bit-identical (the same floats, copied) and puts its new foot las
 child's edge 0 is the edge it was entered by.
 
 The search loop works on one polygon at a time, where numpy's per-call overhead dominated
-(issue 13). It uses the scalar twins of these functions (:mod:`.scalar`, bit-identical) and
-``CollisionChecker.free_xy``, whose analytic obstacle tests live in :mod:`.obstacle_tests`.
+(the search-speed work). It uses the scalar twins of these functions (:mod:`.scalar`,
+bit-identical) and ``CollisionChecker.free_xy``, whose analytic obstacle tests live in
+:mod:`.obstacle_tests`.
 
 Every dot product of two 2-vectors here is written out (``u[0]*v[0] + u[1]*v[1]``), never
 numpy's ``@``: ``@`` goes to the BLAS, whose kernel for the CPU at hand decides whether the

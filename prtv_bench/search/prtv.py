@@ -8,7 +8,7 @@ stopover and re-plans that segment (last paragraph of Sec. III-C). An alternativ
 produced a polygon is closed (expanding it again would only add a near-copy of that
 polygon); an alternative that collided stays open, as in the paper.
 
-How the loop is made fast without changing a plan (issue 13): the objective points are
+How the loop is made fast without changing a plan: the objective points are
 drawn a window of iterations ahead (:class:`_ObjectiveDraws`, the same doubles in the same
 order), so the nearest-alternative queries of the window are answered by one batched
 KD-tree query plus running bests (:class:`~prtv_bench.search.tree.OpenAlternatives`); the

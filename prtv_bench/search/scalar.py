@@ -1,7 +1,7 @@
 """Scalar twins of the support-polygon geometry of :mod:`.polygons`, bit for bit.
 
 The search loop works on one polygon at a time, where numpy's per-call overhead dominated
-(issue 13). These functions take feet as flat 6-tuples ``(x0, y0, x1, y1, x2, y2)`` and
+(the search-speed work). These functions take feet as flat 6-tuples ``(x0, y0, x1, y1, x2, y2)`` and
 perform the same IEEE operations in the same order as their array versions in
 :mod:`.polygons`, so their results are the same to the last bit
 (tests/search/test_polygons.py checks this on random input). Neither version uses numpy's

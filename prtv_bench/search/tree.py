@@ -5,7 +5,7 @@ Every polygon's three foot alternatives and the nominal length its children get
 they depend on the polygon alone. ``nearest_alternative`` (FootAlts.ClosestTo, line 16) asks a
 spatial index over the *open* alternatives (:class:`OpenAlternatives`) instead of scanning
 every alternative of the tree: the scan cost O(tree) per iteration and dominated PRT's time
-(issue 13). Once the tree holds many alternatives (``_GRID_FROM``) it moves them to a
+(the search-speed work). Once the tree holds many alternatives (``_GRID_FROM``) it moves them to a
 compiled uniform grid (:mod:`.grid_index`), which gives the same answers with less upkeep
 per iteration; without numba it keeps the KD-tree index.
 

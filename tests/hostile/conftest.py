@@ -1,4 +1,4 @@
-"""Hypothesis profiles of the hostile-input tests (issue 5).
+"""Hypothesis profiles of the hostile-input tests (robustness to hostile input).
 
 Every property exists twice: ``test_x`` runs in CI with the profile named by the
 ``PRTV_HOSTILE_PROFILE`` environment variable (default ``hostile-ci``: few examples,

@@ -1,4 +1,4 @@
-"""Degenerate and extreme worlds through run_planner for each paper planner (issue 5,
+"""Degenerate and extreme worlds through run_planner for each paper planner (robustness,
 part 2): the loader refuses what it must; everything else plans (basic invariants hold) or
 ends with a clear status within its time limit plus one second. Each run is a forked child
 killed shortly after that bound, so a hang fails the test instead of stalling CI."""

@@ -1,4 +1,4 @@
-"""Paths and names (issue 5, part 4): a workspace name such as ``../../x`` or odd characters
+"""Paths and names (robustness): a workspace name such as ``../../x`` or odd characters
 is rejected or sanitised, ``prtv-bench plan`` writes only where ``--out`` (and ``--plot``)
 say, and an unwritable destination is one line and exit 2, not a traceback."""
 

@@ -1,4 +1,4 @@
-"""Degenerate and extreme worlds, and one guarded planner run on each (issue 5, part 2).
+"""Degenerate and extreme worlds, and one guarded planner run on each (robustness to hostile input).
 
 Shared by ``tests/hostile/test_degenerate_worlds.py`` and ``benchmarks/degenerate_worlds.py``
 (which puts this folder on ``sys.path``), so this module imports nothing relative.

@@ -1,4 +1,4 @@
-"""The keyframe gait enforces the robot's limits (issue: executable plans)."""
+"""The keyframe gait enforces the robot's limits (executable plans)."""
 
 from __future__ import annotations
 

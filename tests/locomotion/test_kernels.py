@@ -1,5 +1,5 @@
 """The compiled constraint kernels agree with the numpy reference, and the numpy fallback
-rolls plans on its own (issue: "a pure-Python fallback tested in CI")."""
+rolls plans on its own (a pure-Python fallback, tested in CI)."""
 
 from __future__ import annotations
 

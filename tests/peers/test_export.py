@@ -31,7 +31,7 @@ def query(db: Path, sql: str) -> list[tuple]:
 
 def test_one_experiment_log_is_accepted_by_ompl_benchmark_statistics(
         tmp_path, results_dir, ompl_benchmark_statistics):
-    """Exactly the issue's check: ompl_benchmark_statistics -d db.sqlite FILE."""
+    """Exactly the documented check: ompl_benchmark_statistics -d db.sqlite FILE."""
     runs = pd.read_parquet(results_dir / "runs.parquet")
     log = tmp_path / "arena.log"
     result = CliRunner().invoke(CLI, ["export", str(results_dir), "--ompl-log", str(log),

@@ -1,7 +1,7 @@
 """Same seed, same plan: plans pinned bit for bit across changes to the search's speed.
 
 The digests below were recorded with the search as it was before the spatial index over the
-foot alternatives and the analytic collision check (issue 13, "Search"): a faster
+foot alternatives and the analytic collision check (the search-speed work): a faster
 ``nearest_alternative`` or ``CollisionChecker.free`` must pick the same alternative, make
 the same foot and reach the same verdict, so every plan stays identical to the last bit.
 A digest covers every polygon's feet (float64, little endian) and nominal length, in plan

@@ -243,7 +243,7 @@ def test_collision_checker_bounds_and_clearance_margin():
     assert not check.free(gap_15, 2.0)
 
 
-# ---------------------------------------------------------------- scalar twins (issue 13)
+# ---------------------------------------------------------------- scalar twins
 # The search loop uses scalar versions of the functions above; each must give the array
 # version's floats to the last bit, or the same seed would no longer give the same plan.
 def flat(feet: np.ndarray) -> tuple[float, ...]:

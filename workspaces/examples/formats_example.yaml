@@ -1,4 +1,4 @@
-# The example of FORMATS.md §1, verbatim: every form a workspace file in the wild uses.
+# The example of docs/formats.md §1, verbatim: every form a workspace file in the wild uses.
 name: zigzag                      # optional; defaults to the file stem
 bounds: {x: [0, 40], y: [0, 40]}  # axis-aligned limits of the ground
 start: [2, 1]                     # centre of the initial support polygon
