@@ -25,6 +25,7 @@ def show_command(results: str, run_id: str, plot_path: str | None,
     from prtv_bench.fileio import check_output_file
     from prtv_bench.results.folder import load_results
     from prtv_bench.results.run_view import describe_run, find_run, plan_path, value_of
+    from prtv_bench.results.store import saved_plan_path
 
     for path in (plot_path, gif_path):
         if path:
@@ -36,6 +37,10 @@ def show_command(results: str, run_id: str, plot_path: str | None,
     if not (plot_path or gif_path):
         return
     saved = plan_path(res, row)
+    recorded = value_of(row, "plan_file")
+    if saved is None and recorded and saved_plan_path(res.folder, recorded) is None:
+        raise InputError(f"run {run_id}: its plan_file {recorded!r} is not a plans/*.json file "
+                         "of this folder (not read)", file=results)
     if saved is None:
         raise InputError(f"run {run_id} has no saved plan file (only solved runs of a config "
                          "with save_plans keep one)", file=results)

@@ -21,7 +21,7 @@ from typing import Any
 import pandas as pd
 from matplotlib.figure import Figure
 
-from prtv_bench.results.store import FIGURES_DIR, path_inside
+from prtv_bench.results.store import FIGURES_DIR, path_inside, saved_plan_path
 
 log = logging.getLogger(__name__)
 
@@ -128,8 +128,13 @@ def draw_plan_pictures(out_dir: str | Path, df: pd.DataFrame) -> list[Path]:
     written: list[Path] = []
     for ws, row in designated_runs(df).items():
         target = picture_path(out, ws)
+        path = saved_plan_path(out, row["plan_file"])
+        if path is None:
+            log.warning("not drawing %s: plan_file %r is not a plans/*.json file of %s",
+                        target.name, row["plan_file"], out)
+            continue
         try:
-            plan, workspace = load_plan_for_picture(out / str(row["plan_file"]), source=ws)
+            plan, workspace = load_plan_for_picture(path, source=ws)
             label = _cell(row, "planner_label") or None
             grid = _cell(row, "grid_point") or None
             written.append(save_figure(plan_picture(plan, workspace, label=label,

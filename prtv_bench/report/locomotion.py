@@ -24,6 +24,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from prtv_bench.results.store import saved_plan_path
+
 log = logging.getLogger(__name__)
 
 #: a plan with more polygons is not animated by the report (simulate it by hand)
@@ -150,7 +152,10 @@ def locomotion_media(folder: Path, runs: pd.DataFrame,
     row = representative_run(runs)
     if row is None:
         return Media(None, note="no solved, simulated run with a saved plan file")
-    path = folder / str(row["plan_file"])
+    path = saved_plan_path(folder, row["plan_file"])
+    if path is None:
+        return Media(row, note=f"plan_file {row['plan_file']!r} is not a plans/*.json file of "
+                               "the folder (not read)")
     try:
         from prtv_bench.locomotion import LocomotionParams, simulate_plan, workspace_of
         from prtv_bench.plan import read_plan

@@ -11,6 +11,7 @@ import pandas as pd
 from prtv_bench.export import as_bool, as_float, condition_of, is_missing
 from prtv_bench.report.common import _e, _fmt, _section, _table_html
 from prtv_bench.results.folder import Results
+from prtv_bench.results.store import saved_plan_path
 from prtv_bench.results.tables import _paper_rows, _sweep_align, _sweep_rows, is_sweep
 
 #: at most this many runs are listed with their links (all are counted)
@@ -155,6 +156,8 @@ def runs_section(res: Results, base: str) -> str:
             key = str(r.get("run_id", "")) or str(r.get("plan_file", ""))
             links = []
             plan_file = "" if is_missing(r.get("plan_file")) else str(r.get("plan_file"))
+            if saved_plan_path(res.folder, plan_file) is None:
+                plan_file = ""          # a link only to a plans/*.json file of the folder
             if plan_file:
                 links.append(f'<a href="{_e(base + quote(plan_file))}">plan</a>')
             if key in pictured and plan_file:

@@ -13,6 +13,7 @@ import pandas as pd
 from prtv_bench.errors import ConfigError
 from prtv_bench.results.folder import Results
 from prtv_bench.results.layout import FIGURES_DIR
+from prtv_bench.results.store import saved_plan_path
 
 #: how a run id is written (docs/formats.md §5)
 RUN_ID_FORMAT = "PLANNER|WORKSPACE|cCONDITION|sSEED[|GRID_POINT] (c- without conditions)"
@@ -46,11 +47,8 @@ def value_of(row: pd.Series, key: str) -> Any:
 
 def plan_path(results: Results, row: pd.Series) -> Path | None:
     """The saved plan file of the run, if it has one and it exists."""
-    rel = value_of(row, "plan_file")
-    if not rel:
-        return None
-    path = results.folder / str(rel)
-    return path if path.is_file() else None
+    path = saved_plan_path(results.folder, value_of(row, "plan_file"))
+    return path if path is not None and path.is_file() else None
 
 
 def describe_run(results: Results, row: pd.Series) -> list[str]:
@@ -100,8 +98,11 @@ def describe_run(results: Results, row: pd.Series) -> list[str]:
     plan = plan_path(results, row)
     if plan is not None:
         lines.append(f"  plan file: {plan}")
-    elif v("plan_file"):
+    elif saved_plan_path(results.folder, v("plan_file")) is not None:
         lines.append(f"  plan file: {results.folder / str(v('plan_file'))} (missing)")
+    elif v("plan_file"):
+        lines.append(f"  plan file: {v('plan_file')!r} (not a plans/*.json file of this "
+                     "folder: not read)")
     figure = results.folder / FIGURES_DIR / f"plan_{v('workspace')}.png"
     if figure.is_file():
         lines.append(f"  workspace figure: {figure}")

@@ -95,6 +95,22 @@ def path_inside(folder: str | os.PathLike[str], *dirs: str, name: str,
     return target
 
 
+def saved_plan_path(folder: str | os.PathLike[str], rel: Any) -> Path | None:
+    """The plan file a row's ``plan_file`` names, when it is one: ``plans/<name>.json``
+    directly inside ``folder`` (after symlinks are resolved), else None. A row is data
+    read from disk; a ``plan_file`` of ``../../etc/passwd`` or an absolute path is not
+    followed by the readers (``show``, the report, the plan pictures)."""
+    if not isinstance(rel, str) or not rel:
+        return None
+    parts = Path(rel).parts
+    if len(parts) != 2 or parts[0] != PLANS_DIR or not parts[1].endswith(".json") \
+            or parts[1] in (".json", "..json"):
+        return None
+    base = Path(folder).resolve()
+    target = (base / rel).resolve()
+    return target if target.parent == base / PLANS_DIR else None
+
+
 def json_default(value: Any) -> Any:
     """JSON encoder fallback for numpy scalars and arrays."""
     if hasattr(value, "item") and callable(value.item):

@@ -103,3 +103,50 @@ def test_show_animate_rolls_the_saved_plan(tmp_path):
     assert res.exit_code == 0, res.output
     assert gif.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
     assert f"animation written to {gif}" in res.output
+
+
+def test_show_does_not_follow_a_plan_file_out_of_the_folder(folder, tmp_path):
+    """A row is data read from disk: a plan_file naming ../x.json (here a real plan, so
+    following it would draw) is refused with one line, and nothing is drawn."""
+    import json
+    import shutil
+
+    out, _ = folder
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy)
+    records = (copy / "runs.jsonl").read_text().splitlines()
+    rows = [json.loads(line) for line in records]
+    solved = next(r for r in rows if r.get("status") == "solved" and r.get("plan_file"))
+    shutil.copy(copy / solved["plan_file"], tmp_path / "outside.json")
+    solved["plan_file"] = "../outside.json"
+    (copy / "runs.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    png = tmp_path / "plan.png"
+    res = invoke("show", copy, solved["run_id"], "--plot", png)
+    assert res.exit_code == 2, res.output
+    assert "is not a plans/*.json file of this folder" in res.output
+    last = res.output.strip().splitlines()[-1]      # after the run's description
+    assert last.startswith("error: ") and "not read" in last and not png.exists()
+    res = invoke("show", copy, solved["run_id"])
+    assert res.exit_code == 0 and "(not a plans/*.json file of this folder: not read)" \
+        in res.output
+
+
+@pytest.mark.parametrize("rel, ok", [
+    ("plans/a.json", True), ("../x.json", False), ("/etc/passwd", False),
+    ("plans/../../x.json", False), ("plans/sub/a.json", False), ("plans/a.txt", False),
+    ("plans", False), ("", False), (None, False), (3.0, False), ("plans/..json", False),
+])
+def test_saved_plan_path_accepts_only_plans_json_of_the_folder(tmp_path, rel, ok):
+    from prtv_bench.results.store import saved_plan_path
+
+    got = saved_plan_path(tmp_path, rel)
+    assert (got == (tmp_path / "plans" / "a.json").resolve()) if ok else got is None
+
+
+def test_saved_plan_path_refuses_a_symlink_out_of_the_folder(tmp_path):
+    from prtv_bench.results.store import saved_plan_path
+
+    (tmp_path / "plans").mkdir()
+    (tmp_path / "secret.json").write_text("{}")
+    (tmp_path / "plans" / "link.json").symlink_to(tmp_path / "secret.json")
+    assert saved_plan_path(tmp_path, "plans/link.json") is None
