@@ -61,6 +61,20 @@ def _fsync_dir(folder: Path) -> None:
             os.close(fd)
 
 
+def refuse_results_file(path: str | os.PathLike[str]) -> None:
+    """InputError when ``path`` is a file a results folder keeps for itself (its
+    ``runs.jsonl``, ``runs.parquet``, ``runs.csv``, ``meta.json``, or a file in its
+    ``plans/`` or ``.prtv-bench/``): an output option pointed there would overwrite the
+    runs (``table X --output X/runs.jsonl``)."""
+    from prtv_bench.errors import InputError
+    from prtv_bench.results.layout import protected_results_file
+
+    folder = protected_results_file(path)
+    if folder is not None:
+        raise InputError(f"is a file the results folder {folder} keeps (its runs, meta or "
+                         "plans); write the output elsewhere", file=str(path))
+
+
 def check_output_file(path: str | os.PathLike[str]) -> Path:
     """Prove ``path`` can be written before any long work: its folder exists (or can be
     made) and takes a file, and ``path`` is not a folder. Raises
@@ -71,6 +85,7 @@ def check_output_file(path: str | os.PathLike[str]) -> Path:
     target = Path(path)
     if target.is_dir():
         raise InputError("is a folder, not a file", file=str(path))
+    refuse_results_file(path)
     folder = target.parent if str(target.parent) else Path(".")
     try:
         folder.mkdir(parents=True, exist_ok=True)

@@ -25,6 +25,9 @@ def check_output_path(path: Path) -> None:
 
     if path.is_dir():
         raise ConfigError("is a folder; give a file name", file=str(path))
+    from prtv_bench.fileio import refuse_results_file
+
+    refuse_results_file(path)
     existing = path.parent
     while not existing.exists() and existing != existing.parent:
         existing = existing.parent

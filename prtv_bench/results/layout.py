@@ -14,6 +14,9 @@ place. Every module that writes or reads a results folder takes the names from h
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
+
 RECORDS_FILE = "runs.jsonl"
 RECORD_FORMAT = "prtv-bench-runs/1"
 PARQUET_FILE = "runs.parquet"
@@ -64,3 +67,28 @@ STR_COLUMNS = ["planner", "workspace", "status", "error", "reason", "planner_lab
 REQUIRED_COLUMNS = ("planner", "workspace", "status")
 #: Run statuses (docs/formats.md §5).
 STATUSES = ("solved", "timeout", "failed", "error")
+
+
+#: the files of a results folder that no output option may overwrite: the durable record,
+#: the tables rebuilt from it and the batch's description (figures and Table I files are
+#: redrawn by every run, so writing over them loses nothing)
+PROTECTED_FILES = (RECORDS_FILE, PARQUET_FILE, CSV_FILE, META_FILE)
+
+
+def protected_results_file(path: str | os.PathLike[str]) -> Path | None:
+    """The results folder that ``path`` would write into as one of its own files (one of
+    :data:`PROTECTED_FILES`, or anything in its ``plans/`` or ``.prtv-bench/``), or None.
+    A folder is a results folder when it holds ``runs.jsonl``, ``meta.json`` or
+    ``.prtv-bench/``."""
+    target = Path(path).resolve()
+
+    def is_results(folder: Path) -> bool:
+        return any((folder / name).exists() for name in (RECORDS_FILE, META_FILE, STATE_DIR))
+
+    if target.name in PROTECTED_FILES and is_results(target.parent):
+        return target.parent
+    for managed in (PLANS_DIR, STATE_DIR):
+        for parent in target.parents:
+            if parent.name == managed and is_results(parent.parent):
+                return parent.parent
+    return None

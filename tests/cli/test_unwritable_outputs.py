@@ -41,6 +41,39 @@ def test_an_unwritable_output_is_exit_2_in_one_line(folder, command):
     assert len(res.output.strip().splitlines()) == 1
 
 
+@pytest.mark.parametrize("name", ["runs.jsonl", "runs.csv", "runs.parquet", "meta.json",
+                                  "plans/extra.json"])
+@pytest.mark.parametrize("command", [
+    lambda out, target: ["table", out, "--output", target],
+    lambda out, target: ["table", out, "--format", "csv", "--output", target],
+    lambda out, target: ["report", out, "--out", target],
+    lambda out, target: ["export", out, "--ompl-log", target],
+    lambda out, target: ["compare", out, out, "--output", target],
+    lambda out, target: ["schema", "config", "--output", target],
+    lambda out, target: ["show", out, "fake|open|c-|s0", "--plot", target],
+])
+def test_no_output_option_overwrites_the_folders_own_files(folder, command, name):
+    """`table X --output X/runs.jsonl` used to replace the runs with Table I (exit 0)."""
+    _, out = folder
+    before = {p: p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    res = invoke(*command(out, out / name))
+    assert res.exit_code == 2, res.output
+    assert "is a file the results folder" in res.output and "Traceback" not in res.output
+    assert len(res.output.strip().splitlines()) == 1
+    assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
+
+
+def test_plan_does_not_write_into_a_results_folders_record(folder, tmp_path):
+    _, out = folder
+    write_workspaces(tmp_path)
+    before = (out / "runs.jsonl").read_bytes()
+    res = invoke("plan", tmp_path / "open.yaml", "--out", out / "runs.jsonl")
+    assert res.exit_code == 2 and "is a file the results folder" in res.output
+    assert (out / "runs.jsonl").read_bytes() == before
+    # a plan file beside the folder's files is fine
+    assert invoke("plan", tmp_path / "open.yaml", "--out", out / "mine.json").exit_code == 0
+
+
 def test_plan_checks_its_outputs_before_planning(tmp_path):
     write_workspaces(tmp_path)
     (tmp_path / "blocker").write_text("x")
