@@ -75,6 +75,32 @@ def refuse_results_file(path: str | os.PathLike[str]) -> None:
                          "plans); write the output elsewhere", file=str(path))
 
 
+def check_figure_file(path: str | os.PathLike[str], *, animated: bool = False) -> Path:
+    """:func:`check_output_file`, and that the file's extension is a format the figure
+    can be written in: one matplotlib saves (``--plot``), or for an animation one Pillow
+    writes with several frames (``--animate``: gif, png, webp, ...). Checked before the
+    work, so an ``out.txt`` is not found out after a whole simulation."""
+    from prtv_bench.errors import InputError
+
+    target = check_output_file(path)
+    ext = target.suffix.lower()
+    if animated:
+        from PIL import Image
+
+        known = sorted(e for e, f in Image.registered_extensions().items()
+                       if f in Image.SAVE_ALL)
+    else:
+        from matplotlib.backend_bases import FigureCanvasBase
+
+        known = sorted("." + e for e in FigureCanvasBase.get_supported_filetypes())
+    if ext not in known:
+        what = "an animation" if animated else "a figure"
+        raise InputError(f"cannot write {what} as {ext or 'a file without an extension'} "
+                         f"(formats: {' '.join(e.lstrip('.') for e in known)})",
+                         file=str(path))
+    return target
+
+
 def check_output_file(path: str | os.PathLike[str]) -> Path:
     """Prove ``path`` can be written before any long work: its folder exists (or can be
     made) and takes a file, and ``path`` is not a folder. Raises

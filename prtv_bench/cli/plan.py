@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -51,16 +52,23 @@ def plan_command(workspace_file: str, planner: str, seed: int, root_seed: int,
     Exit code 0 also when no path was found: the plan file then has success false and a
     status saying why (timeout, no roadmap path, iteration budget).
     """
-    from prtv_bench.fileio import check_output_file
+    from prtv_bench.fileio import check_figure_file, check_output_file
     from prtv_bench.params import PlannerParams
     from prtv_bench.plan import write_plan
     from prtv_bench.planners import run_planner
     from prtv_bench.seeding import run_generator, spawn_key_for
     from prtv_bench.workspace.loader import load_workspace
 
-    for path in (out, plot):
-        if path:
-            check_output_file(path)       # before the planning, not after it
+    for name, value in (("--seed", seed), ("--root-seed", root_seed),
+                        ("--condition", condition)):
+        if value is not None and value < 0:     # numpy's SeedSequence takes none below 0
+            raise InputError(f"must be a non-negative integer, got {value}", field=name)
+    if not math.isfinite(time_limit):           # NaN would turn the deadline off
+        raise InputError(f"must be a finite number of seconds, got {time_limit}",
+                         field="--time-limit")
+    check_output_file(out)                # before the planning, not after it
+    if plot:
+        check_figure_file(plot)
     workspace = load_workspace(workspace_file, condition=condition)
     params = PlannerParams().with_overrides(parse_set_options(overrides), where="--set")
     rng = run_generator(root_seed, spawn_key_for(planner, workspace.name, workspace.condition,

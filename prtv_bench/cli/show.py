@@ -22,14 +22,18 @@ def show_command(results: str, run_id: str, plot_path: str | None,
     run_id column of runs.csv.
     """
     from prtv_bench.errors import InputError
-    from prtv_bench.fileio import check_output_file
+    from prtv_bench.fileio import check_figure_file, check_output_file
     from prtv_bench.results.folder import load_results
     from prtv_bench.results.run_view import describe_run, find_run, plan_path, value_of
     from prtv_bench.results.store import saved_plan_path
 
-    for path in (plot_path, gif_path):
-        if path:
-            check_output_file(path)
+    if plot_path:
+        check_figure_file(plot_path)
+    if gif_path:
+        check_figure_file(gif_path, animated=True)
+        from prtv_bench.plots.animation import strip_path
+
+        check_output_file(strip_path(gif_path))
     res = load_results(results)
     row = find_run(res, run_id)
     for line in describe_run(res, row):

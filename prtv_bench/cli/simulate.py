@@ -37,13 +37,17 @@ def simulate(plan_file: str, report_path: str | None, gif_path: str | None, fram
     import json
 
     from prtv_bench.errors import InputError, PlanFileError, SimulationError
-    from prtv_bench.fileio import atomic_write_text, check_output_file
+    from prtv_bench.fileio import atomic_write_text, check_figure_file, check_output_file
     from prtv_bench.locomotion import LocomotionParams, simulate_plan, workspace_of
     from prtv_bench.plan import read_plan
 
-    for path in (report_path, plot_path, gif_path):
-        if path:
-            check_output_file(path)     # before the simulation, not after it
+    # before the simulation, not after it
+    if report_path:
+        check_output_file(report_path)
+    if plot_path:
+        check_figure_file(plot_path)
+    if gif_path:
+        check_figure_file(gif_path, animated=True)
     if gif_path:
         from prtv_bench.plots.animation import strip_path
 

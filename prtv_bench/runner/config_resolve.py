@@ -304,8 +304,17 @@ def _resolve_simulate(m: RunConfigModel,
     return simulate
 
 
+#: the most worker processes (or, on dask, runs in flight) a config may ask for: each local
+#: worker is a Python process of 60-260 MiB, and `jobs: 100000000` once spawned processes
+#: until the machine choked
+MAX_JOBS = 1024
+
+
 def _resolve_jobs(m: RunConfigModel) -> int | None:
     jobs = None if m.jobs == "auto" else m.jobs
     if jobs is not None and jobs < 1:
         raise ConfigError(f"must be a positive integer or 'auto', got {jobs}", field="jobs")
+    if jobs is not None and jobs > MAX_JOBS:
+        raise ConfigError(f"must be at most {MAX_JOBS}, got {jobs} (worker processes, or runs "
+                          "in flight on a dask cluster)", field="jobs")
     return jobs

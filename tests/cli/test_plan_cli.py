@@ -201,6 +201,22 @@ def test_bad_option_values_are_usage_errors(runner, ws_file, tmp_path, args):
     assert result.exit_code == 2 and "Traceback" not in result.output
 
 
+@pytest.mark.parametrize("args, needle", [
+    (["--seed", "-1"], "--seed: must be a non-negative integer, got -1"),
+    (["--root-seed", "-5"], "--root-seed: must be a non-negative integer"),
+    (["--time-limit", "nan"], "--time-limit: must be a finite number of seconds"),
+    (["--time-limit", "inf"], "--time-limit: must be a finite number of seconds"),
+    (["--plot", "fig.txt"], "cannot write a figure as .txt"),
+])
+def test_bad_option_values_are_one_line_before_planning(runner, ws_file, tmp_path, args,
+                                                         needle):
+    """A negative seed was a numpy traceback (exit 1); NaN turned the deadline off."""
+    args = [str(tmp_path / a) if a.endswith(".txt") else a for a in args]
+    result = invoke(runner, "plan", ws_file, *args, "--out", tmp_path / "p.json")
+    assert_bad_input(result, needle)
+    assert not (tmp_path / "p.json").exists()
+
+
 def test_out_is_required(runner, ws_file):
     result = invoke(runner, "plan", ws_file)
     assert result.exit_code == 2 and "--out" in result.output

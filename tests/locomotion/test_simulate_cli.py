@@ -91,6 +91,22 @@ def test_bad_options_exit_2(plan_file, tmp_path):
     assert result.exit_code == 2
 
 
+@pytest.mark.parametrize("option, name, needle", [
+    ("--animate", "out.txt", "cannot write an animation as .txt"),
+    ("--animate", "out", "without an extension"),
+    ("--plot", "out.xyz", "cannot write a figure as .xyz"),
+])
+def test_an_unknown_figure_format_is_refused_before_the_simulation(plan_file, tmp_path,
+                                                                    option, name, needle):
+    """It used to be a ValueError traceback (exit 1) after the whole simulation."""
+    result = CliRunner().invoke(cli, ["simulate", str(plan_file), option,
+                                      str(tmp_path / name)])
+    assert result.exit_code == 2, result.output
+    assert needle in result.output and "Traceback" not in result.output
+    assert len(result.output.strip().splitlines()) == 1      # nothing was rolled
+    assert not (tmp_path / name).exists()
+
+
 def test_help():
     result = CliRunner().invoke(cli, ["simulate", "--help"])
     assert result.exit_code == 0
