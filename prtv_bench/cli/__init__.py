@@ -13,7 +13,7 @@ import sys
 import click
 
 from prtv_bench import __version__
-from prtv_bench.cli.exit_codes import EXIT_BAD_INPUT
+from prtv_bench.cli.exit_codes import EXIT_BAD_INPUT, EXIT_INTERRUPTED
 from prtv_bench.errors import InputError
 
 
@@ -33,6 +33,11 @@ class GuardedGroup(click.Group):
             where = f"{err.filename}: " if err.filename else ""
             click.echo(f"error: {where}cannot write or read: {err.strerror or err}", err=True)
             ctx.exit(EXIT_BAD_INPUT)
+        except KeyboardInterrupt:
+            # Ctrl-C before a command's own handling (imports, config loading): exit 130
+            # as a stopped batch does, not click's "Aborted!" with 1 (a failed check)
+            click.echo("interrupted", err=True)
+            ctx.exit(EXIT_INTERRUPTED)
 
 
 #: command -> (module of prtv_bench.cli, attribute, first sentence of its help). A command's

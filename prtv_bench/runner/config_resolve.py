@@ -257,6 +257,8 @@ def _workspace_conditions(i: int, item: WorkspaceItem,
 # ------------------------------------------------------------------- seeds, sweep
 def _resolve_seeds(m: RunConfigModel) -> list[int]:
     seeds = ints(m.seeds)
+    if not seeds:                   # a batch of no runs would "pass" and write empty tables
+        raise ConfigError("needs at least one seed", field="seeds")
     if len(set(seeds)) != len(seeds):
         raise ConfigError("duplicate seeds", field="seeds")
     return seeds

@@ -174,3 +174,18 @@ def test_relative_out_folder_with_figures(tmp_path, monkeypatch):
     assert meta["complete"] and "figures/table1_comparison.png" in meta["figures"]
     assert any(f.startswith("figures/plan_") for f in meta["figures"])
     assert all(not f.startswith("/") for f in meta["figures"])
+
+
+def test_ctrl_c_before_a_batch_starts_is_exit_130(tmp_path, monkeypatch):
+    """Ctrl-C while a command still loads was click's 'Aborted!' with exit 1 (a failed
+    check); it is 130, as for a stopped batch."""
+    import prtv_bench.runner.config as config_module
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(config_module, "load_run_config", interrupted)
+    cfg = write_config(tmp_path)
+    res = CliRunner().invoke(cli, ["run", str(cfg), "--out", str(tmp_path / "o"), "-q"])
+    assert res.exit_code == 130, res.output
+    assert "interrupted" in res.output and not (tmp_path / "o").exists()

@@ -81,6 +81,7 @@ def test_full_config_resolves(tmp_path):
     ("workspaces: [open.yaml]\nplanners: [prt]\njobs: many\n", "jobs",
      ["positive integer or 'auto'"]),
     ("workspaces: [open.yaml]\nplanners: [prt]\nseeds: [1, 1]\n", "seeds", ["duplicate"]),
+    ("workspaces: [open.yaml]\nplanners: [prt]\nseeds: []\n", "seeds", ["at least one seed"]),
     ("workspaces: [open.yaml]\nplanners: [prt]\nseeds: {count: 0}\n", "seeds.count",
      ["must be >= 1"]),
     ("workspaces: [open.yaml]\nplanners: [prt]\nseeds: {n: 3}\n", "seeds.n",
