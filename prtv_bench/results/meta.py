@@ -71,10 +71,23 @@ class Meta:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> Meta:
+        """The meta of a ``meta.json`` mapping; ConfigError naming the field when a known
+        key holds the wrong kind of value (``"time_limit_s": "x"`` made Table I's header a
+        traceback). Unknown keys are kept in :attr:`extra`."""
+        from prtv_bench.errors import ConfigError
+
         names = set(cls.field_names())
         known = {k: v for k, v in data.items() if k in names}
         if not isinstance(known.get("config", {}), dict):
             known.pop("config")
+        for key, value in known.items():
+            kinds = _KINDS.get(key)
+            if value is None or kinds is None:
+                continue
+            if isinstance(value, bool) and bool not in kinds or not isinstance(value, kinds):
+                want = ("a number" if float in kinds
+                        else " or ".join(_KIND_NAMES[k] for k in kinds))
+                raise ConfigError(f"must be {want}, got {value!r:.40}", field=key)
         return cls(**known, extra={k: v for k, v in data.items() if k not in names})
 
     def to_dict(self) -> dict[str, Any]:
@@ -97,6 +110,21 @@ class Meta:
         return self.extra.get(key, default)
 
 
+
+
+#: the kind of value each key of meta.json holds (checked when it is read)
+_KINDS: dict[str, tuple[type, ...]] = {
+    "prtv_bench_version": (str,), "fingerprint": (str,), "command": (list,),
+    "jobs": (int,), "status": (str,), "started": (str,), "updated": (str,),
+    "runs_expected": (int,), "seeds": (dict,), "grid": (list,), "grid_parameters": (list,),
+    "planners": (list,), "workspaces": (list,), "time_limit_s": (int, float),
+    "backend": (dict,), "machine": (dict,), "runs_recorded": (int,),
+    "runs_this_invocation": (int,), "status_counts": (dict,), "complete": (bool,),
+    "interrupted": (bool,), "wall_time_s": (int, float), "repairs": (list,),
+    "stopped": (str,), "figures": (list,), "history": (list,),
+}
+_KIND_NAMES = {str: "a string", list: "a list", int: "an integer", float: "a number",
+               dict: "a mapping", bool: "true or false"}
 
 
 def history_entry(meta: Meta) -> dict[str, Any]:
@@ -128,7 +156,10 @@ def read_meta(folder: str | os.PathLike[str]) -> Meta | None:
         raise ConfigError(f"unreadable meta.json: {err}", file=str(path)) from None
     if not isinstance(data, dict):
         raise ConfigError("meta.json must hold a JSON object", file=str(path))
-    return Meta.from_dict(data)
+    try:
+        return Meta.from_dict(data)
+    except ConfigError as err:
+        raise err.with_file(str(path)) from None
 
 
 __all__ = ["Meta", "history_entry", "read_meta", "write_meta"]

@@ -8,9 +8,11 @@ time (runs.parquet left out to keep it small); ``data/old_folder_table.md`` is w
 
 from __future__ import annotations
 
+import json
 import shutil
 from pathlib import Path
 
+import pytest
 from click.testing import CliRunner
 
 from prtv_bench.cli import cli
@@ -55,3 +57,24 @@ def test_meta_round_trips_in_the_files_key_order():
     assert list(meta.to_dict()) == list(data) and meta.to_dict() == data
     foreign = Meta.from_dict({"version": "0.1.0", "created": "2025-01-02"})
     assert foreign.get("created") == "2025-01-02" and foreign.prtv_bench_version == ""
+
+
+@pytest.mark.parametrize("key, value, needle", [
+    ("time_limit_s", "x", "time_limit_s: must be a number, got 'x'"),
+    ("jobs", True, "jobs: must be an integer, got True"),
+    ("runs_expected", [3], "runs_expected: must be an integer"),
+    ("planners", "prt", "planners: must be a list"),
+])
+def test_a_wrongly_typed_meta_key_is_one_line_naming_it(tmp_path, key, value, needle):
+    """`"time_limit_s": "x"` in meta.json made `table` and `report` a traceback."""
+    folder = tmp_path / "f"
+    shutil.copytree(OLD, folder)
+    meta = json.loads((folder / META_FILE).read_text())
+    meta[key] = value
+    (folder / META_FILE).write_text(json.dumps(meta))
+    for args in (["table", str(folder)], ["report", str(folder), "--out",
+                                           str(tmp_path / "r.html")]):
+        res = CliRunner().invoke(cli, args)
+        assert res.exit_code == 2, res.output
+        assert needle in res.output and "meta.json" in res.output
+        assert len(res.output.strip().splitlines()) == 1
