@@ -92,3 +92,35 @@ def protected_results_file(path: str | os.PathLike[str]) -> Path | None:
             if parent.name == managed and is_results(parent.parent):
                 return parent.parent
     return None
+
+
+def record_problem(rec: dict) -> str | None:
+    """Why a run record read from ``runs.jsonl`` cannot be a record prtv-bench wrote, or
+    None: a count or time of the wrong kind or below zero (``"steps": "abc"`` crashed the
+    tables after a batch, ``"plan_time_s": -5`` reached Table I), a status not in
+    :data:`STATUSES`, a ``success`` that is not true or false. The readers treat such a
+    line like an unreadable one (the store discards it, and the run is run again)."""
+    import math
+
+    for col in INT_COLUMNS + FLOAT_COLUMNS:
+        value = rec.get(col)
+        if value is None:
+            continue
+        is_number = isinstance(value, (int, float)) and not isinstance(value, bool)
+        if not is_number:
+            return f"{col}: not a number ({value!r:.30})"
+        if isinstance(value, float) and math.isnan(value):
+            continue
+        if col in INT_COLUMNS and value != int(value):
+            return f"{col}: not an integer ({value!r})"
+        if value < 0:
+            return f"{col}: below zero ({value!r})"
+    if rec.get("status") not in STATUSES:
+        return f"status: {rec.get('status')!r:.30} is not one of {', '.join(STATUSES)}"
+    for col in ("success", "locomotion_feasible"):
+        if rec.get(col) is not None and not isinstance(rec.get(col), bool):
+            return f"{col}: not true or false ({rec.get(col)!r:.30})"
+    for col in ("planner", "workspace"):
+        if not isinstance(rec.get(col), str):
+            return f"{col}: not a string"
+    return None

@@ -59,6 +59,7 @@ from prtv_bench.results.layout import (  # noqa: F401 - re-exported for callers 
     RECORD_FORMAT,
     RECORDS_FILE,
     STATE_DIR,
+    record_problem,
 )
 
 #: the key of a record that replaces an earlier record of its run (``run --rerun``)
@@ -343,6 +344,12 @@ class ResultStore:
                 self.repairs.append(f"discarded line {n} of {RECORDS_FILE}: no run_id")
                 rewrite = True
                 continue
+            problem = record_problem(rec)
+            if problem is not None:
+                self.repairs.append(f"discarded line {n} of {RECORDS_FILE} (run {run_id}: "
+                                    f"{problem}); that run will be re-run")
+                rewrite = True
+                continue
             if run_id in self.records and SUPERSEDES not in rec:
                 self.repairs.append(f"discarded a second record of run {run_id}")
                 rewrite = True
@@ -385,8 +392,8 @@ def read_records(out_dir: str | os.PathLike[str]) -> tuple[dict[str, Any] | None
         kind = rec.pop("kind", "run")
         if kind == "header":
             header = header or rec
-        elif isinstance(rec.get("run_id"), str) and (rec["run_id"] not in rows
-                                                     or SUPERSEDES in rec):
+        elif isinstance(rec.get("run_id"), str) and record_problem(rec) is None and (
+                rec["run_id"] not in rows or SUPERSEDES in rec):
             rows[rec["run_id"]] = rec
     return header, list(rows.values())
 

@@ -1,0 +1,60 @@
+"""A hand-edited or foreign record in runs.jsonl that prtv-bench cannot have written is
+treated like an unreadable line: the tables never see it, and a resume runs it again."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from click.testing import CliRunner
+from runner.batch_testkit import record_lines, write_config  # tests/ is on sys.path
+
+from prtv_bench.cli import cli
+from prtv_bench.results.layout import record_problem
+
+
+def invoke(*args):
+    return CliRunner().invoke(cli, [str(a) for a in args])
+
+
+GOOD = {"planner": "prt", "workspace": "open", "status": "solved", "success": True,
+        "steps": 12, "plan_time_s": 0.5, "condition": None, "locomotion_feasible": None}
+
+
+@pytest.mark.parametrize("change, needle", [
+    ({"steps": "abc"}, "steps: not a number"),
+    ({"steps": 3.5}, "steps: not an integer"),
+    ({"steps": True}, "steps: not a number"),
+    ({"plan_time_s": -5}, "plan_time_s: below zero"),
+    ({"plan_time_s": "fast"}, "plan_time_s: not a number"),
+    ({"status": "weird"}, "status: 'weird' is not one of"),
+    ({"success": "yes"}, "success: not true or false"),
+    ({"planner": 5}, "planner: not a string"),
+])
+def test_record_problem_names_the_field(change, needle):
+    assert record_problem(GOOD) is None
+    assert record_problem({**GOOD, **change}).startswith(needle)
+
+
+def test_nan_and_missing_values_are_fine():
+    assert record_problem({**GOOD, "plan_time_s": float("nan"), "steps": None}) is None
+
+
+def test_a_wrongly_typed_record_is_rerun_and_the_tables_are_written(tmp_path):
+    cfg = write_config(tmp_path, planners=["fake"], seeds=[0, 1], workspaces=["open.yaml"])
+    out = tmp_path / "out"
+    assert invoke("run", cfg, "--out", out, "-q", "--no-figures").exit_code == 0
+    lines = (out / "runs.jsonl").read_text().splitlines()
+    bad = json.loads(lines[1])
+    bad.update(steps="abc", plan_time_s="fast")
+    lines[1] = json.dumps(bad)
+    (out / "runs.jsonl").write_text("\n".join(lines) + "\n")
+    table = invoke("table", out)
+    assert table.exit_code == 0 and "Traceback" not in table.output
+    res = invoke("run", cfg, "--out", out, "--no-figures")
+    assert res.exit_code == 0, res.output
+    assert f"run {bad['run_id']}: steps: not a number" in res.output
+    assert "1 run this time, 1 already recorded" in res.output
+    records = record_lines(out)
+    assert len(records) == 2 and all(record_problem(r) is None for r in records)
+    assert "Total steps" in (out / "table1.md").read_text()    # the tables were rewritten
