@@ -61,13 +61,41 @@ def _fsync_dir(folder: Path) -> None:
             os.close(fd)
 
 
+#: the files of a results folder that no output option may overwrite (the durable record,
+#: the tables rebuilt from it, the batch's description; figures and Table I files are
+#: redrawn by every run) and its folders of plan files and state: the names of
+#: :mod:`prtv_bench.results.layout` (a test holds them equal; not imported from there, so
+#: that `plan` and `simulate` do not load the results package)
+RESULTS_OWN_FILES = ("runs.jsonl", "runs.parquet", "runs.csv", "meta.json")
+RESULTS_OWN_DIRS = ("plans", ".prtv-bench")
+#: what makes a folder a results folder
+RESULTS_MARKERS = ("runs.jsonl", "meta.json", ".prtv-bench")
+
+
+def protected_results_file(path: str | os.PathLike[str]) -> Path | None:
+    """The results folder that ``path`` would write into as one of its own files (one of
+    :data:`RESULTS_OWN_FILES`, or anything in its ``plans/`` or ``.prtv-bench/``), or
+    None. A folder is a results folder when it holds ``runs.jsonl``, ``meta.json`` or
+    ``.prtv-bench/``."""
+    target = Path(path).resolve()
+
+    def is_results(folder: Path) -> bool:
+        return any((folder / name).exists() for name in RESULTS_MARKERS)
+
+    if target.name in RESULTS_OWN_FILES and is_results(target.parent):
+        return target.parent
+    for parent in target.parents:
+        if parent.name in RESULTS_OWN_DIRS and is_results(parent.parent):
+            return parent.parent
+    return None
+
+
 def refuse_results_file(path: str | os.PathLike[str]) -> None:
     """InputError when ``path`` is a file a results folder keeps for itself (its
     ``runs.jsonl``, ``runs.parquet``, ``runs.csv``, ``meta.json``, or a file in its
     ``plans/`` or ``.prtv-bench/``): an output option pointed there would overwrite the
     runs (``table X --output X/runs.jsonl``)."""
     from prtv_bench.errors import InputError
-    from prtv_bench.results.layout import protected_results_file
 
     folder = protected_results_file(path)
     if folder is not None:

@@ -14,9 +14,6 @@ place. Every module that writes or reads a results folder takes the names from h
 
 from __future__ import annotations
 
-import os
-from pathlib import Path
-
 RECORDS_FILE = "runs.jsonl"
 RECORD_FORMAT = "prtv-bench-runs/1"
 PARQUET_FILE = "runs.parquet"
@@ -69,30 +66,6 @@ REQUIRED_COLUMNS = ("planner", "workspace", "status")
 STATUSES = ("solved", "timeout", "failed", "error")
 
 
-#: the files of a results folder that no output option may overwrite: the durable record,
-#: the tables rebuilt from it and the batch's description (figures and Table I files are
-#: redrawn by every run, so writing over them loses nothing)
-PROTECTED_FILES = (RECORDS_FILE, PARQUET_FILE, CSV_FILE, META_FILE)
-
-
-def protected_results_file(path: str | os.PathLike[str]) -> Path | None:
-    """The results folder that ``path`` would write into as one of its own files (one of
-    :data:`PROTECTED_FILES`, or anything in its ``plans/`` or ``.prtv-bench/``), or None.
-    A folder is a results folder when it holds ``runs.jsonl``, ``meta.json`` or
-    ``.prtv-bench/``."""
-    target = Path(path).resolve()
-
-    def is_results(folder: Path) -> bool:
-        return any((folder / name).exists() for name in (RECORDS_FILE, META_FILE, STATE_DIR))
-
-    if target.name in PROTECTED_FILES and is_results(target.parent):
-        return target.parent
-    for managed in (PLANS_DIR, STATE_DIR):
-        for parent in target.parents:
-            if parent.name == managed and is_results(parent.parent):
-                return parent.parent
-    return None
-
 
 def record_problem(rec: dict) -> str | None:
     """Why a run record read from ``runs.jsonl`` cannot be a record prtv-bench wrote, or
@@ -115,12 +88,12 @@ def record_problem(rec: dict) -> str | None:
             return f"{col}: not an integer ({value!r})"
         if value < 0:
             return f"{col}: below zero ({value!r})"
-    if rec.get("status") not in STATUSES:
-        return f"status: {rec.get('status')!r:.30} is not one of {', '.join(STATUSES)}"
+    if "status" in rec and rec["status"] not in STATUSES:
+        return f"status: {rec['status']!r:.30} is not one of {', '.join(STATUSES)}"
     for col in ("success", "locomotion_feasible"):
         if rec.get(col) is not None and not isinstance(rec.get(col), bool):
             return f"{col}: not true or false ({rec.get(col)!r:.30})"
     for col in ("planner", "workspace"):
-        if not isinstance(rec.get(col), str):
+        if col in rec and not isinstance(rec[col], str):
             return f"{col}: not a string"
     return None

@@ -52,9 +52,11 @@ from prtv_bench.fileio import (  # noqa: F401 - re-exported for callers of the s
     atomic_write_text,
 )
 from prtv_bench.results.layout import (  # noqa: F401 - re-exported for callers of the store
+    CSV_FILE,
     DERIVED_FILES,
     FIGURES_DIR,
     META_FILE,
+    PARQUET_FILE,
     PLANS_DIR,
     RECORD_FORMAT,
     RECORDS_FILE,
@@ -213,6 +215,8 @@ class ResultStore:
             self._check_meta()
             if self.records_path.exists():
                 self._load()
+            else:
+                self._refuse_lost_record()
             if self.records_path.exists() and self.records_path.stat().st_size > 0:
                 self.resumed = True
             else:
@@ -224,6 +228,18 @@ class ResultStore:
             self.close()
             raise
         return self
+
+    def _refuse_lost_record(self) -> None:
+        """ConfigError when ``runs.jsonl`` is missing while the tables rebuilt from it still
+        list runs: it was deleted (not damaged: damaged lines are repaired and their runs run
+        again, as a crash can leave them), and starting afresh would re-run every run and
+        overwrite the last copy of their results (``runs.parquet``)."""
+        count, name = derived_run_count(self.out_dir)
+        if count:
+            raise ConfigError(f"{RECORDS_FILE} (the record of the runs) is missing, but {name} "
+                              f"lists {count} run(s) of an earlier batch: restore "
+                              f"{RECORDS_FILE}, or use --force to start over (which deletes "
+                              f"{name})", file=str(self.out_dir))
 
     def close(self) -> None:
         if self._fd is not None:
@@ -371,6 +387,26 @@ class ResultStore:
                 fh.truncate(len(data) - len(tail))
                 fh.flush()
                 os.fsync(fh.fileno())
+
+
+def derived_run_count(out_dir: str | os.PathLike[str]) -> tuple[int, str]:
+    """(runs listed, file) of the tables rebuilt from ``runs.jsonl`` (``runs.parquet``,
+    else ``runs.csv``); (0, "") when there are none or they cannot be read."""
+    folder = Path(out_dir)
+    parquet, csv = folder / PARQUET_FILE, folder / CSV_FILE
+    try:
+        if parquet.is_file():
+            import pyarrow.parquet as pq
+
+            return pq.ParquetFile(parquet).metadata.num_rows, PARQUET_FILE
+        if csv.is_file():
+            import csv as csv_module
+
+            with open(csv, newline="", encoding="utf-8") as fh:
+                return max(0, sum(1 for _ in csv_module.reader(fh)) - 1), CSV_FILE
+    except Exception:  # noqa: BLE001 - an unreadable table holds nothing to protect
+        return 0, ""
+    return 0, ""
 
 
 def read_records(out_dir: str | os.PathLike[str]) -> tuple[dict[str, Any] | None,

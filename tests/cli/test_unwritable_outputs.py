@@ -119,3 +119,14 @@ def test_two_bad_planners_are_both_reported(tmp_path):
     assert "planners[0]: unknown planner 'prt-vv'" in res.output
     assert "(and 1 more problem: planners[1].base: unknown planner 'prtv'; did you mean " \
            "'prt-v'?)" in res.output
+
+
+def test_the_protected_names_are_the_results_folders():
+    from prtv_bench import fileio
+    from prtv_bench.results import layout
+
+    assert fileio.RESULTS_OWN_FILES == (layout.RECORDS_FILE, layout.PARQUET_FILE,
+                                        layout.CSV_FILE, layout.META_FILE)
+    assert fileio.RESULTS_OWN_DIRS == (layout.PLANS_DIR, layout.STATE_DIR)
+    assert fileio.RESULTS_MARKERS == (layout.RECORDS_FILE, layout.META_FILE,
+                                      layout.STATE_DIR)

@@ -58,3 +58,20 @@ def test_a_wrongly_typed_record_is_rerun_and_the_tables_are_written(tmp_path):
     records = record_lines(out)
     assert len(records) == 2 and all(record_problem(r) is None for r in records)
     assert "Total steps" in (out / "table1.md").read_text()    # the tables were rewritten
+
+
+def test_a_deleted_record_is_not_silently_replaced(tmp_path):
+    """runs.jsonl deleted while runs.parquet still lists the runs: `run` used to start
+    afresh, re-run everything and overwrite the parquet, the last copy of those runs."""
+    cfg = write_config(tmp_path, planners=["fake"], seeds=[0, 1], workspaces=["open.yaml"])
+    out = tmp_path / "out"
+    assert invoke("run", cfg, "--out", out, "-q", "--no-figures").exit_code == 0
+    record = out / "runs.jsonl"
+    record.unlink()
+    parquet = (out / "runs.parquet").read_bytes()
+    res = invoke("run", cfg, "--out", out, "-q", "--no-figures")
+    assert res.exit_code == 2, res.output
+    assert "runs.parquet lists 2 run(s) of an earlier batch" in res.output
+    assert "Traceback" not in res.output and (out / "runs.parquet").read_bytes() == parquet
+    assert invoke("run", cfg, "--out", out, "-q", "--no-figures", "--force").exit_code == 0
+    assert len(record_lines(out)) == 2
