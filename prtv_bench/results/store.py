@@ -289,16 +289,28 @@ class ResultStore:
         self._lock_fd = fd
 
     def _clear(self) -> None:
-        """--force: delete what prtv-bench wrote here, nothing else."""
+        """--force: delete what prtv-bench wrote here, nothing else: the record, the files
+        derived from it, the plan files its records name and the figures ``meta.json``
+        lists (a ``figures/my.png`` or ``plans/mine.json`` of the user's stays)."""
+        written: set[str] = set()
+        with contextlib.suppress(Exception):     # a damaged record names fewer files
+            written |= {r["plan_file"] for r in read_records(self.out_dir)[1]
+                        if isinstance(r.get("plan_file"), str)}
+        with contextlib.suppress(Exception):
+            figures = json.loads((self.out_dir / META_FILE).read_text()).get("figures")
+            written |= {f for f in figures or [] if isinstance(f, str)}
         for name in (RECORDS_FILE, *DERIVED_FILES):
             (self.out_dir / name).unlink(missing_ok=True)
-        for sub, pattern in ((PLANS_DIR, "*.json"), (FIGURES_DIR, "*.png")):
-            folder = self.out_dir / sub
-            if folder.is_dir():
-                for f in folder.glob(pattern):
-                    f.unlink(missing_ok=True)
-                with contextlib.suppress(OSError):
-                    folder.rmdir()
+        base = self.out_dir.resolve()
+        for rel in written:
+            parts = Path(rel).parts
+            target = (base / rel).resolve()
+            if len(parts) == 2 and parts[0] in (PLANS_DIR, FIGURES_DIR) \
+                    and target.parent == base / parts[0]:
+                target.unlink(missing_ok=True)
+        for sub in (PLANS_DIR, FIGURES_DIR):
+            with contextlib.suppress(OSError):
+                (self.out_dir / sub).rmdir()       # only when nothing of the user's is left
         shutil.rmtree(self.killed_dir, ignore_errors=True)
 
     def _refuse(self, other: str, other_name: str) -> None:

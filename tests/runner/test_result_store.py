@@ -57,9 +57,15 @@ def test_force_deletes_only_what_prtv_bench_wrote(tmp_path):
     (tmp_path / "README.md").write_text("mine")
     (tmp_path / "figures").mkdir()
     (tmp_path / "figures" / "notes.txt").write_text("mine too")
+    (tmp_path / "figures" / "mine.png").write_bytes(b"\x89PNG user's own")
+    (tmp_path / "plans").mkdir()
+    (tmp_path / "plans" / "mine.json").write_text("{}")
+    (tmp_path / "plans" / "a.json").write_text("{}")
+    (tmp_path / "figures" / "table1_comparison.png").write_bytes(b"\x89PNG")
     with ResultStore(tmp_path, "one") as store:
-        store.append({"run_id": "a", "status": "solved"})
+        store.append({"run_id": "a", "status": "solved", "plan_file": "plans/a.json"})
     atomic_write_text(tmp_path / "table1.md", "old")
+    (tmp_path / "meta.json").write_text('{"figures": ["figures/table1_comparison.png"]}')
     with ResultStore(tmp_path, "two") as store:     # another config: the folder grows
         assert set(store.records) == {"a"} and store.header["fingerprint"] == "one"
     with ResultStore(tmp_path, "two", force=True) as store:
@@ -67,6 +73,11 @@ def test_force_deletes_only_what_prtv_bench_wrote(tmp_path):
     assert (tmp_path / "README.md").read_text() == "mine"
     assert (tmp_path / "figures" / "notes.txt").exists()
     assert not (tmp_path / "table1.md").exists()
+    # the plan file a record named and the figure meta.json listed go; the user's stay
+    assert not (tmp_path / "plans" / "a.json").exists()
+    assert not (tmp_path / "figures" / "table1_comparison.png").exists()
+    assert (tmp_path / "figures" / "mine.png").exists()
+    assert (tmp_path / "plans" / "mine.json").exists()
 
 
 def test_progress_plain_when_not_a_tty():
