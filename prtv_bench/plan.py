@@ -134,20 +134,7 @@ class Plan:
         if not isinstance(raw_polys, list):
             raise PlanFileError("must be a list", file=source, field="polygons")
         for i, raw in enumerate(raw_polys):
-            where = f"polygons[{i}]"
-            try:
-                feet = np.array(raw["feet"], dtype=float)
-                length = float(raw["nominal_length"])
-            except (KeyError, TypeError, ValueError, OverflowError):
-                raise PlanFileError("needs 'feet' (3 points) and 'nominal_length'",
-                                    file=source, field=where) from None
-            if feet.shape != (3, 2) or not np.isfinite(feet).all():
-                raise PlanFileError("feet must be 3 finite [x, y] points",
-                                    file=source, field=f"{where}.feet")
-            if not (math.isfinite(length) and length > 0):
-                raise PlanFileError("must be a positive number",
-                                    file=source, field=f"{where}.nominal_length")
-            polygons.append(SupportPolygon(feet, length))
+            polygons.append(_polygon(raw, f"polygons[{i}]", source))
         stopovers = []
         raw_stops = data.get("stopovers") or []
         if not isinstance(raw_stops, list):
@@ -209,17 +196,31 @@ class Plan:
         except (TypeError, ValueError):
             raise PlanFileError("values must be numbers", file=source,
                                 field="stage_times_s") from None
+        for key in ("planner", "workspace", "status", "reason"):
+            if key in data and not isinstance(data[key], str):
+                raise PlanFileError(f"must be a string, got {data[key]!r:.40}", file=source,
+                                    field=key)
+        if not data["planner"]:
+            raise PlanFileError("must name the planner", file=source, field="planner")
+        status = data.get("status", SOLVED if polygons else FAILED)
+        if status not in PLAN_STATUSES:
+            raise PlanFileError(f"must be one of {', '.join(PLAN_STATUSES)}, got {status!r:.40}",
+                                file=source, field="status")
+        success = get("success", bool, bool(polygons))
+        if success != (status == SOLVED):
+            raise PlanFileError(f"success {str(success).lower()} contradicts status "
+                                f"{status!r}", file=source, field="success")
         return cls(
-            planner=str(data["planner"]),
-            workspace=str(data.get("workspace", "")),
+            planner=data["planner"],
+            workspace=data.get("workspace", ""),
             seed=get("seed", int, None),
-            success=get("success", bool, bool(polygons)),
-            status=str(data.get("status", SOLVED if polygons else FAILED)),
+            success=success,
+            status=status,
             plan_time_s=get("plan_time_s", float, 0.0),
             workspace_spec=data["workspace_spec"],
             parameters=dict(parameters),
             condition=get("condition", int, None),
-            reason=str(data.get("reason", "")),
+            reason=data.get("reason", ""),
             voronoi_path=vpath,
             stopovers=stopovers,
             polygons=polygons,
@@ -229,6 +230,71 @@ class Plan:
             backtracks=get("backtracks", int, 0),
             stage_times_s=stage_times,
         )
+
+
+#: the statuses a plan file can hold (a batch's "error" rows have no plan file)
+PLAN_STATUSES = (SOLVED, TIMEOUT, FAILED)
+#: a support polygon's edges over its nominal length, at the most: the planner's polygons
+#: are 0.71-1.49 L̂ (every plan of the Table I study, paper rules included); a polygon far
+#: outside is not described by its nominal length (0.3 m for a 1.6-1.9 m triangle rolled
+#: "feasibly" at the wrong size)
+EDGE_RATIO_LIMITS = (1.0 / 3.0, 3.0)
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _polygon(raw: Any, where: str, source: str) -> SupportPolygon:
+    """One ``polygons[i]`` entry: exactly ``feet`` (3 [x, y] numbers) and
+    ``nominal_length`` (a positive number its edges agree with); PlanFileError naming the
+    field otherwise (strings and booleans are not numbers here, as in workspace files)."""
+    if not isinstance(raw, dict) or "feet" not in raw or "nominal_length" not in raw:
+        raise PlanFileError("needs 'feet' (3 points) and 'nominal_length'", file=source,
+                            field=where)
+    unknown = sorted(set(raw) - {"feet", "nominal_length"})
+    if unknown:
+        raise PlanFileError(f"unknown key {unknown[0]!r} (a polygon has feet and "
+                            "nominal_length)", file=source, field=where)
+    feet_raw, length = raw["feet"], raw["nominal_length"]
+    if not (isinstance(feet_raw, list) and len(feet_raw) == 3 and all(
+            isinstance(p, list) and len(p) == 2 and all(_is_number(c) for c in p)
+            for p in feet_raw)):
+        raise PlanFileError("feet must be 3 [x, y] points of numbers", file=source,
+                            field=f"{where}.feet")
+    try:
+        feet = np.array(feet_raw, dtype=float)
+    except OverflowError:           # an integer beyond the largest float
+        feet = np.full((3, 2), np.inf)
+    if not np.isfinite(feet).all():
+        raise PlanFileError("feet must be 3 finite [x, y] points", file=source,
+                            field=f"{where}.feet")
+    try:
+        finite = _is_number(length) and math.isfinite(length)
+    except OverflowError:
+        finite = False
+    if not (finite and length > 0):
+        raise PlanFileError(f"must be a positive number, got {length!r:.40}", file=source,
+                            field=f"{where}.nominal_length")
+    with np.errstate(all="ignore"):
+        edges = np.linalg.norm(feet - np.roll(feet, 1, axis=0), axis=1) / float(length)
+    low, high = EDGE_RATIO_LIMITS
+    if np.isfinite(edges).all() and (edges.max() > high or edges.min() < low) \
+            and edges.min() > 0:
+        raise PlanFileError(f"{float(length):.6g} m, but the polygon's edges are "
+                            f"{edges.min() * length:.6g}-{edges.max() * length:.6g} m (more "
+                            f"than {high:g}x apart from it)", file=source,
+                            field=f"{where}.nominal_length")
+    return SupportPolygon(feet, float(length))
+
+
+def _no_duplicate_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in out:
+            raise ValueError(f"duplicate key {key!r}")
+        out[key] = value
+    return out
 
 
 def write_plan(plan: Plan, path: str | os.PathLike[str]) -> None:
@@ -248,7 +314,7 @@ def read_plan(path: str | os.PathLike[str]) -> Plan:
     except UnicodeDecodeError as err:
         raise PlanFileError(f"not a UTF-8 text file (byte {err.start})", file=source) from None
     try:
-        data = json.loads(text)
+        data = json.loads(text, object_pairs_hook=_no_duplicate_keys)
     except json.JSONDecodeError as err:
         raise PlanFileError(f"invalid JSON (line {err.lineno}): {err.msg}",
                             file=source) from None

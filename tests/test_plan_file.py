@@ -162,7 +162,8 @@ def test_missing_required_key(plan_path, tmp_path, key):
     (lambda d: d.__setitem__("polygons", {"a": 1}), "polygons"),
     (lambda d: d["polygons"][1].pop("nominal_length"), "polygons[1]"),
     (lambda d: d["polygons"][2].__setitem__("feet", [[0, 0], [1, 1]]), "polygons[2].feet"),
-    (lambda d: d["polygons"][0].__setitem__("feet", [[0, 0], [1, "x"], [2, 2]]), "polygons[0]"),
+    (lambda d: d["polygons"][0].__setitem__("feet", [[0, 0], [1, "x"], [2, 2]]),
+     "polygons[0].feet"),
     (lambda d: d["polygons"][0].__setitem__("nominal_length", -1.0),
      "polygons[0].nominal_length"),
     (lambda d: d["polygons"][0].__setitem__("nominal_length", 0), "polygons[0].nominal_length"),
@@ -171,6 +172,37 @@ def test_missing_required_key(plan_path, tmp_path, key):
 ])
 def test_bad_field_names_it(plan_path, tmp_path, edit, field):
     assert_one_line_error(edited(plan_path, tmp_path, edit), field)
+
+
+def _scale_first(d, factor):
+    d["polygons"][0]["nominal_length"] *= factor
+
+
+@pytest.mark.parametrize("edit, field, needle", [
+    # strings and booleans are not numbers (they were coerced and rolled "feasibly")
+    (lambda d: d["polygons"][0].__setitem__("feet", [["1.3", "2.1"], [0, 0], [1, 1]]),
+     "polygons[0].feet", "points of numbers"),
+    (lambda d: d["polygons"][0].__setitem__("feet", [[True, False], [False, True],
+                                                     [True, True]]),
+     "polygons[0].feet", "points of numbers"),
+    (lambda d: d["polygons"][0].__setitem__("nominal_length", "1.25"),
+     "polygons[0].nominal_length", "positive number"),
+    (lambda d: d["polygons"][0].__setitem__("colour", "red"), "polygons[0]", "unknown key"),
+    (lambda d: _scale_first(d, 0.2), "polygons[0].nominal_length", "more than 3x apart"),
+    (lambda d: d.__setitem__("planner", 5), "planner", "must be a string"),
+    (lambda d: d.__setitem__("status", "bogus"), "status", "must be one of"),
+    (lambda d: d.__setitem__("success", False), "success", "contradicts status"),
+])
+def test_a_plan_prtv_bench_cannot_have_written_is_refused(plan_path, tmp_path, edit, field,
+                                                          needle):
+    assert_one_line_error(edited(plan_path, tmp_path, edit), field, needle)
+
+
+def test_a_duplicate_key_is_refused(plan_path, tmp_path):
+    text = plan_path.read_text()
+    path = tmp_path / "dup.json"
+    path.write_text(text.replace('"planner":', '"planner": "prt", "planner":', 1))
+    assert_one_line_error(str(path), None, "duplicate key 'planner'")
 
 
 def test_non_finite_feet_are_refused(plan_path, tmp_path):

@@ -116,7 +116,7 @@ class Meta:
 _KINDS: dict[str, tuple[type, ...]] = {
     "prtv_bench_version": (str,), "fingerprint": (str,), "command": (list,),
     "jobs": (int,), "status": (str,), "started": (str,), "updated": (str,),
-    "runs_expected": (int,), "seeds": (dict,), "grid": (list,), "grid_parameters": (list,),
+    "runs_expected": (int,), "seeds": (dict, list), "grid": (list,), "grid_parameters": (list,),
     "planners": (list,), "workspaces": (list,), "time_limit_s": (int, float),
     "backend": (dict,), "machine": (dict,), "runs_recorded": (int,),
     "runs_this_invocation": (int,), "status_counts": (dict,), "complete": (bool,),
