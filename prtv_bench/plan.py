@@ -234,13 +234,6 @@ class Plan:
 
 #: the statuses a plan file can hold (a batch's "error" rows have no plan file)
 PLAN_STATUSES = (SOLVED, TIMEOUT, FAILED)
-#: a support polygon's edges over its nominal length, at the most: the planner's polygons
-#: are 0.71-1.49 L̂ (every plan of the Table I study, paper rules included); a polygon far
-#: outside is not described by its nominal length (0.3 m for a 1.6-1.9 m triangle rolled
-#: "feasibly" at the wrong size)
-EDGE_RATIO_LIMITS = (1.0 / 3.0, 3.0)
-
-
 def _is_number(value: Any) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
@@ -275,15 +268,6 @@ def _polygon(raw: Any, where: str, source: str) -> SupportPolygon:
         finite = False
     if not (finite and length > 0):
         raise PlanFileError(f"must be a positive number, got {length!r:.40}", file=source,
-                            field=f"{where}.nominal_length")
-    with np.errstate(all="ignore"):
-        edges = np.linalg.norm(feet - np.roll(feet, 1, axis=0), axis=1) / float(length)
-    low, high = EDGE_RATIO_LIMITS
-    if np.isfinite(edges).all() and (edges.max() > high or edges.min() < low) \
-            and edges.min() > 0:
-        raise PlanFileError(f"{float(length):.6g} m, but the polygon's edges are "
-                            f"{edges.min() * length:.6g}-{edges.max() * length:.6g} m (more "
-                            f"than {high:g}x apart from it)", file=source,
                             field=f"{where}.nominal_length")
     return SupportPolygon(feet, float(length))
 

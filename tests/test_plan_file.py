@@ -174,10 +174,6 @@ def test_bad_field_names_it(plan_path, tmp_path, edit, field):
     assert_one_line_error(edited(plan_path, tmp_path, edit), field)
 
 
-def _scale_first(d, factor):
-    d["polygons"][0]["nominal_length"] *= factor
-
-
 @pytest.mark.parametrize("edit, field, needle", [
     # strings and booleans are not numbers (they were coerced and rolled "feasibly")
     (lambda d: d["polygons"][0].__setitem__("feet", [["1.3", "2.1"], [0, 0], [1, 1]]),
@@ -188,7 +184,6 @@ def _scale_first(d, factor):
     (lambda d: d["polygons"][0].__setitem__("nominal_length", "1.25"),
      "polygons[0].nominal_length", "positive number"),
     (lambda d: d["polygons"][0].__setitem__("colour", "red"), "polygons[0]", "unknown key"),
-    (lambda d: _scale_first(d, 0.2), "polygons[0].nominal_length", "more than 3x apart"),
     (lambda d: d.__setitem__("planner", 5), "planner", "must be a string"),
     (lambda d: d.__setitem__("status", "bogus"), "status", "must be one of"),
     (lambda d: d.__setitem__("success", False), "success", "contradicts status"),

@@ -110,6 +110,28 @@ def _retry_deeper(out, polygons: list[SupportPolygon], p: LocomotionParams, weig
     return None
 
 
+#: a support polygon's edges over its nominal length, at the most, for a roll: the
+#: planners' polygons are 0.71-1.49 L̂ (every plan of the Table I study, paper rules
+#: included; 0.81-1.33 over the hard corpus); far outside, the nominal length does not
+#: describe the polygon and the gait would roll it at the wrong size (0.3 m for a
+#: 1.6-1.9 m triangle was reported locomotion-feasible)
+EDGE_RATIO_LIMITS = (1.0 / 3.0, 3.0)
+
+
+def _check_size_describes(polygon: SupportPolygon, k: int) -> None:
+    feet = np.asarray(polygon.feet, dtype=float)
+    length = polygon.nominal_length_m
+    with np.errstate(all="ignore"):
+        edges = np.linalg.norm(feet - np.roll(feet, 1, axis=0), axis=1) / length
+    low, high = EDGE_RATIO_LIMITS
+    if np.isfinite(edges).all() and edges.min() > 0 \
+            and (edges.max() > high or edges.min() < low):
+        raise PlanFileError(f"{length:.6g} m, but the polygon's edges are "
+                            f"{edges.min() * length:.6g}-{edges.max() * length:.6g} m (more "
+                            f"than {high:g}x apart from it): the roll would be at the wrong "
+                            "size", field=f"polygons[{k}].nominal_length")
+
+
 def simulate_plan(plan: Plan, params: LocomotionParams | None = None,
                   workspace: Workspace | None = None, record_every: int = 1) -> LocomotionResult:
     """Roll the octahedron along ``plan.polygons`` and check every instant.
@@ -122,9 +144,10 @@ def simulate_plan(plan: Plan, params: LocomotionParams | None = None,
 
     Raises :class:`PlanFileError` (an InputError) for a plan that cannot be simulated (no
     polygons, consecutive polygons not sharing two feet, a nominal length below
-    ``MIN_NOMINAL_LENGTH_M``), the loader's WorkspaceError for a
-    bad ``workspace_spec`` and :class:`SimulationError` when the simulation breaks down
-    numerically. An infeasible plan is not an error: see ``result.feasible``.
+    ``MIN_NOMINAL_LENGTH_M`` or outside :data:`EDGE_RATIO_LIMITS` of its edges), the
+    loader's WorkspaceError for a bad ``workspace_spec`` and :class:`SimulationError` when
+    the simulation breaks down numerically. An infeasible plan is not an error: see
+    ``result.feasible``.
     """
     params = params or LocomotionParams()
     if record_every < 1:
@@ -135,6 +158,7 @@ def simulate_plan(plan: Plan, params: LocomotionParams | None = None,
                 f"{polygon.nominal_length_m:g} m is below {MIN_NOMINAL_LENGTH_M:g} m, the "
                 "smallest size the simulation rolls (it works in units of L̂)",
                 field=f"polygons[{k}].nominal_length")
+        _check_size_describes(polygon, k)
     if workspace is None:
         workspace = workspace_of(plan)
     started = time.perf_counter()

@@ -107,6 +107,19 @@ def test_an_unknown_figure_format_is_refused_before_the_simulation(plan_file, tm
     assert not (tmp_path / name).exists()
 
 
+def test_a_nominal_length_that_does_not_describe_its_polygon_is_refused(plan_file, tmp_path):
+    """0.3 m for a 1.25 m triangle was rolled at 0.3 m and reported locomotion-feasible."""
+    data = json.loads(plan_file.read_text())
+    data["polygons"][2]["nominal_length"] = 0.3
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(data))
+    result = CliRunner().invoke(cli, ["simulate", str(bad)])
+    assert result.exit_code == 2, result.output
+    line = result.output.strip().splitlines()[-1]
+    assert "polygons[2].nominal_length: 0.3 m, but the polygon's edges are" in line
+    assert len(result.output.strip().splitlines()) == 1
+
+
 def test_help():
     result = CliRunner().invoke(cli, ["simulate", "--help"])
     assert result.exit_code == 0
