@@ -205,6 +205,11 @@ class CollisionChecker:
                                self._cell_of(by1, self._gy) + 1):
                     cells.setdefault((i, j), []).append(k)
         self._grid = {key: tuple(v) for key, v in cells.items()}
+        # the occupied index range: a footprint's cell range is cut to it, so a footprint
+        # much larger than a cell (one tiny obstacle: cells of extent/64, 0.6 mm for a
+        # 2 cm circle) scans at most the 65 x 65 cells that exist, not millions of empty ones
+        self._imax = max(i for i, _ in self._grid)
+        self._jmax = max(j for _, j in self._grid)
 
     def _cell_of(self, v: float, origin: float) -> int:
         return math.floor((v - origin) / self._cell)
@@ -299,9 +304,13 @@ class CollisionChecker:
         reach = c + 2.0 * _BAND_M
         bx0, bx1, by0, by1 = px0 - reach, px1 + reach, py0 - reach, py1 + reach
         gx, gy, cell, grid = self._gx, self._gy, self._cell, self._grid
-        i0, i1 = math.floor((bx0 - gx) / cell), math.floor((bx1 - gx) / cell)
-        j0, j1 = math.floor((by0 - gy) / cell), math.floor((by1 - gy) / cell)
-        if i0 == i1 and j0 == j1:
+        i0, i1 = max(math.floor((bx0 - gx) / cell), 0), min(math.floor((bx1 - gx) / cell),
+                                                             self._imax)
+        j0, j1 = max(math.floor((by0 - gy) / cell), 0), min(math.floor((by1 - gy) / cell),
+                                                             self._jmax)
+        if i0 > i1 or j0 > j1:
+            near = ()                   # the footprint's box misses every occupied cell
+        elif i0 == i1 and j0 == j1:
             near = grid.get((i0, j0), ())
         else:
             found: set[int] = set()

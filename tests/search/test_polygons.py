@@ -350,6 +350,27 @@ def test_free_xy_agrees_with_the_shapely_check_near_every_obstacle(rolling):
     assert fast.shapely_checks < 0.5 * fast.checks    # most decided without shapely
 
 
+def test_one_tiny_obstacle_is_checked_fast_and_right():
+    """With one 2 cm circle the grid's cells are 0.6 mm (extent/64) and a footprint's box
+    spanned a million of them: `plan` on such a world ran past its --time-limit 3 at 30 s.
+    The scan is cut to the occupied cells; the verdicts are shapely's."""
+    import time
+
+    ws = Workspace(name="tiny", bounds=Bounds(0, 10, 0, 10), start=(2.0, 2.0),
+                   goal=(8.0, 8.0), obstacles=(Circle((5.0, 5.0), 0.02),))
+    check = CollisionChecker(ws, 0.1)
+    rng = np.random.default_rng(3)
+    started = time.process_time()
+    for _ in range(300):
+        L = rng.uniform(0.2, 2.0)
+        tri = initial_polygon(np.array([5.0, 5.0]) + rng.normal(scale=L, size=2), L,
+                              rng.normal(size=2))
+        assert check.free_xy(flat(tri), L) == check.free(tri, L)
+    # 300 checks took ~0.06 s with the cut and tens of seconds without it (CPU time, so a
+    # loaded machine does not matter; the bound is 100x the measured time)
+    assert time.process_time() - started < 6.0
+
+
 def test_free_xy_agrees_with_shapely_at_the_clearance_distance():
     # triangles whose distance to the circle's ring or to the box is the clearance to
     # within 1e-12 m: the fast check must hand these to GEOS, not guess
