@@ -17,12 +17,20 @@ pytestmark = pytest.mark.skipif(numba_support.numba_disabled(),
                                 reason="PRTV_BENCH_NUMBA=0: nothing is compiled")
 
 
-def _load(path, name):
-    spec = importlib.util.spec_from_file_location(name, path)
+def _compiled_probe(folder, name, source, argument):
+    """Write ``source`` (one function, ``probe_py``) as ``folder/name.py``, import it,
+    compile it with numba_support.njit and call it once; the result."""
+    path = folder / f"{name}.py"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(source)
+    spec = importlib.util.spec_from_file_location(f"prtv_probe_{name}", path)
     module = importlib.util.module_from_spec(spec)
-    sys.modules[name] = module
-    spec.loader.exec_module(module)
-    return module
+    sys.modules[spec.name] = module
+    try:
+        spec.loader.exec_module(module)
+        return numba_support.njit(module.probe_py)(argument)
+    finally:
+        sys.modules.pop(spec.name, None)
 
 
 def test_the_cache_goes_to_the_user_folder_not_next_to_the_module(tmp_path, monkeypatch):
@@ -31,19 +39,12 @@ def test_the_cache_goes_to_the_user_folder_not_next_to_the_module(tmp_path, monk
     monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
     monkeypatch.setattr(numba.core.config, "CACHE_DIR", "")
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
-    source = tmp_path / "pkg" / "fast.py"
-    source.parent.mkdir()
-    source.write_text("def twice_py(x):\n    return 2.0 * x\n")
-    module = _load(source, "prtv_cache_probe")
-    try:
-        compiled = numba_support.njit(module.twice_py)
-        assert compiled(1.5) == 3.0
-    finally:
-        sys.modules.pop("prtv_cache_probe", None)
-    written = list((tmp_path / "xdg" / "prtv-bench" / "numba").rglob("fast.twice_py-*.nbi"))
+    twice = "def probe_py(x):\n    return 2.0 * x\n"
+    assert _compiled_probe(tmp_path / "pkg", "fast", twice, 1.5) == 3.0
+    written = list((tmp_path / "xdg" / "prtv-bench" / "numba").rglob("fast.probe_py-*.nbi"))
     assert len(written) == 1
     assert written[0].is_relative_to(numba_support.cache_dir())
-    assert not list(source.parent.rglob("*.nb[ic]"))
+    assert not list((tmp_path / "pkg").rglob("*.nb[ic]"))
     # the setting was for that decoration only
     assert numba.core.config.CACHE_DIR == ""
 
@@ -51,15 +52,9 @@ def test_the_cache_goes_to_the_user_folder_not_next_to_the_module(tmp_path, monk
 def test_a_user_numba_cache_dir_is_respected(tmp_path, monkeypatch):
     monkeypatch.setattr(numba.core.config, "CACHE_DIR", str(tmp_path / "mine"))
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
-    source = tmp_path / "pkg" / "fast2.py"
-    source.parent.mkdir()
-    source.write_text("def thrice_py(x):\n    return 3.0 * x\n")
-    module = _load(source, "prtv_cache_probe2")
-    try:
-        assert numba_support.njit(module.thrice_py)(2.0) == 6.0
-    finally:
-        sys.modules.pop("prtv_cache_probe2", None)
-    assert list((tmp_path / "mine").rglob("fast2.thrice_py-*.nbi"))
+    thrice = "def probe_py(x):\n    return 3.0 * x\n"
+    assert _compiled_probe(tmp_path / "pkg", "fast2", thrice, 2.0) == 6.0
+    assert list((tmp_path / "mine").rglob("fast2.probe_py-*.nbi"))
     assert not (tmp_path / "xdg").exists()
 
 
