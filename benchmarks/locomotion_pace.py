@@ -104,18 +104,23 @@ def study_split(folder: Path, reference: str) -> None:
     """The time split of a finished study (``--results``), from its rows and plan files."""
     from prtv_bench.plan import read_plan
     from prtv_bench.results.folder import load_results
+    from prtv_bench.results.store import saved_plan_path
 
     runs = load_results(folder, allow_empty=False).runs
-    ok = runs[runs["locomotion_feasible"].fillna(False).astype(bool)
-              & runs["plan_file"].notna()]
-    rows = []
+    ok = runs[runs["locomotion_feasible"].fillna(False).astype(bool)]
+    rows, unsaved = [], 0
     for run in ok.itertuples():
-        nominal = np.array([p.nominal_length_m
-                            for p in read_plan(folder / run.plan_file).polygons])
+        path = saved_plan_path(folder, run.plan_file)
+        if path is None or not path.is_file():
+            unsaved += 1            # save_plans: false, or the plan file was not written
+            continue
+        nominal = np.array([p.nominal_length_m for p in read_plan(path).polygons])
         rows.append((run.workspace, run.planner_label, float(run.locomotion_time_s),
                      float(run.path_length_m),
                      float(np.maximum(nominal[:-1], nominal[1:]).sum()),
                      float(np.minimum(nominal[:-1], nominal[1:]).sum())))
+    if unsaved:
+        print(f"({unsaved} feasible runs without a saved plan file left out)")
     header = (f"{'workspace':20s} {'planner':26s} {'runs':>4s} {'time s':>7s} {'path m':>6s} "
               f"{'sum L^ m':>8s} {'s/m of L^':>9s} {'sum smaller L^':>14s} {'bound s':>7s}")
     for workspace in sorted({r[0] for r in rows}):

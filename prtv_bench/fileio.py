@@ -103,11 +103,13 @@ def refuse_results_file(path: str | os.PathLike[str]) -> None:
                          "plans); write the output elsewhere", file=str(path))
 
 
-def check_figure_file(path: str | os.PathLike[str], *, animated: bool = False) -> Path:
+def check_figure_file(path: str | os.PathLike[str], *, animated: bool = False,
+                      only: tuple[str, ...] | None = None) -> Path:
     """:func:`check_output_file`, and that the file's extension is a format the figure
     can be written in: one matplotlib saves (``--plot``), or for an animation one Pillow
-    writes with several frames (``--animate``: gif, png, webp, ...). Checked before the
-    work, so an ``out.txt`` is not found out after a whole simulation."""
+    writes with several frames (``--animate``: gif, png, webp, ...); ``only``: the
+    extensions the command writes (``show --plot`` draws PNG). Checked before the work, so
+    an ``out.txt`` is not found out after a whole simulation."""
     from prtv_bench.errors import InputError
 
     target = check_output_file(path)
@@ -120,7 +122,10 @@ def check_figure_file(path: str | os.PathLike[str], *, animated: bool = False) -
     else:
         from matplotlib.backend_bases import FigureCanvasBase
 
-        known = sorted("." + e for e in FigureCanvasBase.get_supported_filetypes())
+        known = sorted("." + e for e in FigureCanvasBase.get_supported_filetypes()
+                       if e != "pgf")           # needs LaTeX: it would fail after the work
+    if only is not None:
+        known = [e for e in known if e in only]
     if ext not in known:
         what = "an animation" if animated else "a figure"
         raise InputError(f"cannot write {what} as {ext or 'a file without an extension'} "

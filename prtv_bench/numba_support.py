@@ -34,6 +34,7 @@ import functools
 import hashlib
 import os
 import sys
+import threading
 from pathlib import Path
 
 #: the modules (relative to the package) whose functions are compiled, callees included:
@@ -42,6 +43,7 @@ COMPILED_MODULES = ("locomotion/kernels.py", "locomotion/move_kernels.py",
                     "locomotion/spectrum.py", "search/grid_index.py")
 
 _PACKAGE = Path(__file__).resolve().parent
+_DECORATING = threading.Lock()
 
 
 def numba_disabled() -> bool:
@@ -92,15 +94,19 @@ def njit(fn):
     import numba
     from numba.core import config
 
-    saved = config.CACHE_DIR
-    try:
-        if not saved:
-            # numba reads the folder once, when the cached function is created: set for
-            # this decoration only, so numba code elsewhere in the process is not affected
-            config.CACHE_DIR = str(cache_dir())
+    with _DECORATING:       # config is process-wide: one decoration at a time (dask threads)
+        saved = config.CACHE_DIR
         try:
-            return numba.njit(cache=True, nogil=True)(fn)
-        except RuntimeError:        # no cache locator (no writable folder)
-            return numba.njit(cache=False, nogil=True)(fn)
-    finally:
-        config.CACHE_DIR = saved
+            if not saved:
+                # numba reads the folder once, when the cached function is created: set
+                # for this decoration only, so numba code elsewhere is not affected
+                try:
+                    config.CACHE_DIR = str(cache_dir())
+                except Exception:  # noqa: BLE001 - no home folder: numba's own choice
+                    pass
+            try:
+                return numba.njit(cache=True, nogil=True)(fn)
+            except RuntimeError:        # no cache locator (no writable folder)
+                return numba.njit(cache=False, nogil=True)(fn)
+        finally:
+            config.CACHE_DIR = saved

@@ -115,3 +115,18 @@ def test_compiled_modules_lists_every_module_whose_code_is_compiled(monkeypatch)
     assert compiled_from, "nothing was compiled"
     assert compiled_from <= listed, sorted(compiled_from - listed)
     assert len(compiled_from) == len(listed)         # no stale entry either
+
+
+def test_no_home_folder_leaves_numba_its_own_choice(tmp_path, monkeypatch):
+    """Path.home() raises where HOME is unset and the UID has no passwd entry: compiling
+    must still work (before, njit raised and the kernels fell back to numpy)."""
+    monkeypatch.setattr(numba.core.config, "CACHE_DIR", "")
+    monkeypatch.delenv("XDG_CACHE_HOME", raising=False)
+
+    def no_home():
+        raise RuntimeError("Could not determine home directory.")
+
+    monkeypatch.setattr(numba_support.Path, "home", staticmethod(no_home))
+    half = "def probe_py(x):\n    return 0.5 * x\n"
+    assert _compiled_probe(tmp_path / "pkg", "fast3", half, 4.0) == 2.0
+    assert numba.core.config.CACHE_DIR == ""

@@ -28,7 +28,7 @@ def show_command(results: str, run_id: str, plot_path: str | None,
     from prtv_bench.results.store import saved_plan_path
 
     if plot_path:
-        check_figure_file(plot_path)
+        check_figure_file(plot_path, only=(".png",))    # save_figure writes PNG
     if gif_path:
         check_figure_file(gif_path, animated=True)
         from prtv_bench.plots.animation import strip_path

@@ -31,9 +31,11 @@ zero or non-finite matrix, the caller is told to fall back to LAPACK
 
 The functions are plain Python over numpy arrays, compiled by :mod:`.kernels` with numba
 (they are slow as Python and only used compiled). The numpy fallback of the kernels keeps
-``np.linalg.eigvalsh``. The compiled kernels embed this code; their on-disk cache is keyed
-to this file too (:data:`prtv_bench.numba_support.COMPILED_MODULES`), so an edit here is
-compiled afresh.
+``np.linalg.eigvalsh``. The compiled kernels embed this code; their on-disk cache in the
+per-user folder is keyed to this file too (:data:`prtv_bench.numba_support.COMPILED_MODULES`),
+so an edit here is compiled afresh. (Where ``NUMBA_CACHE_DIR`` is set, or no per-user folder
+can be written, numba keys the cache to ``kernels.py`` alone: delete that cache after
+editing this file.)
 """
 
 from __future__ import annotations

@@ -66,7 +66,6 @@ REQUIRED_COLUMNS = ("planner", "workspace", "status")
 STATUSES = ("solved", "timeout", "failed", "error")
 
 
-
 def record_problem(rec: dict) -> str | None:
     """Why a run record read from ``runs.jsonl`` cannot be a record prtv-bench wrote, or
     None: a count or time of the wrong kind or below zero (``"steps": "abc"`` crashed the
@@ -84,6 +83,10 @@ def record_problem(rec: dict) -> str | None:
             return f"{col}: not a number ({value!r:.30})"
         if isinstance(value, float) and math.isnan(value):
             continue
+        in_range = abs(value) < 2 ** 63 if isinstance(value, int) \
+            else math.isfinite(value) and abs(value) < 2 ** 63
+        if not in_range:                # Infinity, 1e300, 10**30: no count or time
+            return f"{col}: not a finite number in range ({value!r:.30})"
         if col in INT_COLUMNS and value != int(value):
             return f"{col}: not an integer ({value!r})"
         if value < 0:

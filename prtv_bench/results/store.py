@@ -64,6 +64,11 @@ from prtv_bench.results.layout import (  # noqa: F401 - re-exported for callers 
     record_problem,
 )
 
+#: the figures a study draws (prtv_bench.study, plots): --force deletes these whether or not
+#: meta.json lists them
+FIGURE_PATTERNS = ("table1_comparison.png", "distributions.png", "success_vs_time.png",
+                   "plan_*.png", "sweep_*.png")
+
 #: the key of a record that replaces an earlier record of its run (``run --rerun``)
 SUPERSEDES = "supersedes"
 
@@ -308,6 +313,11 @@ class ResultStore:
             if len(parts) == 2 and parts[0] in (PLANS_DIR, FIGURES_DIR) \
                     and target.parent == base / parts[0]:
                 target.unlink(missing_ok=True)
+        figures = self.out_dir / FIGURES_DIR
+        if figures.is_dir():            # meta.json lists none after a --no-figures batch
+            for pattern in FIGURE_PATTERNS:
+                for f in figures.glob(pattern):
+                    f.unlink(missing_ok=True)
         for sub in (PLANS_DIR, FIGURES_DIR):
             with contextlib.suppress(OSError):
                 (self.out_dir / sub).rmdir()       # only when nothing of the user's is left

@@ -150,3 +150,11 @@ def test_saved_plan_path_refuses_a_symlink_out_of_the_folder(tmp_path):
     (tmp_path / "secret.json").write_text("{}")
     (tmp_path / "plans" / "link.json").symlink_to(tmp_path / "secret.json")
     assert saved_plan_path(tmp_path, "plans/link.json") is None
+
+
+def test_show_plot_writes_png_only(folder, tmp_path):
+    """It accepted fig.svg and wrote PNG bytes under that name."""
+    out, _ = folder
+    res = invoke("show", out, "fake|open|c-|s0", "--plot", tmp_path / "fig.svg")
+    assert res.exit_code == 2 and "cannot write a figure as .svg (formats: png)" in res.output
+    assert not (tmp_path / "fig.svg").exists()

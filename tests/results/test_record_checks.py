@@ -75,3 +75,11 @@ def test_a_deleted_record_is_not_silently_replaced(tmp_path):
     assert "Traceback" not in res.output and (out / "runs.parquet").read_bytes() == parquet
     assert invoke("run", cfg, "--out", out, "-q", "--no-figures", "--force").exit_code == 0
     assert len(record_lines(out)) == 2
+
+
+@pytest.mark.parametrize("value", [float("inf"), 1e300, 10 ** 30, 10 ** 400])
+def test_a_count_out_of_range_is_a_problem_not_a_crash(value):
+    """Infinity or 1e999 made int() raise inside the check (a traceback from run); 1e300
+    passed and broke the Int64 columns of the tables."""
+    assert "not a finite number in range" in record_problem({**GOOD, "steps": value})
+    assert "not a finite number in range" in record_problem({**GOOD, "plan_time_s": value})

@@ -80,6 +80,20 @@ def test_force_deletes_only_what_prtv_bench_wrote(tmp_path):
     assert (tmp_path / "plans" / "mine.json").exists()
 
 
+def test_force_deletes_the_study_figures_meta_json_does_not_list(tmp_path):
+    """After a --no-figures batch meta.json lists no figures; --force must still remove the
+    figures a study draws (the report would embed the old study's)."""
+    (tmp_path / "figures").mkdir()
+    for name in ("table1_comparison.png", "plan_ws.png", "sweep_prt-v.png", "mine.png"):
+        (tmp_path / "figures" / name).write_bytes(b"\x89PNG")
+    with ResultStore(tmp_path, "one") as store:
+        store.append({"run_id": "a", "status": "solved"})
+    (tmp_path / "meta.json").write_text("{}")
+    with ResultStore(tmp_path, "one", force=True):
+        pass
+    assert sorted(p.name for p in (tmp_path / "figures").iterdir()) == ["mine.png"]
+
+
 def test_progress_plain_when_not_a_tty():
     out = io.StringIO()
     p = Progress(stream=out, tty=False)
