@@ -66,6 +66,11 @@ def main() -> int:
     hogs: list[subprocess.Popen] = []
     rc = 1
     t0 = time.perf_counter()
+
+    def stop(signum, frame):        # SIGTERM: clean up like Ctrl-C (the finally below)
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, stop)
     try:
         for _ in range(max(0, args.procs)):
             hogs.append(subprocess.Popen([sys.executable, "-c", SPIN],
