@@ -47,9 +47,9 @@ def simulate(plan_file: str, report_path: str | None, gif_path: str | None, fram
     if plot_path:
         check_figure_file(plot_path)
     if gif_path:
-        check_figure_file(gif_path, animated=True)
-    if gif_path:
         from prtv_bench.plots.animation import strip_path
+
+        check_figure_file(gif_path, animated=True)
 
         check_output_file(strip_path(gif_path))
     params = LocomotionParams().with_overrides(parse_set_options(overrides), where="--set")

@@ -103,20 +103,28 @@ def path_inside(folder: str | os.PathLike[str], *dirs: str, name: str,
     return target
 
 
-def saved_plan_path(folder: str | os.PathLike[str], rel: Any) -> Path | None:
-    """The plan file a row's ``plan_file`` names, when it is one: ``plans/<name>.json``
-    directly inside ``folder`` (after symlinks are resolved), else None. A row is data
-    read from disk; a ``plan_file`` of ``../../etc/passwd`` or an absolute path is not
-    followed by the readers (``show``, the report, the plan pictures)."""
+def file_in(folder: str | os.PathLike[str], rel: Any, subdirs: tuple[str, ...],
+            suffix: str) -> Path | None:
+    """``folder/<subdir>/<name><suffix>`` that ``rel`` names, for one of ``subdirs``, directly
+    inside it after symlinks are resolved; else None (``../../etc/passwd``, an absolute path,
+    a deeper path or another suffix)."""
     if not isinstance(rel, str) or not rel:
         return None
     parts = Path(rel).parts
-    if len(parts) != 2 or parts[0] != PLANS_DIR or not parts[1].endswith(".json") \
-            or parts[1] in (".json", "..json"):
+    if len(parts) != 2 or parts[0] not in subdirs or not parts[1].endswith(suffix) \
+            or (suffix and parts[1] in (suffix, "." + suffix)):     # no name before it
         return None
     base = Path(folder).resolve()
     target = (base / rel).resolve()
-    return target if target.parent == base / PLANS_DIR else None
+    return target if target.parent == base / parts[0] else None
+
+
+def saved_plan_path(folder: str | os.PathLike[str], rel: Any) -> Path | None:
+    """The plan file a row's ``plan_file`` names, when it is one: ``plans/<name>.json``
+    directly inside ``folder`` (:func:`file_in`), else None. A row is data read from disk;
+    a ``plan_file`` of ``../../etc/passwd`` is not followed by the readers (``show``, the
+    report, the plan pictures)."""
+    return file_in(folder, rel, (PLANS_DIR,), ".json")
 
 
 def json_default(value: Any) -> Any:
@@ -306,12 +314,9 @@ class ResultStore:
             written |= {f for f in figures or [] if isinstance(f, str)}
         for name in (RECORDS_FILE, *DERIVED_FILES):
             (self.out_dir / name).unlink(missing_ok=True)
-        base = self.out_dir.resolve()
         for rel in written:
-            parts = Path(rel).parts
-            target = (base / rel).resolve()
-            if len(parts) == 2 and parts[0] in (PLANS_DIR, FIGURES_DIR) \
-                    and target.parent == base / parts[0]:
+            target = file_in(self.out_dir, rel, (PLANS_DIR, FIGURES_DIR), "")
+            if target is not None:
                 target.unlink(missing_ok=True)
         figures = self.out_dir / FIGURES_DIR
         if figures.is_dir():            # meta.json lists none after a --no-figures batch

@@ -54,7 +54,7 @@ from prtv_bench.results.layout import RECORDS_FILE
 from prtv_bench.results.meta import Meta, history_entry, read_meta, write_meta
 from prtv_bench.results.store import ResultStore
 from prtv_bench.runner.config import RunConfig
-from prtv_bench.runner.config_resolve import MAX_JOBS
+from prtv_bench.runner.config_resolve import check_jobs_cap
 from prtv_bench.runner.events import NoProgress, ProgressSink
 from prtv_bench.runner.pool import LocalExecutor
 from prtv_bench.runner.runs import RunSpec, execution_order, expand_runs, utc_now
@@ -198,11 +198,7 @@ def execute_batch(config: RunConfig, *, out: str | os.PathLike[str] | None = Non
 def _run_batch(config: RunConfig, out_dir: Path, *, jobs: int | None, force: bool,
                progress: ProgressSink, session: Any, t_start: float, rerun: set[str],
                only: Mapping[str, set[str]] | None) -> BatchResult:
-    asked = jobs or config.jobs
-    if asked is not None and int(asked) > MAX_JOBS:
-        raise ConfigError(f"must be at most {MAX_JOBS}, got {asked} (worker processes, or "
-                          "runs in flight on a dask cluster)",
-                          field="--jobs" if jobs else "jobs")
+    check_jobs_cap(jobs or config.jobs, "--jobs" if jobs else "jobs")
     specs = expand_runs(config, out_dir, remote=session is not None)
     if session is None:
         n_jobs = int(jobs) if jobs else config.resolved_jobs()

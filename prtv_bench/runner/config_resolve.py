@@ -316,7 +316,12 @@ def _resolve_jobs(m: RunConfigModel) -> int | None:
     jobs = None if m.jobs == "auto" else m.jobs
     if jobs is not None and jobs < 1:
         raise ConfigError(f"must be a positive integer or 'auto', got {jobs}", field="jobs")
-    if jobs is not None and jobs > MAX_JOBS:
-        raise ConfigError(f"must be at most {MAX_JOBS}, got {jobs} (worker processes, or runs "
-                          "in flight on a dask cluster)", field="jobs")
+    check_jobs_cap(jobs, "jobs")
     return jobs
+
+
+def check_jobs_cap(jobs: int | None, field: str) -> None:
+    """ConfigError naming ``field`` when ``jobs`` is above :data:`MAX_JOBS`."""
+    if jobs is not None and int(jobs) > MAX_JOBS:
+        raise ConfigError(f"must be at most {MAX_JOBS}, got {jobs} (worker processes, or runs "
+                          "in flight on a dask cluster)", field=field)
