@@ -16,7 +16,8 @@ Following Sec. III-B and docs/planner.md:
 4. With ``prune_narrow`` the edges whose clearance is below what L̂_min needs under eq. (5),
    L̂_min / (α·√3), are dropped too, so Dijkstra routes around gaps the robot cannot pass.
 5. Start and goal connect to up to ``_CONNECT_K`` nearest vertices they see without crossing
-   an obstacle; Dijkstra (networkx) gives the path. No path raises :class:`NoRoadmapPath`.
+   an obstacle; Dijkstra (:func:`shortest_path`, scipy's compiled ``csgraph.dijkstra`` on
+   the graph as a sparse matrix) gives the path. No path raises :class:`NoRoadmapPath`.
 
 Clearance d_min(V, Q) is the distance to the nearest obstacle, as in the paper; the
 workspace boundary is not an obstacle for eq. (5) (the virtual border already keeps the
@@ -29,6 +30,14 @@ bit for bit those of the brute-force minimum over all circles
 Cost per step (what it is linear in): reference points in the obstacles' perimeter; Qhull,
 the border test, the obstacle test (STRtree) and the graph in the number of ridges (about
 three per reference point); clearance in the ridges it is asked for times log(circles).
+
+Why scipy's Dijkstra and not networkx's: the graph is already arrays (ridge ends and lengths),
+so it goes into a sparse matrix in one call instead of a dictionary per vertex, and
+``scipy.sparse`` is loaded anyway with the KD-tree; networkx cost 0.1-0.15 s of import in
+every ``plan`` and every batch worker, for this one call. The paths are the same on every
+shipped and generated world the tests and benchmarks use (a shortest path is unique unless
+two routes have exactly the same float length, where the two codes may break the tie
+differently).
 """
 
 from __future__ import annotations
@@ -39,9 +48,10 @@ import time
 import weakref
 from dataclasses import dataclass
 
-import networkx as nx
 import numpy as np
 import shapely
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import QhullError, Voronoi, cKDTree
 from shapely.geometry.base import BaseGeometry
 
@@ -376,12 +386,13 @@ def voronoi_path(workspace: Workspace, params: PlannerParams, *,
     ridges = ridges[~bad]
     lengths = np.linalg.norm(segs[~bad, 1] - segs[~bad, 0], axis=1)
 
-    graph = nx.Graph()
-    graph.add_weighted_edges_from(zip(ridges[:, 0].tolist(), ridges[:, 1].tolist(),
-                                      lengths.tolist(), strict=True))
     used = np.unique(ridges)
-    _connect(graph, "start", np.asarray(workspace.start, float), used, verts, workspace)
-    _connect(graph, "goal", np.asarray(workspace.goal, float), used, verts, workspace)
+    n_verts = len(verts)
+    start, goal = n_verts, n_verts + 1          # the two extra nodes of the graph
+    extra = [(start, int(v), d) for v, d in _visible_vertices(
+        np.asarray(workspace.start, float), used, verts, workspace)]
+    extra += [(goal, int(v), d) for v, d in _visible_vertices(
+        np.asarray(workspace.goal, float), used, verts, workspace)]
     _check_deadline(deadline, "roadmap graph")
     # the straight line joins the graph too when it is as clear as a kept Voronoi edge
     # (an empty world has no Voronoi edge between start and goal at all)
@@ -391,13 +402,15 @@ def voronoi_path(workspace: Workspace, params: PlannerParams, *,
     need_line = (params.min_nominal_length_m / (params.alpha * math.sqrt(3.0))
                  if params.prune_narrow else 0.0)
     if line_clear > need_line:
-        graph.add_edge("start", "goal",
-                       weight=float(np.hypot(*np.subtract(workspace.goal, workspace.start))))
-    try:
-        nodes = nx.dijkstra_path(graph, "start", "goal", weight="weight")
-    except (nx.NetworkXNoPath, nx.NodeNotFound):
-        raise NoRoadmapPath("no roadmap path from start to goal") from None
-    path = np.array([workspace.start if n == "start" else workspace.goal if n == "goal"
+        extra.append((start, goal,
+                      float(np.hypot(*np.subtract(workspace.goal, workspace.start)))))
+    heads = np.concatenate([ridges[:, 0], np.array([e[0] for e in extra], dtype=int)])
+    tails = np.concatenate([ridges[:, 1], np.array([e[1] for e in extra], dtype=int)])
+    weights = np.concatenate([lengths, np.array([e[2] for e in extra], dtype=float)])
+    nodes = shortest_path(n_verts + 2, heads, tails, weights, start, goal)
+    if nodes is None:
+        raise NoRoadmapPath("no roadmap path from start to goal")
+    path = np.array([workspace.start if n == start else workspace.goal if n == goal
                      else verts[n] for n in nodes], dtype=float)
     log.debug("Voronoi: %d of %d reference points, %d vertices, %d edges kept, path of "
               "%d nodes", len(points), n_all, len(used), len(ridges), len(path))
@@ -405,12 +418,12 @@ def voronoi_path(workspace: Workspace, params: PlannerParams, *,
                    border=border)
 
 
-def _connect(graph: nx.Graph, name: str, point: np.ndarray, used: np.ndarray,
-             verts: np.ndarray, workspace: Workspace) -> None:
-    """Join ``point`` to its nearest graph vertices that it sees without crossing obstacles."""
-    graph.add_node(name)
+def _visible_vertices(point: np.ndarray, used: np.ndarray, verts: np.ndarray,
+                      workspace: Workspace) -> list[tuple[int, float]]:
+    """(vertex, distance) of up to ``_CONNECT_K`` graph vertices nearest to ``point`` that
+    it sees without crossing an obstacle, nearest first: its edges into the graph."""
     if not len(used):
-        return
+        return []
     d = np.linalg.norm(verts[used] - point, axis=1)
     order = np.argsort(d)[: 4 * _CONNECT_K]
     cand = used[order]
@@ -420,8 +433,37 @@ def _connect(graph: nx.Graph, name: str, point: np.ndarray, used: np.ndarray,
     if len(workspace.geometries):
         hit, _ = workspace.tree.query(lines, predicate="intersects")
         blocked[np.unique(hit)] = True
-    for v, dist in list(zip(cand[~blocked], d[order][~blocked], strict=True))[:_CONNECT_K]:
-        graph.add_edge(name, int(v), weight=float(dist))
+    return [(int(v), float(dist)) for v, dist in
+            list(zip(cand[~blocked], d[order][~blocked], strict=True))[:_CONNECT_K]]
+
+
+def shortest_path(n_nodes: int, heads: np.ndarray, tails: np.ndarray, weights: np.ndarray,
+                  source: int, target: int) -> list[int] | None:
+    """Dijkstra's shortest path from ``source`` to ``target`` (node numbers, both ends
+    included) on the undirected graph of ``n_nodes`` nodes and the edges heads[i]–tails[i]
+    of length weights[i] >= 0; None when ``target`` cannot be reached.
+
+    An edge given twice keeps its last length (as adding it again to a graph would); a
+    zero length is an edge (scipy keeps the explicit zeros of a sparse matrix as edges).
+    """
+    heads = np.asarray(heads, dtype=np.int64)
+    tails = np.asarray(tails, dtype=np.int64)
+    weights = np.asarray(weights, dtype=float)
+    lo, hi = np.minimum(heads, tails), np.maximum(heads, tails)
+    keep = lo != hi                                     # no loops (they never shorten)
+    lo, hi, weights = lo[keep], hi[keep], weights[keep]
+    key = lo * n_nodes + hi
+    # the last copy of each edge: unique over the reversed order
+    _, first_reversed = np.unique(key[::-1], return_index=True)
+    last = len(key) - 1 - first_reversed
+    graph = csr_matrix((weights[last], (lo[last], hi[last])), shape=(n_nodes, n_nodes))
+    _, pred = dijkstra(graph, directed=False, indices=source, return_predecessors=True)
+    if source != target and pred[target] < 0:
+        return None
+    nodes = [target]
+    while nodes[-1] != source:
+        nodes.append(int(pred[nodes[-1]]))
+    return nodes[::-1]
 
 
 def resample_path(path: np.ndarray, spacing_m: float) -> tuple[np.ndarray, np.ndarray]:

@@ -104,8 +104,8 @@ def machine_info() -> dict[str, Any]:
     import importlib.metadata as md
 
     versions = {}
-    for pkg in ("numpy", "scipy", "shapely", "networkx", "pandas", "pyarrow", "joblib",
-                "matplotlib", "pydantic"):
+    for pkg in ("numpy", "scipy", "shapely", "pandas", "pyarrow", "joblib", "matplotlib",
+                "pydantic", "numba"):
         with contextlib.suppress(md.PackageNotFoundError):
             versions[pkg] = md.version(pkg)
     return {"hostname": socket.gethostname(), "platform": platform.platform(),

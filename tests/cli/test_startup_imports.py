@@ -37,11 +37,12 @@ sys.exit(code)
 """
 
 #: heavy libraries that no command below needs: plots, tables, the dask and joblib
-#: backends of a batch, the OMPL peers, the compiled locomotion kernels
+#: backends of a batch, the OMPL peers, the compiled locomotion kernels; networkx, which the
+#: roadmap's Dijkstra used before scipy's (0.1-0.15 s of import in every plan)
 NEVER = ("matplotlib", "pandas", "dask", "distributed", "joblib", "ompl", "numba",
-         "llvmlite", "PIL")
+         "llvmlite", "PIL", "networkx")
 #: what only planning, loading or validating needs: `--help` imports none of it
-PLANNING = ("numpy", "scipy", "shapely", "networkx", "pydantic", "pydantic_core", "yaml")
+PLANNING = ("numpy", "scipy", "shapely", "pydantic", "pydantic_core", "yaml")
 #: the layers above a single plan: a `plan` run loads none of them
 BATCH_LAYERS = ("prtv_bench.runner", "prtv_bench.results", "prtv_bench.plots",
                 "prtv_bench.report", "prtv_bench.export", "prtv_bench.study",
