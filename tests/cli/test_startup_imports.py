@@ -96,6 +96,9 @@ def test_a_prtv_plan_loads_no_plotting_table_batch_or_peer_library(tmp_path):
     assert loaded(modules, BATCH_LAYERS) == []
     # the gait's optimiser is for `simulate` and batches that roll their plans
     assert loaded(modules, ("scipy.optimize",)) == []
+    # the step limits need the locomotion parameters, not the gait, checks or kernels
+    assert loaded(modules, ("prtv_bench.locomotion.checks", "prtv_bench.locomotion.rolling",
+                            "prtv_bench.locomotion.gait", "prtv_bench.locomotion.kernels")) == []
 
 
 def test_help_imports_no_command_module(tmp_path):

@@ -54,3 +54,19 @@ def test_bad_overrides_name_the_field(overrides, field):
 def test_names_lists_every_field():
     names = LocomotionParams.names()
     assert "max_member_speed_m_s" in names and len(names) == len(set(names))
+
+
+def test_the_package_names_load_their_modules_on_first_use():
+    """prtv_bench.locomotion exports its names lazily (PEP 562): each one resolves to the
+    object of its module, and an unknown name is an AttributeError."""
+    import importlib
+
+    import prtv_bench.locomotion as loco
+
+    assert sorted(loco._EXPORTS) == sorted(loco.__all__)
+    for name, module in loco._EXPORTS.items():
+        source = importlib.import_module(f"prtv_bench.locomotion.{module}")
+        assert getattr(loco, name) is getattr(source, name)
+    assert set(loco.__all__) <= set(dir(loco))
+    with pytest.raises(AttributeError, match="no attribute 'simulate'"):
+        loco.simulate  # noqa: B018 - the attribute access is the test
