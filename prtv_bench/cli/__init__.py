@@ -17,15 +17,44 @@ from prtv_bench.cli.exit_codes import EXIT_BAD_INPUT, EXIT_INTERRUPTED
 from prtv_bench.errors import InputError
 
 
+class OneLineUsageError(click.UsageError):
+    """A usage error (an unknown option or command, a missing argument, a value click's
+    types refuse) shown as one line, the project's rule for bad input: the command, click's
+    own message and where the options are listed. Click's default is four lines (usage,
+    hint, a blank line, the message)."""
+
+    def show(self, file=None) -> None:
+        where = self.ctx.command_path if self.ctx is not None else "prtv-bench"
+        message = self.format_message().rstrip(".")
+        click.echo(f"error: {where}: {message} (see '{where} --help')",
+                   file=file, err=file is None)
+
+
+def _one_line(err: click.UsageError) -> click.UsageError:
+    """``err`` as a :class:`OneLineUsageError`; the "no arguments: show the help" signal
+    of click stays as it is."""
+    if isinstance(err, (OneLineUsageError, click.exceptions.NoArgsIsHelpError)):
+        return err
+    return OneLineUsageError(err.format_message(), err.ctx)
+
+
 class GuardedGroup(click.Group):
     """A click group that turns the project's input errors into exit code 2, and so an
     output that cannot be written (a read-only folder, a full disk): every command checks
     its output paths before long work (:func:`prtv_bench.fileio.check_output_file`), and
     an OSError that still escapes is one line naming the file, never a traceback."""
 
+    def make_context(self, info_name, args, parent=None, **extra) -> click.Context:
+        try:
+            return super().make_context(info_name, args, parent=parent, **extra)
+        except click.UsageError as err:         # the group's own options
+            raise _one_line(err) from None
+
     def invoke(self, ctx: click.Context):
         try:
             return super().invoke(ctx)
+        except click.UsageError as err:         # a command's name, options or arguments
+            raise _one_line(err) from None
         except InputError as err:
             click.echo(f"error: {err}", err=True)
             ctx.exit(EXIT_BAD_INPUT)
