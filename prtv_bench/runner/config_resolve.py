@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from prtv_bench.errors import ConfigError
+from prtv_bench.errors import ConfigError, WorkspaceError
 from prtv_bench.params import PlannerParams
 from prtv_bench.peers.ompl import OmplParams
 from prtv_bench.runner.config_backend import resolve_backend
@@ -47,7 +47,7 @@ def resolve_config(m: RunConfigModel, *, base_dir: Path, default_name: str,
     load_plugins(plugins)
     name = _resolve_name(m.name, default_name)
     planners = _resolve_planners(m)
-    workspaces = _resolve_workspaces(m, base_dir)
+    workspaces = _resolve_workspaces(m, base_dir, source)
     seeds = _resolve_seeds(m)
     sweep = _resolve_sweep(m, workspaces, seeds, planners)
     locomotion = _resolve_locomotion(m)
@@ -181,11 +181,12 @@ def _planner_config(item: PlannerItem, pname: str, base: str, shared: _Shared, *
 
 
 # ------------------------------------------------------------------- workspaces
-def _resolve_workspaces(m: RunConfigModel, base_dir: Path) -> list[WorkspaceRef]:
+def _resolve_workspaces(m: RunConfigModel, base_dir: Path,
+                        config_source: str) -> list[WorkspaceRef]:
     out: list[WorkspaceRef] = []
     names: dict[str, int] = {}
     for i, entry in enumerate(m.workspaces):
-        ref = _workspace_ref(i, entry, base_dir)
+        ref = _workspace_ref(i, entry, base_dir, config_source)
         if ref.name in names:
             raise ConfigError(f"duplicate workspace name {ref.name!r} (also workspaces"
                               f"[{names[ref.name]}]); give one a name:",
@@ -195,19 +196,27 @@ def _resolve_workspaces(m: RunConfigModel, base_dir: Path) -> list[WorkspaceRef]
     return out
 
 
-def _workspace_ref(i: int, entry: str | WorkspaceItem, base_dir: Path) -> WorkspaceRef:
+def _workspace_ref(i: int, entry: str | WorkspaceItem, base_dir: Path,
+                   config_source: str) -> WorkspaceRef:
     """Workspace entry ``i``, every world of it built once (a bad workspace stops the batch
-    before any run)."""
+    before any run). A problem of an inline ``spec:`` names the config file (its field
+    path starts at ``workspaces[i].spec``); one of a workspace file names that file."""
     from prtv_bench.workspace.loader import workspace_from_spec
 
     item = WorkspaceItem(path=entry) if isinstance(entry, str) else entry
     where = f"workspaces[{i}]" if isinstance(entry, str) else f"workspaces[{i}].path"
     source, data, default_name, prefix = _workspace_data(i, item, base_dir, where=where)
-    generated, conditions = _workspace_conditions(i, item, data)
-    ws = None
-    for cond in conditions:
-        ws = workspace_from_spec(data, source=source, condition=cond,
-                                 default_name=default_name, field_prefix=prefix)
+    errors_in = source if item.path is not None else config_source
+    try:
+        generated, conditions = _workspace_conditions(i, item, data, errors_in, prefix)
+        ws = None
+        for cond in conditions:
+            ws = workspace_from_spec(data, source=source, condition=cond,
+                                     default_name=default_name, field_prefix=prefix)
+    except WorkspaceError as err:
+        if item.path is not None or err.file != source:
+            raise
+        raise WorkspaceError(err.reason, file=config_source, field=err.field) from None
     name = (item.name or ws.name).strip()
     _printable(name, field=f"workspaces[{i}].name")
     if not name:
@@ -235,13 +244,14 @@ def _workspace_data(i: int, item: WorkspaceItem, base_dir: Path, *,
     return str(file), read_yaml(file), file.stem, ""
 
 
-def _workspace_conditions(i: int, item: WorkspaceItem,
-                          data: Any) -> tuple[bool, tuple[int | None, ...]]:
+def _workspace_conditions(i: int, item: WorkspaceItem, data: Any, source: str,
+                          prefix: str) -> tuple[bool, tuple[int | None, ...]]:
     """(generated, conditions): the generator seeds of a generated workspace (default 0),
     ``(None,)`` for an explicit one."""
     from prtv_bench.workspace.loader import workspace_conditions_required
 
-    generated = workspace_conditions_required(data) if isinstance(data, Mapping) else False
+    generated = (workspace_conditions_required(data, source=source, field_prefix=prefix)
+                 if isinstance(data, Mapping) else False)
     if item.conditions is not None and not generated:
         raise ConfigError("conditions are only for generated workspaces (with "
                           "generate:); this one is always the same world",

@@ -304,19 +304,25 @@ def workspace_from_spec(data: Any, *, source: str, condition: int | None = None,
 
 
 def workspace_conditions_required(path_or_spec: str | os.PathLike[str] | Mapping[str, Any],
-                                  ) -> bool:
+                                  *, source: str | None = None,
+                                  field_prefix: str = "") -> bool:
     """True when the workspace is generated, i.e. its obstacles depend on the condition.
 
     Accepts a file path or a parsed mapping; the structure is validated (a bad file raises
-    :class:`WorkspaceError`), the obstacles are not generated.
+    :class:`WorkspaceError`), the obstacles are not generated. ``source`` and
+    ``field_prefix`` locate a mapping's problems as :func:`workspace_from_spec` does
+    (default: ``workspace``, no prefix).
     """
     if isinstance(path_or_spec, Mapping):
         data: Any = path_or_spec
-        source = "workspace"
+        source = source or "workspace"
     else:
         source = str(path_or_spec)
         data = read_yaml(path_or_spec)
-    return bool(_validate_structure(data, source).generate)
+    try:
+        return bool(_validate_structure(data, source).generate)
+    except WorkspaceError as err:
+        raise _located(err, source, field_prefix) from None
 
 
 # ------------------------------------------------------------------ validation

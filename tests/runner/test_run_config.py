@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import pytest
@@ -386,6 +387,26 @@ def test_inline_workspaces(tmp_path):
                         workspaces=[{"path": "open.yaml", "spec": OPEN_WS}])
     with pytest.raises(ConfigError, match="exactly one of path"):
         load_run_config(both)
+
+
+@pytest.mark.parametrize("spec, field", [
+    ({"goal": [50, 50]}, r"workspaces\[1\]\.spec\.goal: "),             # a semantic check
+    ({"bounds": [[0, 0], [12, 12]]}, r"workspaces\[1\]\.spec\.bounds: "),   # the structure
+    ({"obstacles": [{"type": "circle", "center": [6, 6], "radius_m": 1}]},
+     r"workspaces\[1\]\.spec\.obstacles\[0\]\.radius: "),
+])
+def test_a_bad_inline_workspace_names_the_config_file_and_its_entry(tmp_path, spec, field):
+    """The error of an inline ``spec:`` said ``workspace: bounds: ...`` (neither the file
+    nor the entry) when the structure was wrong."""
+    from .batch_testkit import OPEN_WS
+
+    bad = write_config(tmp_path, name="inline_bad.yaml",
+                       workspaces=["open.yaml", {"spec": {**OPEN_WS, **spec}}])
+    with pytest.raises(WorkspaceError) as info:
+        load_run_config(bad)
+    message = str(info.value)
+    assert message.startswith(f"{bad}: "), message
+    assert re.search(field, message), message
 
 
 def test_every_problem_of_a_config_is_reported_at_once_with_did_you_mean(tmp_path):
