@@ -41,6 +41,7 @@ from pathlib import Path
 from typing import Any
 
 from prtv_bench.plan import ERROR, SOLVED, TIMEOUT, Plan
+from prtv_bench.results.layout import record_problem
 from prtv_bench.results.store import PLANS_DIR, safe_filename
 from prtv_bench.runner.plugins import load_plugins
 from prtv_bench.runner.runs import HARD_GRACE_S, RunSpec, utc_now
@@ -207,13 +208,23 @@ def execute_run(spec: RunSpec) -> dict[str, Any]:
                    else "exception")
     else:
         _fill_from_plan(row, plan)
+        problem = record_problem(row)
+        if problem is not None:
+            # a plugin's plan that no record can hold (a status outside the four, a count
+            # below zero): recorded as the run's error, not as it is (the reader would
+            # discard the line and run the run again on every resume)
+            row = {**spec.base_row(), "status": ERROR, "success": False,
+                   "plan_time_s": time.perf_counter() - t0,
+                   "error": f"the planner returned a result no record can hold: {problem}",
+                   "reason": "invalid planner result"}
+            plan = None
         if row["status"] == SOLVED and row["plan_time_s"] > spec.time_limit_s:
             row.update(status=TIMEOUT, success=False,
                        reason=f"solved after the time limit ({row['plan_time_s']:.2f} s)")
         # a disk-robot (OMPL) plan has waypoints, no support polygons: nothing to roll
-        if row["success"] and spec.simulate and plan.polygons:
+        if row["success"] and spec.simulate and plan is not None and plan.polygons:
             _simulate(row, plan, workspace, spec)
-        if row["success"] and spec.plan_path:
+        if row["success"] and spec.plan_path and plan is not None:
             rel = str(Path(PLANS_DIR) / Path(spec.plan_path).name)
             try:
                 if spec.return_files:

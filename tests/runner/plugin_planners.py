@@ -10,6 +10,8 @@ the batch's worker processes have them too.
   returns): only the kill watchdog can end it.
 - ``fake-error``: raises on seed 1, else ``fake``.
 - ``fake-die``: kills its own process on seed 1 (a segfault, an OOM kill), else ``fake``.
+- ``fake-bad``: a plan no record can hold: a status outside the four on seed 1, a negative
+  iteration count on seed 2, else ``fake``.
 """
 
 from __future__ import annotations
@@ -80,7 +82,16 @@ def fake_die(workspace, params, rng, *, seed=None, time_limit_s=None):
     return _plan(workspace, params, rng, seed, "fake-die", time.perf_counter())
 
 
+def fake_bad(workspace, params, rng, *, seed=None, time_limit_s=None):
+    plan = _plan(workspace, params, rng, seed, "fake-bad", time.perf_counter())
+    if seed == 1:
+        plan.status = "half-done"
+    elif seed == 2:
+        plan.iterations = -3
+    return plan
+
+
 for _name, _func in (("fake", fake), ("fake-slow", fake_slow), ("fake-hang", fake_hang),
                      ("fake-stuck", fake_stuck), ("fake-error", fake_error),
-                     ("fake-die", fake_die)):
+                     ("fake-die", fake_die), ("fake-bad", fake_bad)):
     register_planner(_name, _func)

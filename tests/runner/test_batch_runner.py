@@ -215,3 +215,24 @@ def test_execution_order_is_round_robin_over_groups(tmp_path):
     assert sorted(s.run_id for s in order) == sorted(s.run_id for s in specs)
     first_round = {(s.planner, s.workspace) for s in order[:4]}
     assert first_round == {(p, w) for p in ("fake", "fake-slow") for w in ("open", "dots")}
+
+
+def test_a_plan_no_record_can_hold_is_an_error_row_recorded_once(tmp_path):
+    """A plugin planner's status outside the four, or a negative count, was written as it
+    was; the reader then discarded the line and ran the run again on every resume."""
+    cfg = load_run_config(write_config(tmp_path, planners=["fake-bad"]))
+    res = run_study(cfg, out=tmp_path / "o", figures=False)
+    assert res.complete and res.total == 9
+    for r in res.rows:
+        if r["seed"] == 1:
+            assert r["status"] == "error" and r["success"] is False
+            assert r["error"].startswith("the planner returned a result no record can hold: "
+                                         "status: 'half-done' is not one of"), r["error"]
+        elif r["seed"] == 2:
+            assert r["status"] == "error"
+            assert "iterations: below zero (-3)" in r["error"]
+        else:
+            assert r["status"] in ("solved", "failed") and r["error"] == ""
+    again = run_study(cfg, out=tmp_path / "o", figures=False)
+    assert again.ran == 0 and again.skipped == 9 and again.complete
+    assert len(record_lines(tmp_path / "o")) == 9
