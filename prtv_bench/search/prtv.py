@@ -209,7 +209,7 @@ def prtv_plan(workspace: Workspace, spec, params: PlannerParams, rng: np.random.
         except NoRoadmapPath as err:
             log.info("%s: %s", workspace.name, err)
             times["roadmap"] = time.perf_counter() - t0
-            return SearchResult(FAILED, "no roadmap path", stage_times_s=_frozen(times))
+            return SearchResult(FAILED, no_roadmap_reason(err), stage_times_s=_frozen(times))
         except PlanningTimeout:
             return SearchResult(TIMEOUT, _TIMED_OUT)
         targets = analysis.stopover_points
@@ -271,6 +271,17 @@ def prtv_plan(workspace: Workspace, spec, params: PlannerParams, rng: np.random.
     return SearchResult(status, reason, polygons, iterations=search.iterations,
                         tree_size=search.tree_size, resets=search.resets,
                         backtracks=search.backtracks, **found)
+
+
+def no_roadmap_reason(err: NoRoadmapPath) -> str:
+    """The plan's reason for a roadmap without a path: ``no roadmap path`` when the graph
+    has no route, followed by the cause when there was no graph to search (too many
+    reference points for Qhull, too few, Qhull's own failure): a 100 km world said only
+    "no roadmap path" and hid that its border alone needed 400,000 points."""
+    detail = str(err)
+    if not detail or detail == "no roadmap path from start to goal":
+        return "no roadmap path"
+    return f"no roadmap path: {detail}"
 
 
 def _analyse(workspace: Workspace, spec, params: PlannerParams,

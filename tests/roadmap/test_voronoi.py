@@ -13,6 +13,7 @@ from wallclock import cpu_s
 from prtv_bench.params import PlannerParams
 from prtv_bench.planners import run_planner
 from prtv_bench.roadmap.voronoi import NoRoadmapPath, resample_path, voronoi_path
+from prtv_bench.workspace.loader import workspace_from_spec
 
 P = PlannerParams()
 NEED_WIDTH = 2 * P.min_nominal_length_m / (P.alpha * math.sqrt(3))   # 0.4619 m
@@ -149,3 +150,15 @@ def test_resample_path_spacing_and_travel_distance():
     assert np.allclose(np.diff(delta), 0.25)
     assert np.array_equal(pts[0], path[0]) and np.allclose(pts[-1], path[-1])
     assert np.allclose(pts[12], [3.0, 0.0])               # δ = 3 is the corner
+
+
+def test_a_world_too_large_for_the_roadmap_says_so_in_the_reason():
+    """A 100 km empty world: the border alone needs 400,000 reference points; the plan
+    said only "no roadmap path"."""
+    ws = workspace_from_spec({"name": "huge", "bounds": {"x": [0, 1e5], "y": [0, 1e5]},
+                              "start": [10, 10], "goal": [99990, 99990], "obstacles": []},
+                             source="test")
+    plan = run_planner(ws, "prt-v", P, np.random.default_rng(0), seed=0, time_limit_s=30)
+    assert plan.status == "failed"
+    assert plan.reason.startswith("no roadmap path: workspace too detailed for the roadmap "
+                                  "(over 400,000 reference points"), plan.reason
