@@ -118,6 +118,20 @@ def _retry_deeper(out, polygons: list[SupportPolygon], p: LocomotionParams, weig
 EDGE_RATIO_LIMITS = (1.0 / 3.0, 3.0)
 
 
+#: the largest foot coordinate (m, either axis) a roll takes: far beyond any robot's world
+#: (a million kilometres), and still six orders of magnitude from where squared member
+#: lengths overflow; feet near 1e300 rolled for a while, printed a dozen numpy overflow
+#: warnings and only then ended in a numerical breakdown
+MAX_COORDINATE_M = 1e9
+
+
+def _check_coordinates(polygon: SupportPolygon, k: int) -> None:
+    feet = np.asarray(polygon.feet, dtype=float)
+    if not (np.abs(feet) <= MAX_COORDINATE_M).all():       # (NaN fails too)
+        raise PlanFileError(f"coordinates beyond {MAX_COORDINATE_M:g} m (or not finite) "
+                            "cannot be rolled", field=f"polygons[{k}].feet")
+
+
 def _check_size_describes(polygon: SupportPolygon, k: int) -> None:
     feet = np.asarray(polygon.feet, dtype=float)
     length = polygon.nominal_length_m
@@ -143,8 +157,9 @@ def simulate_plan(plan: Plan, params: LocomotionParams | None = None,
     the result small (a 500-polygon plan has ~40 000 instants).
 
     Raises :class:`PlanFileError` (an InputError) for a plan that cannot be simulated (no
-    polygons, consecutive polygons not sharing two feet, a nominal length below
-    ``MIN_NOMINAL_LENGTH_M`` or outside :data:`EDGE_RATIO_LIMITS` of its edges), the
+    polygons, consecutive polygons not sharing two feet, a foot beyond
+    :data:`MAX_COORDINATE_M`, a nominal length below ``MIN_NOMINAL_LENGTH_M`` or outside
+    :data:`EDGE_RATIO_LIMITS` of its edges), the
     loader's WorkspaceError for a bad ``workspace_spec`` and :class:`SimulationError` when
     the simulation breaks down numerically. An infeasible plan is not an error: see
     ``result.feasible``.
@@ -158,6 +173,7 @@ def simulate_plan(plan: Plan, params: LocomotionParams | None = None,
                 f"{polygon.nominal_length_m:g} m is below {MIN_NOMINAL_LENGTH_M:g} m, the "
                 "smallest size the simulation rolls (it works in units of L̂)",
                 field=f"polygons[{k}].nominal_length")
+        _check_coordinates(polygon, k)
         _check_size_describes(polygon, k)
     if workspace is None:
         workspace = workspace_of(plan)

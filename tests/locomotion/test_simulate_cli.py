@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 
 import pytest
 from click.testing import CliRunner
@@ -118,6 +120,24 @@ def test_a_nominal_length_that_does_not_describe_its_polygon_is_refused(plan_fil
     line = result.output.strip().splitlines()[-1]
     assert "polygons[2].nominal_length: 0.3 m, but the polygon's edges are" in line
     assert len(result.output.strip().splitlines()) == 1
+
+
+def test_feet_far_beyond_any_world_are_refused_before_the_roll(plan_file, tmp_path):
+    """Feet near 1e300 rolled for a while, printed a dozen numpy overflow warnings, then
+    ended in a numerical breakdown; they are one line now, before the roll, from the real
+    command (warnings go to the process's stderr, which CliRunner does not see)."""
+    data = json.loads(plan_file.read_text())
+    for polygon in data["polygons"]:
+        polygon["feet"] = [[x * 1e300 for x in foot] for foot in polygon["feet"]]
+        polygon["nominal_length"] = 1.25e300
+    bad = tmp_path / "far.json"
+    bad.write_text(json.dumps(data))
+    proc = subprocess.run([sys.executable, "-m", "prtv_bench", "simulate", str(bad)],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2, proc.stderr
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1, proc.stderr
+    assert "polygons[0].feet: coordinates beyond 1e+09 m" in lines[0]
 
 
 def test_help():
