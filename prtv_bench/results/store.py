@@ -389,8 +389,12 @@ class ResultStore:
                 continue
             problem = record_problem(rec)
             if problem is not None:
+                # a damaged re-run record (``supersedes``) leaves the run's earlier record
+                # in place, and that one stands; otherwise the run has no record any more
+                after = ("the run's earlier record stands" if run_id in self.records
+                         else "that run will be re-run")
                 self.repairs.append(f"discarded line {n} of {RECORDS_FILE} (run {run_id}: "
-                                    f"{problem}); that run will be re-run")
+                                    f"{problem}); {after}")
                 rewrite = True
                 continue
             if run_id in self.records and SUPERSEDES not in rec:

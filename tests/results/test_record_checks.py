@@ -83,3 +83,21 @@ def test_a_count_out_of_range_is_a_problem_not_a_crash(value):
     passed and broke the Int64 columns of the tables."""
     assert "not a finite number in range" in record_problem({**GOOD, "steps": value})
     assert "not a finite number in range" in record_problem({**GOOD, "plan_time_s": value})
+
+
+def test_a_damaged_rerun_record_says_the_earlier_record_stands(tmp_path):
+    """A --rerun line (``supersedes``) that is discarded as damaged leaves the earlier
+    record of its run: the note said "that run will be re-run", and nothing was."""
+    cfg = write_config(tmp_path, planners=["fake"], seeds=[0, 1], workspaces=["open.yaml"])
+    out = tmp_path / "out"
+    assert invoke("run", cfg, "--out", out, "-q", "--no-figures").exit_code == 0
+    first = json.loads((out / "runs.jsonl").read_text().splitlines()[1])
+    damaged = {**first, "supersedes": first["status"], "steps": "abc"}
+    with open(out / "runs.jsonl", "a", encoding="utf-8") as fh:
+        fh.write(json.dumps(damaged) + "\n")
+    res = invoke("run", cfg, "--out", out, "--no-figures")
+    assert res.exit_code == 0, res.output
+    assert (f"run {first['run_id']}: steps: not a number ('abc')); the run's earlier record "
+            "stands") in res.output
+    assert "0 runs this time, 2 already recorded" in res.output
+    assert [r["run_id"] for r in record_lines(out)].count(first["run_id"]) == 1
