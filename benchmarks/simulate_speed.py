@@ -1,4 +1,5 @@
-"""Simulation time per support polygon of a ~100-polygon PRT-V plan (target: <= 10 ms).
+"""Simulation time per support polygon of a ~100-polygon PRT-V plan (targets: <= 10 ms with
+the gait that enforces the limits, and <= 1 ms, the speed target).
 
     python benchmarks/simulate_speed.py [--repeats 5] [--gait keyframe|shape_pull]
     python benchmarks/simulate_speed.py --synthetic [--polygons 100]
@@ -137,9 +138,20 @@ def compare_with_baseline(plan, label: str, ref: str, rounds: int, gait: str) ->
               f"feasible {row['feasible']}, backend {row['backend']}")
     print(f"ratio current / {ref}: {medians['current'] / medians[ref]:.2f}")
     per_polygon_ms = 1000 * medians["current"] / n
-    print(f"target <= 10 ms per polygon: {per_polygon_ms:.1f} ms, "
-          f"{'met' if per_polygon_ms <= 10.0 else 'MISSED'}")
+    print_targets(per_polygon_ms)
     return 0
+
+
+#: (ms per support polygon, what it is the target of)
+TARGETS_MS = ((10.0, "the executable-plans gait"), (1.0, "the speed target"))
+
+
+def print_targets(per_polygon_ms: float) -> None:
+    """One verdict line per target of :data:`TARGETS_MS`."""
+    for limit, what in TARGETS_MS:
+        verdict = "met" if per_polygon_ms <= limit else "MISSED"
+        print(f"target <= {limit:g} ms per polygon ({what}): {per_polygon_ms:.2f} ms, "
+              f"{verdict}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -186,8 +198,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"gait {args.gait}: keyframes solved {m.get('keyframes_solved', '-')}, "
           f"taken from a template {m.get('keyframes_reused', '-')}, "
           f"repairs {m.get('repairs', '-')}")
-    print(f"target <= 10 ms per polygon: {per_polygon_ms:.1f} ms, "
-          f"{'met' if per_polygon_ms <= 10.0 else 'MISSED'}")
+    print_targets(per_polygon_ms)
     return 0
 
 
