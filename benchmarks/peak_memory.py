@@ -46,7 +46,7 @@ def child(spec: dict) -> dict:
 
     out = {**spec, "status": "", "plan_time_s": 0.0, "steps": 0, "sim_s": None}
     if spec.get("baseline"):
-        import prtv_bench.locomotion  # noqa: F401 - what a worker imports
+        import prtv_bench.locomotion.rolling  # noqa: F401 - what a worker imports
         import prtv_bench.search.prtv  # noqa: F401
     else:
         ws = load_workspace(ROOT / spec["workspace"], condition=spec.get("condition"))

@@ -19,23 +19,34 @@ from prtv_bench.errors import InputError
 
 class OneLineUsageError(click.UsageError):
     """A usage error (an unknown option or command, a missing argument, a value click's
-    types refuse) shown as one line, the project's rule for bad input: the command, click's
-    own message and where the options are listed. Click's default is four lines (usage,
-    hint, a blank line, the message)."""
+    types refuse) shown as one line, the project's rule for bad input: the command
+    (``where``), click's own message and where the options are listed. Click's default is
+    four lines (usage, hint, a blank line, the message)."""
+
+    def __init__(self, message: str, ctx: click.Context | None, where: str) -> None:
+        super().__init__(message, ctx)
+        self.where = where
 
     def show(self, file=None) -> None:
-        where = self.ctx.command_path if self.ctx is not None else "prtv-bench"
         message = self.format_message().rstrip(".")
-        click.echo(f"error: {where}: {message} (see '{where} --help')",
+        click.echo(f"error: {self.where}: {message} (see '{self.where} --help')",
                    file=file, err=file is None)
 
 
-def _one_line(err: click.UsageError) -> click.UsageError:
+def _one_line(err: click.UsageError, group: click.Context | None = None) -> click.UsageError:
     """``err`` as a :class:`OneLineUsageError`; the "no arguments: show the help" signal
-    of click stays as it is."""
+    of click stays as it is (click >= 8.2, which pyproject requires). Some parser errors
+    ("requires an argument", "does not take a value") come without a context: the command
+    is then the one ``group`` was invoking."""
     if isinstance(err, (OneLineUsageError, click.exceptions.NoArgsIsHelpError)):
         return err
-    return OneLineUsageError(err.format_message(), err.ctx)
+    if err.ctx is not None:
+        where = err.ctx.command_path
+    elif group is not None:
+        where = " ".join(filter(None, [group.command_path, group.invoked_subcommand]))
+    else:
+        where = "prtv-bench"
+    return OneLineUsageError(err.format_message(), err.ctx, where)
 
 
 class GuardedGroup(click.Group):
@@ -54,7 +65,7 @@ class GuardedGroup(click.Group):
         try:
             return super().invoke(ctx)
         except click.UsageError as err:         # a command's name, options or arguments
-            raise _one_line(err) from None
+            raise _one_line(err, ctx) from None
         except InputError as err:
             click.echo(f"error: {err}", err=True)
             ctx.exit(EXIT_BAD_INPUT)

@@ -27,6 +27,7 @@ from prtv_bench.locomotion.truss import (
 )
 from prtv_bench.plan import Plan, SupportPolygon
 from prtv_bench.workspace.model import Workspace
+from prtv_bench.workspace.schema import MAX_COORD_M
 
 log = logging.getLogger(__name__)
 
@@ -118,18 +119,21 @@ def _retry_deeper(out, polygons: list[SupportPolygon], p: LocomotionParams, weig
 EDGE_RATIO_LIMITS = (1.0 / 3.0, 3.0)
 
 
-#: the largest foot coordinate (m, either axis) a roll takes: far beyond any robot's world
-#: (a million kilometres), and still six orders of magnitude from where squared member
-#: lengths overflow; feet near 1e300 rolled for a while, printed a dozen numpy overflow
-#: warnings and only then ended in a numerical breakdown
-MAX_COORDINATE_M = 1e9
+#: the largest foot coordinate (m, either axis) a roll takes: 1000 times the largest
+#: coordinate of a workspace (``workspace.schema.MAX_COORD_M``), so no plan of a valid world
+#: comes near it, and still far from where squared member lengths overflow; feet near 1e300
+#: rolled for a while, printed a dozen numpy overflow warnings and only then ended in a
+#: numerical breakdown
+MAX_COORDINATE_M = 1000 * MAX_COORD_M
 
 
 def _check_coordinates(polygon: SupportPolygon, k: int) -> None:
     feet = np.asarray(polygon.feet, dtype=float)
-    if not (np.abs(feet) <= MAX_COORDINATE_M).all():       # (NaN fails too)
-        raise PlanFileError(f"coordinates beyond {MAX_COORDINATE_M:g} m (or not finite) "
-                            "cannot be rolled", field=f"polygons[{k}].feet")
+    if not np.isfinite(feet).all():
+        raise PlanFileError("coordinates must be finite", field=f"polygons[{k}].feet")
+    if not (np.abs(feet) <= MAX_COORDINATE_M).all():
+        raise PlanFileError(f"coordinates beyond {MAX_COORDINATE_M:g} m cannot be rolled",
+                            field=f"polygons[{k}].feet")
 
 
 def _check_size_describes(polygon: SupportPolygon, k: int) -> None:

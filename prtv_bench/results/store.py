@@ -363,10 +363,9 @@ class ResultStore:
         good: list[bytes] = []
         header: dict[str, Any] | None = None
         rewrite = False
-        if tail:
-            self.repairs.append(
-                f"discarded a truncated record at the end of {RECORDS_FILE} "
-                f"({len(tail)} bytes); that run will be re-run")
+        # (line, run id, problem) of the damaged records: their notes are worded once the
+        # whole file is read (a record of the same run elsewhere in it may stand)
+        damaged: list[tuple[int, str, str]] = []
         for n, raw in enumerate(lines, start=1):
             try:
                 rec = json.loads(raw)
@@ -389,12 +388,7 @@ class ResultStore:
                 continue
             problem = record_problem(rec)
             if problem is not None:
-                # a damaged re-run record (``supersedes``) leaves the run's earlier record
-                # in place, and that one stands; otherwise the run has no record any more
-                after = ("the run's earlier record stands" if run_id in self.records
-                         else "that run will be re-run")
-                self.repairs.append(f"discarded line {n} of {RECORDS_FILE} (run {run_id}: "
-                                    f"{problem}); {after}")
+                damaged.append((n, run_id, problem))
                 rewrite = True
                 continue
             if run_id in self.records and SUPERSEDES not in rec:
@@ -403,6 +397,17 @@ class ResultStore:
                 continue
             self.records[run_id] = rec
             good.append(raw)
+        for n, run_id, problem in damaged:
+            # a damaged re-run record (``supersedes``) leaves another record of its run,
+            # which stands; otherwise the run has no record any more and runs again
+            after = ("another record of that run stands" if run_id in self.records
+                     else "that run will be re-run")
+            self.repairs.append(f"discarded line {n} of {RECORDS_FILE} (run {run_id}: "
+                                f"{problem}); {after}")
+        if tail:
+            self.repairs.append(
+                f"discarded a truncated record at the end of {RECORDS_FILE} "
+                f"({len(tail)} bytes); {_tail_fate(tail, self.records)}")
         if header is None:
             if self.records:
                 raise ConfigError(f"{RECORDS_FILE} has no header line; use --force to start "
@@ -418,6 +423,22 @@ class ResultStore:
                 fh.truncate(len(data) - len(tail))
                 fh.flush()
                 os.fsync(fh.fileno())
+
+
+def _tail_fate(tail: bytes, records: dict[str, Any]) -> str:
+    """What becomes of the run of a truncated last record: its run id is read from the
+    bytes that were written, where they hold it whole; a run with another record stands."""
+    import re
+
+    found = re.search(rb'"run_id": ?"((?:[^"\\]|\\.)*)"', tail)
+    if found is not None:
+        try:
+            run_id = json.loads(b'"' + found.group(1) + b'"')
+        except ValueError:
+            run_id = None
+        if run_id in records:
+            return "another record of that run stands"
+    return "that run will be re-run"
 
 
 def derived_run_count(out_dir: str | os.PathLike[str]) -> tuple[int, str]:

@@ -76,6 +76,11 @@ INSCRIBED_FRACTION = math.cos(math.pi / (4 * CIRCLE_QUAD_SEGS)) * (1.0 - 1e-9)
 _SITE_SLACK_M = 1e-6
 
 
+#: the message of :class:`NoRoadmapPath` when the graph was built and has no route (the
+#: other messages say why there was no graph to search)
+NO_ROUTE = "no roadmap path from start to goal"
+
+
 class NoRoadmapPath(PlanningError):
     """The Voronoi roadmap has no path from start to goal."""
 
@@ -409,7 +414,7 @@ def voronoi_path(workspace: Workspace, params: PlannerParams, *,
     weights = np.concatenate([lengths, np.array([e[2] for e in extra], dtype=float)])
     nodes = shortest_path(n_verts + 2, heads, tails, weights, start, goal)
     if nodes is None:
-        raise NoRoadmapPath("no roadmap path from start to goal")
+        raise NoRoadmapPath(NO_ROUTE)
     path = np.array([workspace.start if n == start else workspace.goal if n == goal
                      else verts[n] for n in nodes], dtype=float)
     log.debug("Voronoi: %d of %d reference points, %d vertices, %d edges kept, path of "

@@ -47,7 +47,7 @@ def resolve_config(m: RunConfigModel, *, base_dir: Path, default_name: str,
     load_plugins(plugins)
     name = _resolve_name(m.name, default_name)
     planners = _resolve_planners(m)
-    workspaces = _resolve_workspaces(m, base_dir, source)
+    workspaces = _resolve_workspaces(m, base_dir)
     seeds = _resolve_seeds(m)
     sweep = _resolve_sweep(m, workspaces, seeds, planners)
     locomotion = _resolve_locomotion(m)
@@ -181,12 +181,11 @@ def _planner_config(item: PlannerItem, pname: str, base: str, shared: _Shared, *
 
 
 # ------------------------------------------------------------------- workspaces
-def _resolve_workspaces(m: RunConfigModel, base_dir: Path,
-                        config_source: str) -> list[WorkspaceRef]:
+def _resolve_workspaces(m: RunConfigModel, base_dir: Path) -> list[WorkspaceRef]:
     out: list[WorkspaceRef] = []
     names: dict[str, int] = {}
     for i, entry in enumerate(m.workspaces):
-        ref = _workspace_ref(i, entry, base_dir, config_source)
+        ref = _workspace_ref(i, entry, base_dir)
         if ref.name in names:
             raise ConfigError(f"duplicate workspace name {ref.name!r} (also workspaces"
                               f"[{names[ref.name]}]); give one a name:",
@@ -196,27 +195,26 @@ def _resolve_workspaces(m: RunConfigModel, base_dir: Path,
     return out
 
 
-def _workspace_ref(i: int, entry: str | WorkspaceItem, base_dir: Path,
-                   config_source: str) -> WorkspaceRef:
+def _workspace_ref(i: int, entry: str | WorkspaceItem, base_dir: Path) -> WorkspaceRef:
     """Workspace entry ``i``, every world of it built once (a bad workspace stops the batch
-    before any run). A problem of an inline ``spec:`` names the config file (its field
-    path starts at ``workspaces[i].spec``); one of a workspace file names that file."""
+    before any run). A problem of a workspace file names that file; one of an inline
+    ``spec:`` is raised without a file, so that the config loader names the config file
+    and the line of the field (``workspaces[i].spec...``), as for any other field."""
     from prtv_bench.workspace.loader import workspace_from_spec
 
     item = WorkspaceItem(path=entry) if isinstance(entry, str) else entry
     where = f"workspaces[{i}]" if isinstance(entry, str) else f"workspaces[{i}].path"
     source, data, default_name, prefix = _workspace_data(i, item, base_dir, where=where)
-    errors_in = source if item.path is not None else config_source
     try:
-        generated, conditions = _workspace_conditions(i, item, data, errors_in, prefix)
+        generated, conditions = _workspace_conditions(i, item, data, source, prefix)
         ws = None
         for cond in conditions:
             ws = workspace_from_spec(data, source=source, condition=cond,
                                      default_name=default_name, field_prefix=prefix)
     except WorkspaceError as err:
-        if item.path is not None or err.file != source:
+        if item.path is not None:
             raise
-        raise WorkspaceError(err.reason, file=config_source, field=err.field) from None
+        raise WorkspaceError(err.reason, field=err.field) from None
     name = (item.name or ws.name).strip()
     _printable(name, field=f"workspaces[{i}].name")
     if not name:

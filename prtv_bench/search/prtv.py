@@ -38,7 +38,13 @@ from prtv_bench.roadmap.stopovers import (
     find_stopover_points,
     remove_close_points,
 )
-from prtv_bench.roadmap.voronoi import NoRoadmapPath, clearance, resample_path, voronoi_path
+from prtv_bench.roadmap.voronoi import (
+    NO_ROUTE,
+    NoRoadmapPath,
+    clearance,
+    resample_path,
+    voronoi_path,
+)
 from prtv_bench.search.adaptive import (
     ProfileSchedule,
     guide_targets,
@@ -209,7 +215,8 @@ def prtv_plan(workspace: Workspace, spec, params: PlannerParams, rng: np.random.
         except NoRoadmapPath as err:
             log.info("%s: %s", workspace.name, err)
             times["roadmap"] = time.perf_counter() - t0
-            return SearchResult(FAILED, no_roadmap_reason(err), stage_times_s=_frozen(times))
+            return SearchResult(FAILED, _no_roadmap_reason(err),
+                                stage_times_s=_frozen(times))
         except PlanningTimeout:
             return SearchResult(TIMEOUT, _TIMED_OUT)
         targets = analysis.stopover_points
@@ -273,13 +280,13 @@ def prtv_plan(workspace: Workspace, spec, params: PlannerParams, rng: np.random.
                         backtracks=search.backtracks, **found)
 
 
-def no_roadmap_reason(err: NoRoadmapPath) -> str:
+def _no_roadmap_reason(err: NoRoadmapPath) -> str:
     """The plan's reason for a roadmap without a path: ``no roadmap path`` when the graph
     has no route, followed by the cause when there was no graph to search (too many
     reference points for Qhull, too few, Qhull's own failure): a 100 km world said only
     "no roadmap path" and hid that its border alone needed 400,000 points."""
     detail = str(err)
-    if not detail or detail == "no roadmap path from start to goal":
+    if not detail or detail == NO_ROUTE:
         return "no roadmap path"
     return f"no roadmap path: {detail}"
 

@@ -18,6 +18,10 @@ from prtv_bench.cli import cli
     (["run", "--jobs", "x"], "prtv-bench run", "'x' is not a valid integer"),
     (["table"], "prtv-bench table", "Missing argument 'RESULTS'"),
     (["simulate", "."], "prtv-bench simulate", "is a directory"),
+    # click raises these two without a context: the command is the one being invoked
+    (["plan", "ws.yaml", "--out"], "prtv-bench plan", "Option '--out' requires an argument"),
+    (["run", "x", "--no-figures=1"], "prtv-bench run",
+     "Option '--no-figures' does not take a value"),
 ])
 def test_a_usage_error_is_one_line_and_exit_2(args, where, needle, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)

@@ -137,7 +137,7 @@ def test_feet_far_beyond_any_world_are_refused_before_the_roll(plan_file, tmp_pa
     assert proc.returncode == 2, proc.stderr
     lines = [line for line in proc.stderr.splitlines() if line.strip()]
     assert len(lines) == 1, proc.stderr
-    assert "polygons[0].feet: coordinates beyond 1e+09 m" in lines[0]
+    assert "polygons[0].feet: coordinates beyond 1e+09 m cannot be rolled" in lines[0]
 
 
 def test_help():

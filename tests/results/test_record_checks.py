@@ -85,19 +85,45 @@ def test_a_count_out_of_range_is_a_problem_not_a_crash(value):
     assert "not a finite number in range" in record_problem({**GOOD, "plan_time_s": value})
 
 
-def test_a_damaged_rerun_record_says_the_earlier_record_stands(tmp_path):
-    """A --rerun line (``supersedes``) that is discarded as damaged leaves the earlier
-    record of its run: the note said "that run will be re-run", and nothing was."""
+@pytest.mark.parametrize("where", ["after", "before", "truncated"])
+def test_a_damaged_record_whose_run_has_another_says_that_one_stands(tmp_path, where):
+    """A discarded line of a run that has another record (a --rerun line, ``supersedes``,
+    or the record it superseded) leaves that record: the note said "that run will be
+    re-run", and nothing was. ``where``: the damaged line after the good one, before it, or
+    cut off at the end of the file."""
     cfg = write_config(tmp_path, planners=["fake"], seeds=[0, 1], workspaces=["open.yaml"])
     out = tmp_path / "out"
     assert invoke("run", cfg, "--out", out, "-q", "--no-figures").exit_code == 0
-    first = json.loads((out / "runs.jsonl").read_text().splitlines()[1])
-    damaged = {**first, "supersedes": first["status"], "steps": "abc"}
-    with open(out / "runs.jsonl", "a", encoding="utf-8") as fh:
-        fh.write(json.dumps(damaged) + "\n")
+    lines = (out / "runs.jsonl").read_text().splitlines()
+    first = json.loads(lines[1])
+    damaged = json.dumps({**first, "supersedes": first["status"], "steps": "abc"})
+    if where == "after":
+        lines.append(damaged)
+    elif where == "before":       # the good record supersedes the damaged one
+        lines[1] = json.dumps({**first, "supersedes": first["status"]})
+        lines.insert(1, json.dumps({**first, "steps": "abc"}))
+    text = "\n".join(lines) + "\n"
+    if where == "truncated":
+        text += json.dumps({**first, "supersedes": first["status"]})[:-20]
+    (out / "runs.jsonl").write_text(text)
     res = invoke("run", cfg, "--out", out, "--no-figures")
     assert res.exit_code == 0, res.output
-    assert (f"run {first['run_id']}: steps: not a number ('abc')); the run's earlier record "
-            "stands") in res.output
+    assert "another record of that run stands" in res.output, res.output
+    assert "will be re-run" not in res.output
+    if where != "truncated":
+        assert f"run {first['run_id']}: steps: not a number ('abc'))" in res.output
     assert "0 runs this time, 2 already recorded" in res.output
     assert [r["run_id"] for r in record_lines(out)].count(first["run_id"]) == 1
+
+
+def test_a_damaged_record_of_a_run_without_another_is_run_again(tmp_path):
+    cfg = write_config(tmp_path, planners=["fake"], seeds=[0, 1], workspaces=["open.yaml"])
+    out = tmp_path / "out"
+    assert invoke("run", cfg, "--out", out, "-q", "--no-figures").exit_code == 0
+    text = (out / "runs.jsonl").read_text()
+    (out / "runs.jsonl").write_text(text[:-30])        # the last record cut off
+    res = invoke("run", cfg, "--out", out, "--no-figures")
+    assert res.exit_code == 0, res.output
+    assert "discarded a truncated record at the end of runs.jsonl" in res.output
+    assert "that run will be re-run" in res.output
+    assert "1 run this time, 1 already recorded" in res.output

@@ -407,6 +407,18 @@ def test_a_bad_inline_workspace_names_the_config_file_and_its_entry(tmp_path, sp
     message = str(info.value)
     assert message.startswith(f"{bad}: "), message
     assert re.search(field, message), message
+    assert re.search(r" \(line \d+\)", message), message     # as every config error
+
+
+def test_a_bad_workspace_file_names_that_file(tmp_path):
+    """The structure check of the conditions step said ``workspace: bounds: ...`` for a
+    workspace file too."""
+    (tmp_path / "flat.yaml").write_text("name: flat\nbounds: [[0, 0], [9, 9]]\n"
+                                        "start: [1, 1]\ngoal: [8, 8]\n")
+    bad = write_config(tmp_path, name="file_bad.yaml", workspaces=["flat.yaml"])
+    with pytest.raises(WorkspaceError) as info:
+        load_run_config(bad)
+    assert str(info.value).startswith(f"{tmp_path / 'flat.yaml'}: bounds: must be a mapping")
 
 
 def test_every_problem_of_a_config_is_reported_at_once_with_did_you_mean(tmp_path):
