@@ -90,3 +90,14 @@ def parse_grid_options(values: tuple[str, ...]) -> dict[str, list]:
             raise ConfigError(f"needs a list of values, got {raw!r}", field=f"--grid {name}")
         grid[name.strip()] = parsed
     return grid
+
+
+def echo_notes(res: Any) -> None:
+    """Print on stderr what the tables of a results folder stand on
+    (:func:`prtv_bench.results.folder.folder_notes`): left-out records, an unfinished batch."""
+    import click
+
+    from prtv_bench.results.folder import folder_notes
+
+    for note in folder_notes(res):
+        click.echo(f"note: {note}", err=True)

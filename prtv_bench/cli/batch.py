@@ -8,7 +8,7 @@ from pathlib import Path
 
 import click
 
-from prtv_bench.cli._options import parse_grid_options, parse_set_options
+from prtv_bench.cli._options import echo_notes, parse_grid_options, parse_set_options
 from prtv_bench.cli.exit_codes import EXIT_BAD_INPUT, EXIT_CHECK_FAILED, EXIT_INTERRUPTED
 from prtv_bench.errors import ConfigError
 
@@ -294,6 +294,7 @@ def table_command(results, formats, output):
             raise ConfigError(f"unknown format {f!r} (known: {', '.join(FORMATS)})",
                               field="--format")
     res = load_results(results)
+    echo_notes(res)
     summary = summarize(res.runs)
     text = "\n".join(format_summary(summary, f, time_limit_s=res.time_limit_s,
                                     locomotion=res.locomotion) for f in fmts)
@@ -328,7 +329,9 @@ def check_command(results, min_success, max_mean_time, max_mean_steps, quiet):
     if not reqs:
         raise ConfigError("give at least one bar (--min-success, --max-mean-time or "
                           "--max-mean-steps)", field="check")
-    outcomes = check_results(load_results(results).runs, reqs)
+    res = load_results(results)
+    echo_notes(res)
+    outcomes = check_results(res.runs, reqs)
     failed = [o for o in outcomes if not o.ok]
     for o in outcomes:
         if o.ok and not quiet:

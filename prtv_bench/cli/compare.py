@@ -87,6 +87,8 @@ def compare_command(baseline: Path, candidate: Path, fmt: str, output: Path | No
     if output is not None:
         check_output_path(output)
     comp = compare_folders(baseline, candidate, alpha=alpha)
+    for note in comp.notes:
+        click.echo(f"note: {note}", err=True)
     text = format_comparison(comp, fmt, metrics)
     if output is not None:
         _write(output, text)

@@ -15,12 +15,14 @@ import click
 def report_command(results: Path, out: Path | None) -> None:
     """Write one self-contained HTML report of the results folder RESULTS: config,
     Table I, PRT-V vs OMPL, figures, sweep heat maps, failed runs."""
+    from prtv_bench.cli._options import echo_notes
     from prtv_bench.fileio import check_output_file
     from prtv_bench.report.html import write_report
     from prtv_bench.results.folder import load_results
     from prtv_bench.results.layout import REPORT_FILE
 
     res = load_results(results)  # ConfigError naming RESULTS when it is not a results folder
+    echo_notes(res)
     target = check_output_file(out if out is not None else results / REPORT_FILE)
     path = write_report(res, target)
     click.echo(f"wrote {path}")

@@ -34,10 +34,12 @@ def show_command(results: str, run_id: str, plot_path: str | None,
         from prtv_bench.plots.animation import strip_path
 
         check_output_file(strip_path(gif_path))
-    res = load_results(results)
+    res = load_results(results, current_only=False)   # any recorded run
     row = find_run(res, run_id)
     for line in describe_run(res, row):
         click.echo(line)
+    if res.meta.run_ids is not None and run_id not in set(res.meta.run_ids):
+        click.echo("  not in the folder's last config: its tables leave this run out")
     if not (plot_path or gif_path):
         return
     saved = plan_path(res, row)
@@ -45,6 +47,10 @@ def show_command(results: str, run_id: str, plot_path: str | None,
     if saved is None and recorded and saved_plan_path(res.folder, recorded) is None:
         raise InputError(f"run {run_id}: its plan_file {recorded!r} is not a plans/*.json file "
                          "of this folder (not read)", file=results)
+    if saved is None and recorded:
+        raise InputError(f"run {run_id}: its plan file {recorded} is missing from the folder "
+                         "(deleted?); running the folder's config again runs it again",
+                         file=results)
     if saved is None:
         raise InputError(f"run {run_id} has no saved plan file (only solved runs of a config "
                          "with save_plans keep one)", file=results)

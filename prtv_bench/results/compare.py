@@ -174,6 +174,8 @@ class Comparison:
     tests: list[MetricTest] = field(default_factory=list)
     only_baseline: list[CellKey] = field(default_factory=list)
     only_candidate: list[CellKey] = field(default_factory=list)
+    #: what the two folders' tables stand on (:func:`~.folder.folder_notes`)
+    notes: list[str] = field(default_factory=list)
 
     @property
     def n_tests(self) -> int:
@@ -363,13 +365,16 @@ def compare_folders(baseline: str | os.PathLike[str], candidate: str | os.PathLi
     """Read both results folders (:func:`~prtv_bench.results.folder.load_results`;
     ConfigError naming the folder when one is not a results folder or holds no runs) and
     compare them with :func:`compare_runs`."""
-    from prtv_bench.results.folder import load_results
+    from prtv_bench.results.folder import folder_notes, load_results
 
     alpha = check_alpha(alpha)
     base = load_results(baseline, allow_empty=False)
     cand = load_results(candidate, allow_empty=False)
-    return compare_runs(base.runs, cand.runs, alpha=alpha, baseline_name=str(baseline),
+    comp = compare_runs(base.runs, cand.runs, alpha=alpha, baseline_name=str(baseline),
                         candidate_name=str(candidate))
+    comp.notes = folder_notes(base) + (folder_notes(cand) if cand.folder != base.folder
+                                       else [])
+    return comp
 
 
 def failure_message(comp: Comparison, fail_on: Sequence[str]) -> str | None:

@@ -122,6 +122,9 @@ class Results:
     meta: Meta = field(default_factory=Meta)
     source: str = ""
     has_meta: bool = False
+    #: records of runs the folder's last config no longer holds (``meta.json`` ``run_ids``),
+    #: left out of :attr:`runs` as they are of the tables a batch writes
+    left_out: int = 0
 
     @property
     def figures(self) -> list[Path]:
@@ -142,11 +145,15 @@ class Results:
         return self.config.get("locomotion")
 
 
-def load_results(path: str | os.PathLike[str], *, allow_empty: bool = True) -> Results:
+def load_results(path: str | os.PathLike[str], *, allow_empty: bool = True,
+                 current_only: bool = True) -> Results:
     """Read the results folder ``path``: the runs from runs.jsonl (the durable record), else
-    runs.parquet, else runs.csv, and meta.json. ConfigError (naming the folder or the
-    file) when it is not a results folder, a column the runs need is missing, ``meta.json``
-    is unreadable, or (``allow_empty=False``) it holds no runs."""
+    runs.parquet, else runs.csv, and meta.json. The runs are those of the folder's last
+    config (``meta.json`` ``run_ids``, as in the tables its batch wrote); the records of
+    runs it no longer holds are counted in :attr:`Results.left_out` (kept with
+    ``current_only=False``: ``show`` finds any recorded run). ConfigError (naming
+    the folder or the file) when it is not a results folder, a column the runs need is
+    missing, ``meta.json`` is unreadable, or (``allow_empty=False``) it holds no runs."""
     folder = Path(path)
     where = str(path)
     if not folder.exists():
@@ -158,11 +165,37 @@ def load_results(path: str | os.PathLike[str], *, allow_empty: bool = True) -> R
     if missing:
         raise ConfigError(f"missing column(s) {', '.join(missing)} (docs/formats.md §5)",
                           file=str(folder / source))
-    if not allow_empty and runs.empty:
-        raise ConfigError(f"{source} holds no runs", file=where)
     meta = read_meta(folder)
+    left_out = 0
+    if (current_only and meta is not None and meta.run_ids is not None
+            and "run_id" in runs.columns):
+        current = runs["run_id"].isin(set(map(str, meta.run_ids)))
+        left_out = int((~current).sum())
+        runs = runs[current]
+    if not allow_empty and runs.empty:
+        raise ConfigError(f"{source} holds no runs" + (
+            f" of the last config ({left_out} of earlier ones)" if left_out else ""),
+            file=where)
     return Results(folder=folder, runs=normalise_runs(runs), meta=meta or Meta(),
-                   source=source, has_meta=meta is not None)
+                   source=source, has_meta=meta is not None, left_out=left_out)
+
+
+def folder_notes(res: Results) -> list[str]:
+    """What a reader of ``res`` should be told about what its tables stand on, one line
+    each (the CLI prints them as notes): records left out because the last config no longer
+    holds their runs, and a batch that did not finish (interrupted, still running or run
+    with ``--only``), with how many of its runs are recorded."""
+    notes = []
+    where = str(res.folder)
+    if res.left_out:
+        notes.append(f"{where}: {res.left_out} recorded run(s) are not in the folder's last "
+                     f"config and are left out ({RECORDS_FILE} keeps them)")
+    status = res.meta.status
+    if status in ("running", "interrupted", "incomplete"):
+        expected = res.meta.runs_expected
+        of = f" of {expected}" if isinstance(expected, int) else ""
+        notes.append(f"{where}: its batch is {status}: {len(res.runs)}{of} runs recorded")
+    return notes
 
 
 def _read_runs(folder: Path, where: str) -> tuple[pd.DataFrame, str]:

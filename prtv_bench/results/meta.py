@@ -24,7 +24,8 @@ from prtv_bench.results.layout import META_FILE
 
 #: keys written only at the end of a batch (or when there are figures / a stop reason)
 _OPTIONAL = ("runs_recorded", "runs_this_invocation", "status_counts", "complete",
-             "interrupted", "wall_time_s", "repairs", "stopped", "figures", "history")
+             "interrupted", "wall_time_s", "repairs", "stopped", "figures", "history",
+             "run_ids")
 
 
 @dataclass
@@ -62,6 +63,10 @@ class Meta:
     #: of its config, ``fingerprint``): ``config`` and ``command`` above are the last one's,
     #: and a resumed or grown study keeps where it came from
     history: list[dict[str, Any]] | None = None
+    #: the run id of every run of the last batch's config, in canonical order: the runs of
+    #: the folder for every reader (runs.jsonl keeps the records of runs a later config
+    #: dropped, and they are left out of the tables); None in folders written before it
+    run_ids: list[str] | None = None
     #: keys this version does not know (older or foreign folders)
     extra: dict[str, Any] = field(default_factory=dict)
 
@@ -121,6 +126,7 @@ _KINDS: dict[str, tuple[type, ...]] = {
     "backend": (dict,), "machine": (dict,), "runs_recorded": (int,),
     "runs_this_invocation": (int,), "status_counts": (dict,), "complete": (bool,),
     "interrupted": (bool,), "wall_time_s": (int, float), "repairs": (list,),
+    "run_ids": (list,),
     "stopped": (str,), "figures": (list,), "history": (list,),
 }
 _KIND_NAMES = {str: "a string", list: "a list", int: "an integer", float: "a number",

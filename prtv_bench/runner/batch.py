@@ -147,6 +147,7 @@ def build_meta(config: RunConfig, specs: list[RunSpec], *, jobs: int, status: st
         machine=machine_info(),
     )
     meta.history = [*(history or []), history_entry(meta)]
+    meta.run_ids = [spec.run_id for spec in specs]
     if result is not None:
         meta.runs_recorded = len(result.rows)
         meta.runs_this_invocation = result.ran
