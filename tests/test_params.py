@@ -387,3 +387,16 @@ def test_grid_options():
         with pytest.raises(ConfigError) as info:
             parse_grid_options((item,))
         assert info.value.field == field and words in info.value.reason, str(info.value)
+
+
+def test_a_name_given_twice_on_the_command_line_is_refused():
+    """``--grid alpha=0.3 --grid alpha=0.5`` ran alpha 0.5 alone (the last one won, silently);
+    ``--set`` the same."""
+    with pytest.raises(ConfigError) as info:
+        parse_grid_options(("alpha=0.3", "mixing_factor=0.1", "alpha=0.5"))
+    assert info.value.field == "--grid alpha"
+    assert "alpha is given twice; give all its values in one --grid alpha=V1,V2" in str(
+        info.value)
+    with pytest.raises(ConfigError) as info:
+        parse_set_options(("alpha=0.3", " alpha=0.5"))
+    assert info.value.field == "--set alpha" and "given twice" in info.value.reason

@@ -70,6 +70,9 @@ def parse_set_options(values: tuple[str, ...]) -> dict:
         if not sep or not name.strip():
             raise ConfigError(f"expected NAME=VALUE, got {item!r}", field="--set")
         shown = raw if len(raw) <= 40 else raw[:37] + "..."
+        if name.strip() in out:         # the last one would silently win
+            raise ConfigError(f"{name.strip()} is given twice; give it once",
+                              field=f"--set {name.strip()}")
         out[name.strip()] = _parse_value(raw, what="value", shown=shown,
                                          field=f"--set {name}")
     return out
@@ -88,6 +91,9 @@ def parse_grid_options(values: tuple[str, ...]) -> dict[str, list]:
         parsed = _parse_value(text, what="values", shown=raw, field=f"--grid {name}")
         if not isinstance(parsed, list) or not parsed:
             raise ConfigError(f"needs a list of values, got {raw!r}", field=f"--grid {name}")
+        if name.strip() in grid:        # the last one would silently win
+            raise ConfigError(f"{name.strip()} is given twice; give all its values in one "
+                              f"--grid {name.strip()}=V1,V2,...", field=f"--grid {name.strip()}")
         grid[name.strip()] = parsed
     return grid
 

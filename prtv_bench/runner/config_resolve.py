@@ -133,9 +133,16 @@ def _resolve_planners(m: RunConfigModel) -> list[PlannerConfig]:
         raise ConfigError("an OMPL parameter, but no planner of this config is an ompl-* "
                           "planner", field=f"parameters.{next(iter(shared.ompl_part))}")
     labels = [p.label for p in planners]
+    names = [p.name for p in planners]
     for i, p in enumerate(planners):
         if labels.count(p.label) > 1:
             raise ConfigError(f"duplicate label {p.label!r}", field=f"planners[{i}].label")
+        # `check P=...` and the tables find a planner by its name or its label: one that is
+        # another planner's name would make P mean two planners (pooled by check)
+        if p.label != p.name and p.label in names:
+            other = names.index(p.label)
+            raise ConfigError(f"label {p.label!r} is the name of planners[{other}]; a label "
+                              "may not name another planner", field=f"planners[{i}].label")
     return planners
 
 

@@ -252,6 +252,12 @@ def check_grid(planners: list[PlannerConfig] | tuple[PlannerConfig, ...], sweep:
     if ompl_grid and not any(p.is_ompl for p in planners):
         raise ConfigError("an OMPL parameter, but no planner of this config is an ompl-* "
                           "planner", field=f"{where}.{ompl_grid[0]}")
+    # the va_* parameters are read by prt-va alone: a grid over one without it would show
+    # differences that come from each grid point's own random stream, not the parameter
+    va_grid = [n for n in sweep.names if n.startswith("va_")]
+    if va_grid and not any(p.base == "prt-va" for p in planners):
+        raise ConfigError("a prt-va parameter (only prt-va reads the va_* fields), but no "
+                          "planner of this config is prt-va", field=f"{where}.{va_grid[0]}")
     for point in sweep.points():
         for p in planners:
             try:

@@ -122,6 +122,11 @@ def test_full_config_resolves(tmp_path):
      "simulate[1]", ["disk robot", "no truss locomotion"]),
     ("workspaces: [open.yaml]\nplanners: [prt]\nsweep: {grid: {simplify: [none]}}\n",
      "sweep.grid.simplify", ["no planner of this config is an ompl-* planner"]),
+    ("workspaces: [open.yaml]\nplanners: [prt-v]\nsweep: {grid: {va_max_step_ratio: [1.05, "
+     "1.1]}}\n", "sweep.grid.va_max_step_ratio", ["no planner of this config is prt-va"]),
+    ("workspaces: [open.yaml]\nplanners:\n  - {name: fast, base: prt-v, label: prt-v}\n"
+     "  - {name: prt-v, label: slow}\n", "planners[0].label",
+     ["label 'prt-v' is the name of planners[1]", "line 3"]),
     ("workspaces: [open.yaml]\nplanners: [ompl-rrt]\nsweep: {grid: {disk_radius_m: [0.2, "
      "-1]}}\n", "sweep.grid.disk_radius_m[1]", ["positive number"]),
     # backend
