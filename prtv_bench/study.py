@@ -27,17 +27,19 @@ def run_study(config: RunConfig, *, out: str | os.PathLike[str] | None = None,
     """Run (resume, grow) ``config`` into ``out`` (:func:`execute_batch`, which says what
     ``rerun`` and ``only`` do), then write its results folder, also after an interruption
     (what was recorded is shown)."""
-    result = execute_batch(config, out=out, jobs=jobs, force=force, progress=progress,
-                           rerun=rerun, only=only)
-    try:
-        write_study_folder(result, figures=figures)
-    except KeyboardInterrupt:
-        result.interrupted = True
-    except OSError as err:
-        # a full disk: the runs are recorded (runs.jsonl); the derived files are written
-        # again by the next run of the command, or by `prtv-bench table`
-        result.unwritten = io_reason(err, Path(result.out_dir))
-    return result
+    def finish(result: BatchResult) -> None:
+        # inside the batch's lock: no other batch writes the folder while this one draws
+        try:
+            write_study_folder(result, figures=figures)
+        except KeyboardInterrupt:
+            result.interrupted = True
+        except OSError as err:
+            # a full disk: the runs are recorded (runs.jsonl); the derived files are
+            # written again by the next run of the command, or by `prtv-bench table`
+            result.unwritten = io_reason(err, Path(result.out_dir))
+
+    return execute_batch(config, out=out, jobs=jobs, force=force, progress=progress,
+                         rerun=rerun, only=only, finish=finish)
 
 
 def write_study_folder(result: BatchResult, *, figures: bool = True) -> None:

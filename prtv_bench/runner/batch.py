@@ -43,7 +43,7 @@ import platform
 import socket
 import sys
 import time
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -164,7 +164,8 @@ def build_meta(config: RunConfig, specs: list[RunSpec], *, jobs: int, status: st
 def execute_batch(config: RunConfig, *, out: str | os.PathLike[str] | None = None,
                   jobs: int | None = None, force: bool = False,
                   progress: ProgressSink | None = None, rerun: Iterable[str] = (),
-                  only: Mapping[str, set[str]] | None = None) -> BatchResult:
+                  only: Mapping[str, set[str]] | None = None,
+                  finish: Callable[[BatchResult], None] | None = None) -> BatchResult:
     """Run (or resume, or grow) every run of ``config`` into the results folder ``out``, on
     the config's backend (``config.backend``: local, or a Dask cluster); every finished run
     is recorded as it finishes, and ``progress`` (:class:`~.events.ProgressSink`) hears of
@@ -178,6 +179,9 @@ def execute_batch(config: RunConfig, *, out: str | os.PathLike[str] | None = Non
     cannot be reached or whose workers cannot run prtv-bench.
     Returns with ``interrupted`` set after Ctrl-C/SIGTERM, or with ``stopped`` too when
     the Dask cluster failed mid-batch (every finished run recorded either way).
+    ``finish(result)`` runs last while the batch still holds the folder's lock (the study
+    layer writes the tables and figures there: another batch started in the meantime,
+    even with ``--force``, is refused until they are written).
     """
     t_start = time.perf_counter()
     out_dir = Path(out) if out is not None else config.out_dir()
@@ -190,7 +194,8 @@ def execute_batch(config: RunConfig, *, out: str | os.PathLike[str] | None = Non
         session = DaskSession.connect(config.backend, plugins=config.plugins)
     try:
         return _run_batch(config, out_dir, jobs=jobs, force=force, progress=progress,
-                          session=session, t_start=t_start, rerun=set(rerun), only=only)
+                          session=session, t_start=t_start, rerun=set(rerun), only=only,
+                          finish=finish)
     finally:
         if session is not None:
             session.close()
@@ -198,7 +203,8 @@ def execute_batch(config: RunConfig, *, out: str | os.PathLike[str] | None = Non
 
 def _run_batch(config: RunConfig, out_dir: Path, *, jobs: int | None, force: bool,
                progress: ProgressSink, session: Any, t_start: float, rerun: set[str],
-               only: Mapping[str, set[str]] | None) -> BatchResult:
+               only: Mapping[str, set[str]] | None,
+               finish: Callable[[BatchResult], None] | None = None) -> BatchResult:
     check_jobs_cap(jobs or config.jobs, "--jobs" if jobs else "jobs")
     specs = expand_runs(config, out_dir, remote=session is not None)
     if session is None:
@@ -282,6 +288,8 @@ def _run_batch(config: RunConfig, out_dir: Path, *, jobs: int | None, force: boo
             write_meta(out_dir, result.meta)
         except OSError as err:        # meta.json is derived: the record is what counts
             result.unwritten = io_reason(err, out_dir / "meta.json")
+        if finish is not None:
+            finish(result)
     return result
 
 

@@ -236,3 +236,30 @@ def test_a_plan_no_record_can_hold_is_an_error_row_recorded_once(tmp_path):
     again = run_study(cfg, out=tmp_path / "o", figures=False)
     assert again.ran == 0 and again.skipped == 9 and again.complete
     assert len(record_lines(tmp_path / "o")) == 9
+
+
+def test_the_folder_stays_locked_while_the_tables_and_figures_are_written(tmp_path,
+                                                                         monkeypatch):
+    """The lock ended with the last record, and a second batch started in the seconds the
+    first one drew its figures (with --force it deleted the plan files being drawn)."""
+    import prtv_bench.study as study
+    from prtv_bench.results.store import ResultStore
+
+    cfg = load_run_config(write_config(tmp_path, planners=["fake"], seeds=[0],
+                                       workspaces=["open.yaml"]))
+    seen = []
+    real = study.write_study_folder
+
+    def while_writing(result, *, figures=True):
+        other = ResultStore(result.out_dir, cfg.fingerprint(), config_name=cfg.name,
+                            force=True)
+        with pytest.raises(ConfigError, match="another prtv-bench batch is writing"):
+            other.open()
+        seen.append(True)
+        real(result, figures=figures)
+
+    monkeypatch.setattr(study, "write_study_folder", while_writing)
+    res = run_study(cfg, out=tmp_path / "o", figures=False)
+    assert seen == [True] and res.complete
+    assert (tmp_path / "o" / "table1.md").exists()
+    ResultStore(tmp_path / "o", cfg.fingerprint(), config_name=cfg.name).open().close()
