@@ -521,8 +521,13 @@ def _select(df: pd.DataFrame, req: Requirement) -> tuple[Requirement, pd.DataFra
     ws = None
     if planner not in names | labels and "@" in planner:
         p, _, w = planner.rpartition("@")
-        if w in set(df["workspace"].astype(str)):
+        workspaces = set(df["workspace"].astype(str))
+        if w in workspaces:
             planner, ws = p, w
+        elif p in names | labels:       # the planner is there, the workspace is not
+            have = ", ".join(_ordered_unique(df["workspace"].astype(str)))
+            raise ConfigError(f"no runs of planner {p!r} on workspace {w!r} in the results "
+                              f"(workspaces: {have})", field=req.option)
     if planner not in names | labels:
         have = ", ".join(_ordered_unique(df["planner"].astype(str)))
         raise ConfigError(f"no runs of planner {planner!r} in the results (planners: {have})",
@@ -535,29 +540,40 @@ def _select(df: pd.DataFrame, req: Requirement) -> tuple[Requirement, pd.DataFra
 
 
 def check_results(df: pd.DataFrame, requirements: Sequence[Requirement]) -> list[CheckOutcome]:
-    """Evaluate every bar on the runs of its planner (all workspaces and grid points, or
-    the one after ``@``). Unknown planners raise ConfigError (exit 2)."""
+    """Evaluate every bar on the runs of its planner (all workspaces, or the one after
+    ``@``), once per grid point in a sweep folder (a pooled mean passed a steps bar that
+    two of four grid points missed). Unknown planners raise ConfigError (exit 2)."""
     out = []
     for req in requirements:
         req, sub = _select(df, req)
-        s = run_stats(sub)
-        who = req.planner + (f" on {req.workspace}" if req.workspace else "")
-        if req.metric == "success":
-            measured = s["success_ratio"]
-            ok = measured >= req.bound - 1e-12
-            msg = (f"{who}: success ratio {_pct(measured)} ({s['solved']}/{s['runs']}) "
-                   f"{'>=' if ok else '<'} required {_pct(req.bound)}")
-        else:
-            key = "time_mean_s" if req.metric == "mean_time" else "steps_mean"
-            what = METRICS[req.metric][1]
-            measured = s[key]
-            if not math.isfinite(measured):
-                ok = False
-                msg = f"{who}: {what} not measurable (no solved runs); required <= " \
-                      f"{req.bound:g}"
-            else:
-                ok = measured <= req.bound + 1e-12
-                msg = (f"{who}: {what} {measured:.4g} {'<=' if ok else '>'} required "
-                       f"{req.bound:g}")
-        out.append(CheckOutcome(req, bool(ok), float(measured), msg))
+        points = (_ordered_unique(sub["grid_point"].astype(str))
+                  if "grid_point" in sub else [""])
+        for point in points:
+            part = sub if len(points) == 1 else sub[sub["grid_point"].astype(str) == point]
+            out.append(_check_one(req, part, point if len(points) > 1 else ""))
     return out
+
+
+def _check_one(req: Requirement, sub: pd.DataFrame, point: str) -> CheckOutcome:
+    """One bar on the runs ``sub`` (of one grid point ``point``, or all of them: "")."""
+    s = run_stats(sub)
+    who = req.planner + (f" on {req.workspace}" if req.workspace else "") + (
+        f" at {point}" if point else "")
+    if req.metric == "success":
+        measured = s["success_ratio"]
+        ok = measured >= req.bound - 1e-12
+        msg = (f"{who}: success ratio {_pct(measured)} ({s['solved']}/{s['runs']}) "
+               f"{'>=' if ok else '<'} required {_pct(req.bound)}")
+    else:
+        key = "time_mean_s" if req.metric == "mean_time" else "steps_mean"
+        what = METRICS[req.metric][1]
+        measured = s[key]
+        if not math.isfinite(measured):
+            ok = False
+            msg = f"{who}: {what} not measurable (no solved runs); required <= " \
+                  f"{req.bound:g}"
+        else:
+            ok = measured <= req.bound + 1e-12
+            msg = (f"{who}: {what} {measured:.4g} {'<=' if ok else '>'} required "
+                   f"{req.bound:g}")
+    return CheckOutcome(req, bool(ok), float(measured), msg)

@@ -141,3 +141,19 @@ def test_bad_requirements(text, metric, words):
 def test_check_names_unknown_planner():
     with pytest.raises(ConfigError, match="no runs of planner 'rrt'.*prt, prt-v"):
         check_results(runs(), [parse_requirement("rrt=0.5", "success")])
+
+
+def test_check_in_a_sweep_folder_takes_each_grid_point_on_its_own():
+    """A pooled mean passed a steps bar that two of four grid points missed."""
+    df = runs(sweep=True)
+    df.loc[df["grid_point"].eq("alpha=0.5") & df["planner"].eq("prt-v"), "steps"] += 100
+    out = check_results(df, [parse_requirement("prt-v=150", "mean_steps")])
+    assert [o.ok for o in out] == [True, False]
+    assert out[0].message.startswith("prt-v at alpha=0.3: mean total steps 94.5 <= required")
+    assert out[1].message.startswith("prt-v at alpha=0.5: mean total steps 194.5 > required")
+
+
+def test_check_names_the_missing_workspace_not_the_planner():
+    with pytest.raises(ConfigError, match=r"no runs of planner 'prt' on workspace 'ws9' in the "
+                                          r"results \(workspaces: ws1\)"):
+        check_results(runs(), [parse_requirement("prt@ws9=0.5", "success")])
