@@ -153,8 +153,11 @@ def _run(config_file: str | None, *, jobs, out, time_limit, force, no_figures, q
     counts = result.counts()
     if not quiet:
         summary = ", ".join(f"{v} {k}" for k, v in sorted(counts.items()))
+        left = [s for s in (result.triage.excluded if result.triage else [])
+                if s.run_id not in {r["run_id"] for r in result.rows}]
         done = (f"{result.ran} run{'' if result.ran == 1 else 's'} this time"
-                + (f", {result.skipped} already recorded" if result.skipped else ""))
+                + (f", {result.skipped} already recorded" if result.skipped else "")
+                + (f", {len(left)} not selected by --only (not run)" if left else ""))
         click.echo(f"done in {result.wall_time_s:.1f} s ({done}): {summary}", err=True)
         for line in _unsolved_lines(result.rows):
             click.echo(line, err=True)

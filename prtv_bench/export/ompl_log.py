@@ -72,6 +72,7 @@ from prtv_bench.export import (
 )
 from prtv_bench.results.folder import Results, load_results
 from prtv_bench.results.meta import Meta
+from prtv_bench.results.tables import runs_per_planner
 
 EXPERIMENT_MODES = ("condition", "workspace", "all")
 
@@ -219,7 +220,7 @@ def format_experiment(res: Results, name: str, rows: pd.DataFrame) -> tuple[str,
     lines.append(f"{min(seeds) if seeds else 0} is the random seed")
     lines.append(f"{_num(_time_limit(res, rows))} seconds per run")
     lines.append("nan MB per run")  # no memory limit
-    lines.append(f"{max((len(b) for _, _, b in blocks), default=0)} runs per planner")
+    lines.append(runs_per_planner(max((len(b) for _, _, b in blocks), default=0)))
     total = sum(t for t in (as_float(v) for v in rows["plan_time_s"]) if t is not None)
     lines.append(f"{_num(total)} seconds spent to collect the data")
     lines.append("2 enum types")

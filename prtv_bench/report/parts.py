@@ -12,7 +12,13 @@ from prtv_bench.export import as_bool, as_float, condition_of, is_missing
 from prtv_bench.report.common import _e, _fmt, _section, _table_html
 from prtv_bench.results.folder import Results
 from prtv_bench.results.store import saved_plan_path
-from prtv_bench.results.tables import _paper_rows, _sweep_align, _sweep_rows, is_sweep
+from prtv_bench.results.tables import (
+    _paper_rows,
+    _sweep_align,
+    _sweep_rows,
+    is_sweep,
+    runs_per_planner,
+)
 
 #: at most this many runs are listed with their links (all are counted)
 MAX_RUN_ROWS = 3000
@@ -33,7 +39,7 @@ def paper_tables_html(summary: pd.DataFrame, *, time_limit_s: float | None = Non
     for ws in dict.fromkeys(summary["workspace"]):
         block = summary[summary["workspace"] == ws]
         runs = sorted(set(block["runs"]))
-        runs_txt = (f"{runs[0]} runs per planner" if len(runs) == 1
+        runs_txt = (runs_per_planner(runs[0]) if len(runs) == 1
                     else "runs: " + ", ".join(map(str, block["runs"])))
         header = ["", *block["label"].astype(str)]
         rows = [[name, *vals] for name, vals in _paper_rows(block)]

@@ -386,7 +386,7 @@ def to_markdown(summary: pd.DataFrame, *, time_limit_s: float | None = None,
         for ws in _ordered_unique(summary["workspace"]):
             block = summary[summary["workspace"] == ws]
             runs = sorted(set(block["runs"]))
-            runs_txt = f"{runs[0]} runs per planner" if len(runs) == 1 else "runs: " + \
+            runs_txt = runs_per_planner(runs[0]) if len(runs) == 1 else "runs: " + \
                 ", ".join(map(str, block["runs"]))
             limit = f", time limit {time_limit_s:g} s" if time_limit_s else ""
             out += [f"**Table I: {ws}** ({runs_txt}{limit})", ""]
@@ -438,7 +438,7 @@ def to_latex(summary: pd.DataFrame, *, time_limit_s: float | None = None) -> str
         block = summary[summary["workspace"] == ws]
         labels = [PAPER_NAMES.get(lbl, lbl) for lbl in block["label"].astype(str)]
         runs = sorted(set(block["runs"]))
-        what = f"{runs[0]} runs per planner" if len(runs) == 1 else "runs per planner vary"
+        what = runs_per_planner(runs[0]) if len(runs) == 1 else "runs per planner vary"
         limit = f", failure: over {time_limit_s:g}\\,s" if time_limit_s else ""
         lines += [
             "\\begin{table}[t]", "  \\centering",
@@ -512,6 +512,11 @@ def parse_requirement(text: str, metric: str) -> Requirement:
             else "a non-negative number"
         raise ConfigError(f"must be {what}, got {raw!r}", field=option)
     return Requirement(metric, name.strip(), None, value, text)
+
+
+def runs_per_planner(count: int) -> str:
+    """``"5 runs per planner"`` (``"1 run per planner"``): the header of a Table I block."""
+    return f"{count} run{'' if count == 1 else 's'} per planner"
 
 
 def _select(df: pd.DataFrame, req: Requirement) -> tuple[Requirement, pd.DataFrame]:

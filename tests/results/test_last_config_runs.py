@@ -65,8 +65,9 @@ def test_an_unfinished_batch_is_noted(tmp_path):
     out = tmp_path / "out"
     cfg = write_config(tmp_path, planners=["fake", "fake-slow"], seeds=[0, 1],
                        workspaces=["open.yaml"])
-    assert invoke("run", cfg, "--out", out, "-q", "--no-figures",
-                  "--only", "planner=fake").exit_code == 0
+    ran = invoke("run", cfg, "--out", out, "--no-figures", "--only", "planner=fake")
+    assert ran.exit_code == 0
+    assert "(2 runs this time, 2 not selected by --only (not run))" in ran.stderr
     res = load_results(out)
     assert folder_notes(res) == [f"{out}: its batch is incomplete: 2 of 4 runs recorded"]
     assert "its batch is incomplete: 2 of 4 runs recorded" in invoke("check", out,
