@@ -294,6 +294,9 @@ def _paper_rows(block: pd.DataFrame) -> list[tuple[str, list[str]]]:
 NOTE = ("Executable success: solved and locomotion-feasible, over all runs. Success ratio "
         "over all runs; running time and total steps: mean (std) and median over the solved "
         "runs; locomotion rows over the solved, simulated runs.")
+#: The note under a sweep table, which has no executable-success or locomotion rows.
+SWEEP_NOTE = ("Success ratio over all runs; running time and total steps: mean (std), and the "
+              "median time, over the solved runs.")
 
 #: One line on what "locomotion-feasible" means, for every place that prints the ratio.
 LOCOMOTION_NOTE = (
@@ -379,21 +382,21 @@ def to_markdown(summary: pd.DataFrame, *, time_limit_s: float | None = None,
         return "_no runs recorded_\n"
     if summary["grid_point"].astype(str).ne("").any():
         header, rows = _sweep_rows(summary)
-        out = ["**Sweep: one row per grid point and planner**", "",
-               _md_table(header, rows, _sweep_align(header))]
-    else:
-        out = []
-        for ws in _ordered_unique(summary["workspace"]):
-            block = summary[summary["workspace"] == ws]
-            runs = sorted(set(block["runs"]))
-            runs_txt = runs_per_planner(runs[0]) if len(runs) == 1 else "runs: " + \
-                ", ".join(map(str, block["runs"]))
-            limit = f", time limit {time_limit_s:g} s" if time_limit_s else ""
-            out += [f"**Table I: {ws}** ({runs_txt}{limit})", ""]
-            header = ["", *block["label"].astype(str)]
-            rows = [[name, *vals] for name, vals in _paper_rows(block)]
-            out += [_md_table(header, rows, ["l"] + ["r"] * len(block)), ""]
-        out.pop()
+        return "\n".join(["**Sweep: one row per grid point and planner**", "",
+                          _md_table(header, rows, _sweep_align(header)), "",
+                          f"_{SWEEP_NOTE}_"]) + "\n"
+    out = []
+    for ws in _ordered_unique(summary["workspace"]):
+        block = summary[summary["workspace"] == ws]
+        runs = sorted(set(block["runs"]))
+        runs_txt = runs_per_planner(runs[0]) if len(runs) == 1 else "runs: " + \
+            ", ".join(map(str, block["runs"]))
+        limit = f", time limit {time_limit_s:g} s" if time_limit_s else ""
+        out += [f"**Table I: {ws}** ({runs_txt}{limit})", ""]
+        header = ["", *block["label"].astype(str)]
+        rows = [[name, *vals] for name, vals in _paper_rows(block)]
+        out += [_md_table(header, rows, ["l"] + ["r"] * len(block)), ""]
+    out.pop()
     out += ["", f"_{NOTE}_"]
     if _has_locomotion(summary):
         out += ["", f"_{locomotion_note(locomotion)}_"]

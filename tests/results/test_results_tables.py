@@ -157,3 +157,14 @@ def test_check_names_the_missing_workspace_not_the_planner():
     with pytest.raises(ConfigError, match=r"no runs of planner 'prt' on workspace 'ws9' in the "
                                           r"results \(workspaces: ws1\)"):
         check_results(runs(), [parse_requirement("prt@ws9=0.5", "success")])
+
+
+def test_a_sweep_table_notes_only_the_rows_it_has():
+    """Its footnote described executable-success and locomotion rows, which a sweep table
+    does not have."""
+    text = format_summary(summarize(runs(sweep=True)), "markdown")
+    assert text.startswith("**Sweep: one row per grid point and planner**")
+    assert text.rstrip().endswith("_Success ratio over all runs; running time and total "
+                                  "steps: mean (std), and the median time, over the solved "
+                                  "runs._")
+    assert "Executable success" not in text and "Locomotion-feasible" not in text
