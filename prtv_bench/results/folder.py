@@ -194,7 +194,8 @@ def folder_notes(res: Results) -> list[str]:
     if status in ("running", "interrupted", "incomplete"):
         expected = res.meta.runs_expected
         of = f" of {expected}" if isinstance(expected, int) else ""
-        notes.append(f"{where}: its batch is {status}: {len(res.runs)}{of} runs recorded")
+        state = "still running, or was killed" if status == "running" else status
+        notes.append(f"{where}: its batch is {state}: {len(res.runs)}{of} runs recorded")
     return notes
 
 

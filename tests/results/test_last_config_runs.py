@@ -85,3 +85,13 @@ def test_show_says_a_plan_file_is_missing_not_that_it_was_never_saved(tmp_path):
     res = invoke("show", out, row["run_id"], "--plot", tmp_path / "p.png")
     assert res.exit_code == 2
     assert f"its plan file {row['plan_file']} is missing from the folder" in res.stderr
+
+
+def test_a_batch_that_never_finished_writing_is_noted_as_running_or_killed(tmp_path):
+    out = tmp_path / "out"
+    cfg = write_config(tmp_path, planners=["fake"], seeds=[0, 1], workspaces=["open.yaml"])
+    assert invoke("run", cfg, "--out", out, "-q", "--no-figures").exit_code == 0
+    meta = json.loads((out / "meta.json").read_text())
+    (out / "meta.json").write_text(json.dumps({**meta, "status": "running"}))  # a SIGKILL
+    assert folder_notes(load_results(out)) == [
+        f"{out}: its batch is still running, or was killed: 2 of 2 runs recorded"]
