@@ -153,8 +153,9 @@ def _run(config_file: str | None, *, jobs, out, time_limit, force, no_figures, q
     counts = result.counts()
     if not quiet:
         summary = ", ".join(f"{v} {k}" for k, v in sorted(counts.items()))
+        recorded = {r["run_id"] for r in result.rows}
         left = [s for s in (result.triage.excluded if result.triage else [])
-                if s.run_id not in {r["run_id"] for r in result.rows}]
+                if s.run_id not in recorded]
         done = (f"{result.ran} run{'' if result.ran == 1 else 's'} this time"
                 + (f", {result.skipped} already recorded" if result.skipped else "")
                 + (f", {len(left)} not selected by --only (not run)" if left else ""))
