@@ -216,15 +216,14 @@ def execute_run(spec: RunSpec) -> dict[str, Any]:
             row = {**spec.base_row(), "status": ERROR, "success": False,
                    "plan_time_s": time.perf_counter() - t0,
                    "error": f"the planner returned a result no record can hold: {problem}",
-                   "reason": "invalid planner result"}
-            plan = None
+                   "reason": "invalid planner result"}     # not solved: not rolled or saved
         if row["status"] == SOLVED and row["plan_time_s"] > spec.time_limit_s:
             row.update(status=TIMEOUT, success=False,
                        reason=f"solved after the time limit ({row['plan_time_s']:.2f} s)")
         # a disk-robot (OMPL) plan has waypoints, no support polygons: nothing to roll
-        if row["success"] and spec.simulate and plan is not None and plan.polygons:
+        if row["success"] and spec.simulate and plan.polygons:
             _simulate(row, plan, workspace, spec)
-        if row["success"] and spec.plan_path and plan is not None:
+        if row["success"] and spec.plan_path:
             rel = str(Path(PLANS_DIR) / Path(spec.plan_path).name)
             try:
                 if spec.return_files:
