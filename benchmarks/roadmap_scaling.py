@@ -1,7 +1,7 @@
 """PRT-V plan time from 40 to 400 random circles at equal density (target exponent 1.1).
 
 Usage: python benchmarks/roadmap_scaling.py [--sizes 40 80 160 400] [--seeds 5]
-                                            [--repeat 1] [--profile N]
+                                            [--repeat 1] [--profile N] [--diagram]
 
 World of n circles: workspace 1 (``workspaces/ws1_random_circles.yaml``) with every length
 scaled by s = sqrt(n / 40): bounds [0, 40 s]^2, start (2 s, 1 s), goal (36 s, 38 s), centres
@@ -21,6 +21,14 @@ growth exponents: least-squares slopes of log(median) against log(n), of the pla
 (the target: <= 1.1, the verdict), the CPU time and the roadmap time. ``--profile N``
 instead prints a cProfile (CPU time, ``time.process_time``) of conditions 0 .. seeds-1 at
 N circles: the top 25 functions by cumulative time.
+
+``--diagram`` times the Voronoi diagram alone, this project's (``roadmap/diagram.py``: the
+dual of GEOS's Delaunay triangulation) against Qhull's (``scipy.spatial.Voronoi``, which the
+roadmap used before), the two alternating in this process, median of ``--repeat`` (>= 5)
+calls each: on uniform random points (1,000, 5,000 and 20,000) and on the reference points
+of the scaled worlds of ``--sizes`` (condition 0, every point); then the whole roadmap stage
+(``voronoi_path``) of those worlds with each diagram plugged in, and whether the two give
+the same path nodes.
 """
 
 from __future__ import annotations
@@ -89,6 +97,71 @@ def profile(n: int, seeds: int, time_limit_s: float) -> None:
     pstats.Stats(prof).sort_stats("cumulative").print_stats(25)
 
 
+def _qhull_diagram(points: np.ndarray):
+    """Qhull's finite ridges in the form of ``voronoi_diagram`` (the previous code)."""
+    from scipy.spatial import Voronoi
+
+    from prtv_bench.roadmap.diagram import VoronoiDiagram
+
+    vor = Voronoi(points)
+    ridges = np.asarray(vor.ridge_vertices, dtype=int).reshape(-1, 2)
+    finite = (ridges >= 0).all(axis=1)
+    return VoronoiDiagram(vor.vertices, ridges[finite], np.asarray(vor.ridge_points)[finite])
+
+
+def _median_time(fn, repeat: int) -> float:
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def diagram_ab(sizes: list[int], repeat: int) -> None:
+    """The diagram, and the roadmap stage, with GEOS's triangulation and with Qhull."""
+    import prtv_bench.roadmap.voronoi as voronoi
+    from prtv_bench.roadmap.diagram import voronoi_diagram
+
+    repeat = max(repeat, 5)
+    ours_fn = voronoi.voronoi_diagram
+    print(f"Voronoi diagram, median of {repeat} calls each (ms), the two codes alternating")
+    print(f"{'input':>28s} {'GEOS (ours)':>12s} {'Qhull':>8s} {'ratio':>6s}")
+    rng = np.random.default_rng(0)
+    inputs = [(f"{n:,} random points", rng.random((n, 2)) * 100.0)
+              for n in (1000, 5000, 20000)]
+    params = PlannerParams()
+    worlds = [(n, scaled_ws1(n, 0)) for n in sizes]
+    for n, ws in worlds:
+        border = voronoi.virtual_border(ws, params.border_margin_m)
+        pts = voronoi.reference_points(ws, border, params.boundary_spacing_m,
+                                       margin_m=params.border_margin_m)
+        inputs.append((f"{n} circles: {len(pts):,} points", pts))
+    for name, pts in inputs:
+        _qhull_diagram(pts), voronoi_diagram(pts)             # first calls, not timed
+        ours = _median_time(lambda p=pts: voronoi_diagram(p), repeat)
+        theirs = _median_time(lambda p=pts: _qhull_diagram(p), repeat)
+        print(f"{name:>28s} {1e3 * ours:12.2f} {1e3 * theirs:8.2f} {ours / theirs:6.2f}")
+    print(f"roadmap stage (voronoi_path, median of {repeat}, ms) with each diagram")
+    print(f"{'world':>12s} {'GEOS (ours)':>12s} {'Qhull':>8s} {'ratio':>6s} same path nodes")
+    for n, ws in worlds:
+        times: dict[str, list[float]] = {"ours": [], "qhull": []}
+        paths = {}
+        for _ in range(repeat):
+            for key, fn in (("ours", ours_fn), ("qhull", _qhull_diagram)):
+                voronoi.voronoi_diagram = fn
+                try:
+                    t0 = time.perf_counter()
+                    paths[key] = voronoi.voronoi_path(ws, params).path
+                    times[key].append(time.perf_counter() - t0)
+                finally:
+                    voronoi.voronoi_diagram = ours_fn
+        ours, theirs = statistics.median(times["ours"]), statistics.median(times["qhull"])
+        same = paths["ours"].shape == paths["qhull"].shape
+        print(f"{n:>4d} circles {1e3 * ours:12.1f} {1e3 * theirs:8.1f} {ours / theirs:6.2f} "
+              f"{'yes' if same else 'no'}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=[40, 80, 160, 400])
@@ -96,7 +169,12 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--time-limit", type=float, default=120.0)
     ap.add_argument("--profile", type=int, default=0, metavar="N")
+    ap.add_argument("--diagram", action="store_true",
+                    help="time the Voronoi diagram, ours against Qhull's")
     args = ap.parse_args()
+    if args.diagram:
+        diagram_ab(args.sizes, args.repeat)
+        return
     if args.profile:
         profile(args.profile, args.seeds, args.time_limit)
         return

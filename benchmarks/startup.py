@@ -13,7 +13,7 @@ with this checkout so that both see the same load, and prints the ratios of the 
 Then ``python -X importtime`` of the ``plan`` command (median over 3 runs per module): the
 top imports by cumulative import time, and the import time by top-level package (own times
 summed, so nothing counts twice). A floor line times a bare
-``import`` of the third-party packages the PRT-V plan needs (numpy, scipy.spatial, shapely,
+``import`` of the third-party packages the PRT-V plan needs (numpy, pykdtree, shapely,
 pydantic, yaml, click): what no change inside prtv_bench can go below.
 
 The world (``benchmarks/worlds/startup_small.yaml`` unless ``--world`` is given) is 12 x 12
@@ -50,7 +50,7 @@ TARGETS = {"--help": 0.1, "plan": 0.3}
 WORLD = ROOT / "benchmarks" / "worlds" / "startup_small.yaml"
 
 #: the third-party packages a PRT-V plan imports: the floor below which prtv_bench cannot go
-FLOOR_IMPORTS = "import numpy, scipy.spatial, shapely, pydantic, yaml, click"
+FLOOR_IMPORTS = "import numpy, pykdtree.kdtree, shapely, pydantic, yaml, click"
 
 _IMPORTTIME = re.compile(r"import time:\s+(\d+) \|\s+(\d+) \|( *)(\S+)")
 _PLAN_TIME = re.compile(r"in (\d+\.\d+) s")

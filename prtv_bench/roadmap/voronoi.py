@@ -9,15 +9,16 @@ Following Sec. III-B and docs/planner.md:
 2. In large worlds (over :data:`PRUNE_SITES_ABOVE` reference points) the points that are
    nobody's nearest one anywhere the roadmap may go are left out of the diagram
    (:func:`hidden_sites`: deep inside an obstacle, or far outside the border). This cannot
-   change a kept edge (proof there); it shrinks Qhull's input and the diagram by about a
+   change a kept edge (proof there); it shrinks the triangulation's input and the diagram by about a
    third in random-circle worlds at the density of workspace 1.
-3. ``scipy.spatial.Voronoi`` on them; finite ridges with both ends inside the border and no
+3. Their Voronoi diagram (:func:`~prtv_bench.roadmap.diagram.voronoi_diagram`, the dual of
+   GEOS's Delaunay triangulation); finite ridges with both ends inside the border and no
    intersection with an obstacle become graph edges weighted by their length.
 4. With ``prune_narrow`` the edges whose clearance is below what L̂_min needs under eq. (5),
    L̂_min / (α·√3), are dropped too, so Dijkstra routes around gaps the robot cannot pass.
 5. Start and goal connect to up to ``_CONNECT_K`` nearest vertices they see without crossing
-   an obstacle; Dijkstra (:func:`shortest_path`, scipy's compiled ``csgraph.dijkstra`` on
-   the graph as a sparse matrix) gives the path. No path raises :class:`NoRoadmapPath`.
+   an obstacle; Dijkstra (:func:`~prtv_bench.roadmap.graph.shortest_path`) gives the path.
+   No path raises :class:`NoRoadmapPath`.
 
 Clearance d_min(V, Q) is the distance to the nearest obstacle, as in the paper; the
 workspace boundary is not an obstacle for eq. (5) (the virtual border already keeps the
@@ -27,17 +28,15 @@ computes it with a KD-tree over the circle centres at every world size; its valu
 bit for bit those of the brute-force minimum over all circles
 (:meth:`Workspace.distance_to_obstacles`), see :class:`ClearanceIndex`.
 
-Cost per step (what it is linear in): reference points in the obstacles' perimeter; Qhull,
-the border test, the obstacle test (STRtree) and the graph in the number of ridges (about
-three per reference point); clearance in the ridges it is asked for times log(circles).
+Cost per step (what it is linear in): reference points in the obstacles' perimeter; the
+triangulation (n log n), the border test, the obstacle test (STRtree) and the graph in the
+number of ridges (about three per reference point); clearance in the ridges it is asked for
+times log(circles); Dijkstra in the kept edges times log(vertices).
 
-Why scipy's Dijkstra and not networkx's: the graph is already arrays (ridge ends and lengths),
-so it goes into a sparse matrix in one call instead of a dictionary per vertex, and
-``scipy.sparse`` is loaded anyway with the KD-tree; networkx cost 0.1-0.15 s of import in
-every ``plan`` and every batch worker, for this one call. The paths are the same on every
-shipped and generated world the tests and benchmarks use (a shortest path is unique unless
-two routes have exactly the same float length, where the two codes may break the tie
-differently).
+No scipy on this path (docs/planner.md, "The roadmap without scipy"): ``import
+scipy.spatial`` loads ``scipy.sparse`` and ``scipy.linalg`` too, 0.3-0.6 s that made up most
+of a ``prtv-bench plan``; the diagram comes from GEOS (through shapely), the KD-tree from
+pykdtree (:mod:`prtv_bench.kdtree`), Dijkstra from :mod:`.graph`.
 """
 
 from __future__ import annotations
@@ -50,13 +49,13 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import dijkstra
-from scipy.spatial import QhullError, Voronoi, cKDTree
 from shapely.geometry.base import BaseGeometry
 
 from prtv_bench.errors import PlanningError, PlanningTimeout
+from prtv_bench.kdtree import KDTree
 from prtv_bench.params import PlannerParams
+from prtv_bench.roadmap.diagram import DiagramError, voronoi_diagram
+from prtv_bench.roadmap.graph import shortest_path
 from prtv_bench.workspace import Workspace
 from prtv_bench.workspace.model import CIRCLE_QUAD_SEGS, Circle
 
@@ -118,7 +117,7 @@ class ClearanceIndex:
         self.centers = np.array([c.center for c in circles], dtype=float).reshape(-1, 2)
         self.radii = np.array([c.radius_m for c in circles], dtype=float)
         self.r_max = float(self.radii.max()) if len(circles) else 0.0
-        self.tree = cKDTree(self.centers) if len(circles) else None
+        self.tree = KDTree(self.centers) if len(circles) else None
         self.any_obstacle = bool(workspace.obstacles)
         others = workspace.geometries[[not isinstance(o, Circle) for o in workspace.obstacles]] \
             if workspace.obstacles else np.array([], dtype=object)
@@ -141,7 +140,6 @@ class ClearanceIndex:
                 rows = todo[lo:lo + step]
                 p = pts[rows]
                 dist, idx = self.tree.query(p, k=k)
-                dist, idx = dist.reshape(len(rows), k), idx.reshape(len(rows), k)
                 best = (np.linalg.norm(p[:, None, :] - self.centers[idx], axis=2)
                         - self.radii[idx]).min(axis=1)
                 out[rows] = best
@@ -212,7 +210,7 @@ def virtual_border(workspace: Workspace, margin_m: float) -> BaseGeometry:
     return border
 
 
-#: more reference points than this make Qhull's run time unbounded by any deadline (the
+#: more reference points than this make the diagram's run time unbounded by any deadline (the
 #: border and the obstacles together; checked before any point is sampled)
 MAX_REFERENCE_POINTS = 400_000
 #: above this many reference points, :func:`voronoi_path` leaves the :func:`hidden_sites`
@@ -271,7 +269,7 @@ def reference_points(workspace: Workspace, border: BaseGeometry,
 
     Obstacles are clipped to the bounds grown by ``margin_m`` + 4 spacings first: the
     robot never leaves the bounds, and an obstacle kilometres long outside them would
-    otherwise put millions of collinear points into Qhull (minutes, past any deadline).
+    otherwise put millions of collinear points into the diagram (minutes, past any deadline).
     Obstacles inside that region, i.e. every shipped workspace, are sampled unchanged.
     The points are rounded to 1e-9 m and sorted (duplicates dropped).
     """
@@ -326,13 +324,13 @@ def voronoi_path(workspace: Workspace, params: PlannerParams, *,
                  deadline: float | None = None, prune_sites: bool | None = None) -> Roadmap:
     """VoronoiPath(Q): the shortest start-goal path on the pruned Voronoi graph.
 
-    ``prune_sites`` leaves the :func:`hidden_sites` out of Qhull's input (True), or not
+    ``prune_sites`` leaves the :func:`hidden_sites` out of the diagram's input (True), or not
     (False); by default (None) it does so above :data:`PRUNE_SITES_ABOVE` reference points.
-    The kept edges are the same either way, but Qhull computes a vertex from a different
-    insertion order, so its coordinates may differ in the last bits (measured on the path:
-    at most 5e-14 m on ws1 conditions 0-2, 5e-13 m on 400 circles), and an exact tie
+    The kept edges are the same either way, but the triangulation of fewer points may name
+    a triangle's corners in another order, so a vertex's coordinates may differ in the last
+    bits (measured on the path: at most 4.7e-13 m on 120-400 circles), and an exact tie
     between two shortest paths may be broken the other way; small worlds therefore keep
-    every point and give bit for bit the plans of the code before this pruning.
+    every point.
 
     The obstacle test of a ridge is skipped when an end lies surely inside a circle
     (:meth:`ClearanceIndex.surely_inside_circle`: it intersects that obstacle), and
@@ -352,14 +350,12 @@ def voronoi_path(workspace: Workspace, params: PlannerParams, *,
     if len(points) < 4:
         raise NoRoadmapPath("too few reference points for a Voronoi diagram")
     try:
-        vor = Voronoi(points)
-    except (QhullError, ValueError) as err:
-        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
-        raise NoRoadmapPath(f"Voronoi diagram failed: {first}") from None
+        vor = voronoi_diagram(points)
+    except DiagramError as err:
+        raise NoRoadmapPath(f"Voronoi diagram failed: {err}") from None
     _check_deadline(deadline, "Voronoi diagram")
     verts = vor.vertices
-    ridges = np.asarray(vor.ridge_vertices, dtype=int).reshape(-1, 2)
-    ridges = ridges[(ridges >= 0).all(axis=1)]              # finite ridges, Qhull's order
+    ridges = vor.ridge_vertices                             # finite ridges
     inside = shapely.contains_xy(border, verts[:, 0], verts[:, 1])
     ridges = ridges[inside[ridges[:, 0]] & inside[ridges[:, 1]]]
     segs = verts[ridges]                                    # (m, 2, 2)
@@ -440,35 +436,6 @@ def _visible_vertices(point: np.ndarray, used: np.ndarray, verts: np.ndarray,
         blocked[np.unique(hit)] = True
     return [(int(v), float(dist)) for v, dist in
             list(zip(cand[~blocked], d[order][~blocked], strict=True))[:_CONNECT_K]]
-
-
-def shortest_path(n_nodes: int, heads: np.ndarray, tails: np.ndarray, weights: np.ndarray,
-                  source: int, target: int) -> list[int] | None:
-    """Dijkstra's shortest path from ``source`` to ``target`` (node numbers, both ends
-    included) on the undirected graph of ``n_nodes`` nodes and the edges heads[i]–tails[i]
-    of length weights[i] >= 0; None when ``target`` cannot be reached.
-
-    An edge given twice keeps its last length (as adding it again to a graph would); a
-    zero length is an edge (scipy keeps the explicit zeros of a sparse matrix as edges).
-    """
-    heads = np.asarray(heads, dtype=np.int64)
-    tails = np.asarray(tails, dtype=np.int64)
-    weights = np.asarray(weights, dtype=float)
-    lo, hi = np.minimum(heads, tails), np.maximum(heads, tails)
-    keep = lo != hi                                     # no loops (they never shorten)
-    lo, hi, weights = lo[keep], hi[keep], weights[keep]
-    key = lo * n_nodes + hi
-    # the last copy of each edge: unique over the reversed order
-    _, first_reversed = np.unique(key[::-1], return_index=True)
-    last = len(key) - 1 - first_reversed
-    graph = csr_matrix((weights[last], (lo[last], hi[last])), shape=(n_nodes, n_nodes))
-    _, pred = dijkstra(graph, directed=False, indices=source, return_predecessors=True)
-    if source != target and pred[target] < 0:
-        return None
-    nodes = [target]
-    while nodes[-1] != source:
-        nodes.append(int(pred[nodes[-1]]))
-    return nodes[::-1]
 
 
 def resample_path(path: np.ndarray, spacing_m: float) -> tuple[np.ndarray, np.ndarray]:

@@ -37,8 +37,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import cKDTree
 
+from prtv_bench.kdtree import KDTree
 from prtv_bench.params import PlannerParams
 from prtv_bench.roadmap.stopovers import desired_nominal_lengths
 from prtv_bench.search.nominal import clamp_step
@@ -155,12 +155,11 @@ class ProfileSchedule:
 
     def __post_init__(self) -> None:
         window = self.profile.samples[self.lo_index: self.hi_index + 1]
-        self._tree = cKDTree(window)
+        self._tree = KDTree(window)
         self._sizes = self.profile.length_m[self.lo_index: self.hi_index + 1]
 
     def desired(self, center: np.ndarray) -> float:
-        _, k = self._tree.query(np.asarray(center, dtype=float))
-        return float(self._sizes[int(k)])
+        return float(self._sizes[self._tree.nearest(center)])
 
     def next_nominal_length(self, l_pre: float, center: np.ndarray) -> float:
         want = min(max(self.desired(center), self.l_min), self.l_max)

@@ -20,8 +20,8 @@ import math
 from collections.abc import Callable
 
 import numpy as np
-from scipy.spatial import cKDTree
 
+from prtv_bench.kdtree import KDTree
 from prtv_bench.numba_support import numba_loaded
 from prtv_bench.search import grid_index
 from prtv_bench.search.scalar import Feet, foot_alternatives
@@ -78,7 +78,7 @@ class OpenAlternatives:
 
     def __init__(self, xs: list[float], ys: list[float], is_open: bytearray):
         self._xs, self._ys, self._open = xs, ys, is_open
-        self._snap: cKDTree | None = None
+        self._snap: KDTree | None = None
         self._snap_ids = np.zeros(0, dtype=np.int64)
         self._snap_closed = 0
         self._buf_ids: list[int] = []           # increasing flat ids
@@ -152,7 +152,7 @@ class OpenAlternatives:
         self._snap_closed = 0
         if len(ids):
             pts = np.column_stack((np.asarray(self._xs)[ids], np.asarray(self._ys)[ids]))
-            self._snap = cKDTree(pts, balanced_tree=False, compact_nodes=False)
+            self._snap = KDTree(pts)
         else:
             self._snap = None
         self._buf_ids = []
@@ -186,7 +186,6 @@ class OpenAlternatives:
             qx, qy = self._qx[s:], self._qy[s:]
             k = min(_FIRST_K, n)
             dist, idx = self._snap.query(np.column_stack([qx, qy]), k=k)
-            dist, idx = dist.reshape(len(qx), k), idx.reshape(len(qx), k)
             ids = self._snap_ids[idx].tolist()
             dl = dist.tolist()
             goal = self._goal[s:]
@@ -194,7 +193,7 @@ class OpenAlternatives:
                 j = goal.index(True)
                 kg = min(_TARGET_K, n)
                 gd, gi = self._snap.query((float(qx[j]), float(qy[j])), k=kg)
-                gd, gi = np.atleast_1d(gd), np.atleast_1d(gi)
+                gd, gi = gd[0], gi[0]
                 g_ids, g_d = self._snap_ids[gi].tolist(), gd.tolist()
                 for t, is_goal in enumerate(goal):
                     if is_goal:
@@ -279,7 +278,7 @@ class OpenAlternatives:
         while True:
             k = max(1, min(k, n))
             dist, idx = self._snap.query((qx, qy), k=k)
-            dist, idx = np.atleast_1d(dist), np.atleast_1d(idx)
+            dist, idx = dist[0], idx[0]
             for a in ids[idx].tolist():
                 if not is_open[a]:
                     continue

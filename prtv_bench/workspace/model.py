@@ -157,9 +157,9 @@ class Workspace:
 
     @cached_property
     def _circle_kdtree(self):
-        from scipy.spatial import cKDTree
+        from prtv_bench.kdtree import KDTree
 
-        return cKDTree(self._circle_arrays[1])
+        return KDTree(self._circle_arrays[1])
 
     def _circle_distance_kdtree(self, pts: np.ndarray) -> np.ndarray:
         """min over circles of |p - c| - r, exactly as the brute force computes it, looking
@@ -173,12 +173,9 @@ class Workspace:
         best = (np.linalg.norm(pts[:, None, :] - cand, axis=2) - radii[idx]).min(axis=1)
         r_max = float(radii.max())
         unsure = np.flatnonzero(dist[:, -1] - r_max <= best + 1e-9)   # margin: ties
-        for i, near in zip(unsure, tree.query_ball_point(pts[unsure], best[unsure] + r_max),
-                           strict=True):
-            if near:
-                near = np.asarray(near)
-                d = np.linalg.norm(pts[i][None, :] - centers[near], axis=1) - radii[near]
-                best[i] = min(best[i], d.min())
+        for i in unsure:            # rare: every circle, as the brute force does it
+            d = np.linalg.norm(pts[i][None, :] - centers, axis=1) - radii
+            best[i] = min(best[i], d.min())
         return best
 
     @cached_property

@@ -1,6 +1,7 @@
 """What a command imports is what its start-up costs: `prtv-bench --help` must answer without
 numpy, pydantic or any planning library, and a PRT-V `plan` run must not load the plotting,
-table, batch or peer-planner libraries (matplotlib, pandas, dask, joblib, OMPL, numba),
+table, batch or peer-planner libraries (matplotlib, pandas, dask, joblib, OMPL, numba) nor
+scipy (the simulation's optimiser and the statistics of `compare` need it, a plan does not),
 each of which adds from a tenth of a second to a second to every run.
 
 Each case runs the real entry point (:func:`prtv_bench.cli.main`) in a fresh interpreter
@@ -38,11 +39,14 @@ sys.exit(code)
 
 #: heavy libraries that no command below needs: plots, tables, the dask and joblib
 #: backends of a batch, the OMPL peers, the compiled locomotion kernels; networkx, which the
-#: roadmap's Dijkstra used before scipy's (0.1-0.15 s of import in every plan)
+#: roadmap's Dijkstra used before scipy's (0.1-0.15 s of import in every plan); scipy, whose
+#: Voronoi diagram, KD-tree and Dijkstra the roadmap used before GEOS's triangulation,
+#: pykdtree and its own Dijkstra (scipy.spatial loads scipy.sparse and scipy.linalg: 0.3-0.6 s
+#: of every plan)
 NEVER = ("matplotlib", "pandas", "dask", "distributed", "joblib", "ompl", "numba",
-         "llvmlite", "PIL", "networkx")
+         "llvmlite", "PIL", "networkx", "scipy")
 #: what only planning, loading or validating needs: `--help` imports none of it
-PLANNING = ("numpy", "scipy", "shapely", "pydantic", "pydantic_core", "yaml")
+PLANNING = ("numpy", "pykdtree", "shapely", "pydantic", "pydantic_core", "yaml")
 #: the layers above a single plan: a `plan` run loads none of them
 BATCH_LAYERS = ("prtv_bench.runner", "prtv_bench.results", "prtv_bench.plots",
                 "prtv_bench.report", "prtv_bench.export", "prtv_bench.study",
@@ -89,13 +93,11 @@ def test_a_prtv_plan_loads_no_plotting_table_batch_or_peer_library(tmp_path):
     assert proc.stdout.startswith("prt-v on startup_small: solved"), proc.stdout
     assert (tmp_path / "plan.json").exists()
     # the probe sees what a plan needs (it really planned) ...
-    assert loaded(modules, ("numpy", "scipy.spatial", "shapely", "pydantic", "yaml")) == [
-        "numpy", "scipy.spatial", "shapely", "pydantic", "yaml"]
+    assert loaded(modules, ("numpy", "pykdtree", "shapely", "pydantic", "yaml")) == [
+        "numpy", "pykdtree", "shapely", "pydantic", "yaml"]
     # ... and none of what only plots, tables, batches or other planners need
     assert loaded(modules, NEVER) == []
     assert loaded(modules, BATCH_LAYERS) == []
-    # the gait's optimiser is for `simulate` and batches that roll their plans
-    assert loaded(modules, ("scipy.optimize",)) == []
     # the step limits need the locomotion parameters, not the gait, checks or kernels
     assert loaded(modules, ("prtv_bench.locomotion.checks", "prtv_bench.locomotion.rolling",
                             "prtv_bench.locomotion.gait", "prtv_bench.locomotion.kernels")) == []

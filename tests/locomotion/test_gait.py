@@ -374,17 +374,22 @@ def test_a_plan_failing_at_few_steps_is_rolled_again_with_deeper_margins():
 
 
 def _table1_prtv_plan(condition: int, seed: int):
+    """The workspace and the PRT-V plan of Table I's run (workspace 1, ``condition``,
+    ``seed``) on which a gait problem was found, as that study planned it: saved in
+    ``data/`` (written by the planner of commit 7b9de49, whose roadmap used Qhull's diagram;
+    its triangulation-based successor plans these runs with feet a little apart, and
+    condition 9 seed 2 in 240 polygons), so that these regressions hold the gait to the
+    plans that showed the problem, whatever later changes to the planner do."""
     from pathlib import Path
 
-    from prtv_bench.params import PlannerParams
-    from prtv_bench.planners import run_planner
-    from prtv_bench.seeding import run_generator
+    from prtv_bench.plan import read_plan
     from prtv_bench.workspace.loader import load_workspace
 
     root = Path(__file__).resolve().parents[2]
     ws = load_workspace(root / "workspaces" / "ws1_random_circles.yaml", condition=condition)
-    rng = run_generator(0, (879899055, 2863771448, condition + 1, seed, 0))
-    return ws, run_planner(ws, "prt-v", PlannerParams(), rng, seed=seed)
+    plan = read_plan(Path(__file__).with_name("data")
+                     / f"table1_prtv_ws1_c{condition}_s{seed}.json")
+    return ws, plan
 
 
 @pytest.mark.slow

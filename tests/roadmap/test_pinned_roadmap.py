@@ -4,7 +4,10 @@ must not change a single foot.
 The digests were recorded with the code of commit 97e6fda (brute-force clearance, every
 reference point into Qhull), before the roadmap was made faster; the ws1 condition 0 plan
 was re-recorded when the search's geometry stopped using numpy's ``@`` (same path, feet that
-differed in the last bits on a CPU whose BLAS fuses a multiply-add). Two digests per case:
+differed in the last bits on a CPU whose BLAS fuses a multiply-add), and all four when the
+diagram moved from Qhull to GEOS's triangulation (roadmap/diagram.py: the same path nodes,
+vertices moved by at most 6e-14 m; tests/roadmap/test_diagram.py compares the two diagrams;
+condition 2 now plans 121 polygons instead of 117). Two digests per case:
 
 - ``plan``: sha256 of the polygons' feet and nominal lengths, in order, as little-endian
   float64 (``feet`` row-major, then ``nominal_length_m``, polygon after polygon);
@@ -31,18 +34,18 @@ from prtv_bench.workspace.loader import load_workspace
 #: (file, condition, seed) -> (polygons, sha256 of plan, Voronoi path nodes, sha256 of path)
 PINNED = {
     ("ws1_random_circles.yaml", 0, 0): (
-        68, "f279c6ca0f997eb430f23d56c195524ef77d4e70b93a3d948db81739e215e6c1",
-        134, "550a02ef9e64570ec2b77647179f6b1550fa7c18c46d9c8d94806ca45e051386"),
+        68, "8cfd35fb97fa09862c98f7fc8393f72518c39e81e7a681a86ccb7abc5b251916",
+        134, "143ce6e3dbd5be00a51c6b92afb645bc8943f25d5f3f223a64d2364bb2972531"),
     ("ws1_random_circles.yaml", 1, 0): (
-        56, "a9f0d2f23fc5d777636807d4584505becb6244bb4c6120e2acdb6de1682e8952",
-        124, "ed044256114cafc36c958db780c943a42ed865dd4885f708b002221b792e412f"),
+        56, "b0fedc200f9744bba1bb45666c1168fcb7cd21e29202407a8d192b405b2a15f9",
+        124, "29be4d56899207efbd0e1dc9483cba4a41cb12849e4fe4f7bc33866b401ee96d"),
     ("ws1_random_circles.yaml", 2, 0): (
-        117, "3c2171792b278adf12d7b6fc757379c5ffdda293d9809507a93d63bf1e01c282",
-        137, "a1a115d0ed975c64f8c385d6e6c7ee50c60de6b49fdab4694e68acec0920bd75"),
+        121, "efcb615b084dd1ce4024f467841e6997b0270036a2e702cbec200ed643bc2c8a",
+        137, "7fb2c65ce547de518d91c6ac4edcd1ac68e243af82a3ed1f335bdd4006e8570d"),
     # ws3 has no generator, hence no condition: its rng stream is [seed, 0]
     ("ws3_two_passages.yaml", None, 0): (
-        153, "7db5e4b58d23e788ab19c1b916f57c362044fe8ae4a4ba806aea7b88000bbb01",
-        115, "2f0b9419e1bef18ebb008a02345472f1488ce3cb64c96de03e4a1f22f568e0e6"),
+        153, "b32376fe1a9e41400ae0846f05a1b118f21b912c7713df6c66b330da0b5b9e01",
+        115, "f190efc3c22467f3ac7c3b9b698f747af5ef468acd8d983365412b61d1e0ed8a"),
 }
 
 

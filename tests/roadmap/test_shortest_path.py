@@ -1,6 +1,6 @@
-"""The roadmap's Dijkstra (voronoi.shortest_path, scipy's csgraph under it): the shortest
-route and its length on small graphs, against a brute force, and the edge cases a Voronoi
-graph has (an edge given twice, a zero-length edge, no route)."""
+"""The roadmap's Dijkstra (roadmap.graph.shortest_path): the shortest route and its length
+on small graphs, against a brute force, the edge cases a Voronoi graph has (an edge given
+twice, a zero-length edge, no route), and ties broken the same whatever the edges' order."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from prtv_bench.roadmap.voronoi import shortest_path
+from prtv_bench.roadmap.graph import shortest_path
 
 
 def route_length(path, edges):
@@ -69,3 +69,37 @@ def test_a_zero_length_edge_is_an_edge():
 def test_no_route_is_none():
     assert shortest_path(4, np.array([0, 2]), np.array([1, 3]), np.array([1.0, 1.0]),
                          0, 3) is None
+
+
+@settings(max_examples=100, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(4, 40))
+def test_the_path_does_not_depend_on_the_order_of_the_edges(seed, n):
+    # integer lengths on a dense graph: many routes tie exactly, and the one returned must
+    # not depend on how the ridges happened to be listed
+    rng = np.random.default_rng(seed)
+    m = 3 * n
+    heads, tails = rng.integers(0, n, m), rng.integers(0, n, m)
+    lengths = rng.integers(0, 4, m).astype(float)
+    key = np.minimum(heads, tails) * n + np.maximum(heads, tails)
+    _, first = np.unique(key, return_index=True)      # one length per edge: order-free
+    heads, tails, lengths = heads[first], tails[first], lengths[first]
+    path = shortest_path(n, heads, tails, lengths, 0, n - 1)
+    perm = rng.permutation(len(heads))
+    swap = rng.random(len(heads)) < 0.5
+    h2 = np.where(swap, tails, heads)[perm]
+    t2 = np.where(swap, heads, tails)[perm]
+    assert shortest_path(n, h2, t2, lengths[perm], 0, n - 1) == path
+
+
+def test_a_long_grid_route_is_the_shortest():
+    # a 60 x 60 lattice of unit edges, corner to corner: a route of the Manhattan length
+    # (118 edges), every step to a lattice neighbour
+    side = 60
+    idx = np.arange(side * side).reshape(side, side)
+    heads = np.concatenate([idx[:, :-1].ravel(), idx[:-1, :].ravel()])
+    tails = np.concatenate([idx[:, 1:].ravel(), idx[1:, :].ravel()])
+    lengths = np.ones(len(heads))
+    path = shortest_path(side * side, heads, tails, lengths, 0, side * side - 1)
+    assert len(path) - 1 == 2 * (side - 1)
+    steps = np.diff(np.array(path))
+    assert set(np.abs(steps).tolist()) <= {1, side}

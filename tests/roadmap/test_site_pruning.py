@@ -11,9 +11,10 @@ import shapely
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from plan_checks import SHIPPED_WORKSPACES
-from scipy.spatial import Voronoi, cKDTree
+from scipy.spatial import cKDTree
 
 from prtv_bench.params import PlannerParams
+from prtv_bench.roadmap.diagram import voronoi_diagram
 from prtv_bench.roadmap.voronoi import (
     PRUNE_SITES_ABOVE,
     Roadmap,
@@ -180,14 +181,14 @@ def test_large_worlds_are_pruned_by_default_small_ones_not():
 
 # ---------------------------------------------------------------- skipped ridge tests
 def reference_edges(ws: Workspace, params: PlannerParams):
-    """Kept and removed ridges the plain way, every reference point to Qhull, every ridge
-    tested against the obstacles and its clearance by brute force (the code before the
-    KD-tree and the short cut)."""
+    """Kept and removed ridges the plain way, every reference point into the diagram, every
+    ridge tested against the obstacles and its clearance by brute force (the code before
+    the KD-tree and the short cut)."""
     border = virtual_border(ws, params.border_margin_m)
-    vor = Voronoi(reference_points(ws, border, params.boundary_spacing_m,
-                                   margin_m=params.border_margin_m))
+    vor = voronoi_diagram(reference_points(ws, border, params.boundary_spacing_m,
+                                           margin_m=params.border_margin_m))
     verts = vor.vertices
-    ridges = np.array([r for r in vor.ridge_vertices if -1 not in r], dtype=int)
+    ridges = vor.ridge_vertices
     inside = shapely.contains_xy(border, verts[:, 0], verts[:, 1])
     ridges = ridges[inside[ridges[:, 0]] & inside[ridges[:, 1]]]
     segs = verts[ridges]

@@ -94,7 +94,11 @@ CASES_SPEC: list[tuple] = [
 #: key -> (status, iterations, tree_size, resets, backtracks, sha256), recorded before the
 #: speed-up (see the module docstring); four digests re-recorded when the plan geometry
 #: stopped using numpy's ``@`` (test_plans_do_not_depend_on_the_cpus_blas_kernel): the same
-#: counters, feet that differed in the last bits
+#: counters, feet that differed in the last bits; the sixteen digests of the planners that
+#: follow the roadmap (prt-stopover, prt-v, prt-va) re-recorded when the Voronoi diagram
+#: moved from Qhull to GEOS's triangulation (roadmap/diagram.py): the same counters, the
+#: Voronoi path moved by at most 6e-14 m and the feet by at most 9.3e-5 m (the random tree
+#: carries a difference along from polygon to polygon); the plans of ``prt`` are unchanged
 PINNED: dict[tuple, tuple] = {
     (WS1, 0, "prt", 0):
         ("solved", 3311, 2230, 0, 0,
@@ -104,22 +108,22 @@ PINNED: dict[tuple, tuple] = {
          "50df1e69c38ed817297201fdb61210813878e2b625df06b5c18139813edb443c"),
     (WS1, 0, "prt-stopover", 0):
         ("solved", 1261, 1164, 0, 0,
-         "2512af5acb453a96decd7b971554b1b59e48528b2877f02b2f0c8f840525ec45"),
+         "f965c29efd574aa5faccab877306e46cf46d85ee35095cceb9a32519e23b0fe1"),
     (WS1, 0, "prt-stopover", 1):
         ("solved", 1324, 1103, 0, 0,
-         "9b0a0a3a0051d609ec3c387e2126a357c77662c4944e6a22af2c48d0397cfa0d"),
+         "cd43e36515274929c9835e145a29a7f949d52ef89d6044fd502571e6188bdeab"),
     (WS1, 0, "prt-v", 0):
         ("solved", 185, 142, 0, 0,
-         "f279c6ca0f997eb430f23d56c195524ef77d4e70b93a3d948db81739e215e6c1"),
+         "8cfd35fb97fa09862c98f7fc8393f72518c39e81e7a681a86ccb7abc5b251916"),
     (WS1, 0, "prt-v", 1):
         ("solved", 141, 116, 0, 0,
-         "55f9e935dd966277158d3ca579095568c630064ce418ed2a56740f5ed934d6d6"),
+         "94ec86f55bcaf8c35b2b8a965322c0617233afda2c9d23aef588df65b70c2e18"),
     (WS1, 0, "prt-va", 0):
         ("solved", 115, 118, 0, 0,
-         "44cba55236a8d7adb770f2a883f7b55d5f0a11dd95561cb6fe530aba21acf752"),
+         "aa183a09ef320d4587f12f9a3f35192dd4289476ba4edba7646501e19d2ed561"),
     (WS1, 0, "prt-va", 1):
         ("solved", 880, 320, 0, 0,
-         "623d33537e63e2fe302d526ef23f1048734401085cb500236d22c6632d4a6e22"),
+         "8e3ee8758fe637ee31784043502723d002516f78931ec7502503d417c7596a8a"),
     (WS2, None, "prt", 0):
         ("solved", 2355, 1298, 0, 0,
          "45c37184ea38a7ccec091aa30a8aeb4970d3c9c383d6cacddf2551a39864a359"),
@@ -128,46 +132,46 @@ PINNED: dict[tuple, tuple] = {
          "9e92c18eb2d10bc9ff1fb91f172e556b54b4ad3b56d58be1b46cd8e0cdc5c032"),
     (WS2, None, "prt-stopover", 0):
         ("solved", 1447, 1148, 0, 0,
-         "b2caed1296055687b5895e12a1e43c3d1504e5168a3eec4a8349989a7bdb29a2"),
+         "af96a8307ffe0bebb8eaeaeb51ae947dfcab54b082d1af40b9ef9f659dc2992f"),
     (WS2, None, "prt-stopover", 1):
         ("solved", 1536, 1205, 0, 0,
-         "e2a8276af305417fa18efc7a1647d75447611f75c665b8006c43243d5bf127f7"),
+         "d5685d7c968bf84ffeb6dde29dbf84e064714f93b6714da1ce49ccfefe9a90fa"),
     (WS2, None, "prt-v", 0):
         ("solved", 412, 186, 0, 0,
-         "0075149fdd8030441546cc66c075e43a2658fabda714f1c8470d6f0b766f0a84"),
+         "dda756365699343d13394917b3c7200df10f99659eab5650a8c37d06156dd3a5"),
     (WS2, None, "prt-v", 1):
         ("solved", 333, 172, 0, 0,
-         "95a2c2ac1c6b82fad32c378f66bee8f4ed48374773a792ed5fc59bdc91c8d4ab"),
+         "9580806fee66eb0a846f520b5a567ab03c6afeec8a7cb3441591220343e865d1"),
     (WS2, None, "prt-va", 0):
         ("solved", 471, 274, 0, 0,
-         "13a0458899c56a225781d07c9f8badc0a2525bfa6072c8ea937c69db571ea323"),
+         "9f63c3b2d48131541e6ecb04a348c0a8bd5e5d8f724c9bda14a5ac2876608062"),
     (WS2, None, "prt-va", 1):
         ("solved", 201, 177, 0, 0,
-         "c0bb6827f165e466b4c1669927918f37ae5a068a19a64812ddea8b8a54df2a76"),
+         "8ca3393dfc6b8a466de3d19f93c40883f4f66f3ff230186c85483116ff24a6d8"),
     (WS3, None, "prt", 2):
         ("solved", 8924, 3767, 0, 0,
          "d3c9d430dcac568b1c432a37a223103694c4d7f0fe50d42a7ec32665216b94d3"),
     (WS3, None, "prt-v", 0):
         ("solved", 796, 309, 0, 0,
-         "7db5e4b58d23e788ab19c1b916f57c362044fe8ae4a4ba806aea7b88000bbb01"),
+         "b32376fe1a9e41400ae0846f05a1b118f21b912c7713df6c66b330da0b5b9e01"),
     ("mixed", None, "prt", 0):
         ("solved", 1112, 856, 0, 0,
          "d88636953ca679fe79a7e841080bee23d25fb5766b31b20823ac5e489e703231"),
     ("mixed", None, "prt-v", 0):
         ("solved", 87, 69, 0, 0,
-         "0a99ba8b3a166f91b1953605bcfcc42e866c04e038a3252bbd6be28eb89573ba"),
+         "1f499d0225f92902a70be221f19b5e82ac5b78e36a602c6ae1a8a2f3f4a6ff01"),
     ("mixed", None, "prt", 0, False):
         ("solved", 2061, 1371, 0, 0,
          "20ff21974a58d12c7c9a0d263dd7564501e11dfc53362c61338589b0bcb9a23f"),
     ("mixed", None, "prt-v", 0, False):
         ("solved", 188, 98, 0, 0,
-         "7e27a9b4d0c284e1dce574fe84804217f7fdc4441f1e221fdf1de9b0ee7878f7"),
+         "8e0a91813fda4724a04d4f7d8fbfbb1a5bcb2fa639a94552d56b96cfef70b39a"),
     (WS1, 0, "prt", 0, False):
         ("solved", 5831, 3019, 0, 0,
          "c99ebef19d854500de8ffaedc544e50b414ed502a98bcfc17f984dbe933357d1"),
     (WS2, None, "prt-v", 0, False):
         ("solved", 255, 149, 0, 0,
-         "f0d840671b411ae98c36ba9e164ba645e47100bb6fb1b68297f6f545b68e17c5"),
+         "544bcec599ec575215faff26579bc0a3d921f88174676cb9b4918dca69e8cf79"),
     (WS3, None, "prt", 1):
         ("solved", 32464, 3254, 1, 0,
          "3c5bb70227776620f1f29d76470dae3f273fc4c91148c1003d7c10d161b16485"),

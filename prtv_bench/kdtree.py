@@ -1,0 +1,61 @@
+"""k-nearest-neighbour queries over fixed 2-D points (pykdtree), for the exact searches of
+the roadmap's clearance, the workspace's circle distances and the search's index of open
+foot alternatives.
+
+Every caller uses the neighbours only as candidates: it computes the exact value it needs
+(a distance with its own numpy expression, ties broken by the lowest number) and proves
+from the k-th neighbour's distance that no point left out could win, so the answers do not
+depend on the tree's own rounding or tie order. Why pykdtree and not ``scipy.spatial``:
+``import scipy.spatial`` also loads ``scipy.sparse`` and ``scipy.linalg`` (0.3-0.6 s on this
+project's machine), which made up most of the start-up of ``prtv-bench plan``; pykdtree
+loads in about 2 ms and answers as fast (6 µs for one 4-neighbour query among 700 points).
+The package caps OpenMP at one thread (``prtv_bench/__init__.py``), so its queries run in
+the calling thread.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pykdtree.kdtree import KDTree as _PyKDTree
+
+
+class KDTree:
+    """The k nearest of fixed points (n, 2) to query points, nearest first."""
+
+    def __init__(self, points: np.ndarray) -> None:
+        self.points = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 2)
+        if not len(self.points):
+            raise ValueError("a KD-tree needs at least one point")
+        self._tree = _PyKDTree(self.points)
+
+    def __len__(self) -> int:
+        return len(self.points)
+
+    def query(self, pts: np.ndarray, k: int = 1) -> tuple[np.ndarray, np.ndarray]:
+        """((m, k) distances, (m, k) point numbers (int64)) of the ``k`` nearest points to
+        each of ``pts`` (m, 2) or one point (2,), nearest first; ``k`` is capped at the
+        number of points."""
+        q = np.ascontiguousarray(pts, dtype=np.float64).reshape(-1, 2)
+        k = max(1, min(int(k), len(self.points)))
+        dist, idx = self._tree.query(q, k=k)
+        return (np.asarray(dist, dtype=np.float64).reshape(len(q), k),
+                np.asarray(idx, dtype=np.int64).reshape(len(q), k))
+
+    def nearest(self, point) -> int:
+        """Number of the point nearest to ``point`` (2,) by ``dx*dx + dy*dy``, the lowest
+        number among exact ties: the tree proposes candidates, and it is asked for more
+        until the farthest one it returned is surely farther than the best (a relative
+        slack of 1e-12 covers its own rounding of the distances)."""
+        p = np.asarray(point, dtype=np.float64).reshape(2)
+        n = len(self.points)
+        k = min(2, n)
+        while True:
+            dist, idx = self.query(p, k)
+            cand = np.sort(idx[0])
+            d = self.points[cand] - p
+            d2 = d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1]
+            best = int(cand[int(np.argmin(d2))])           # argmin: the first, lowest number
+            far = float(dist[0, -1])
+            if k >= n or float(d2.min()) < far * far * (1.0 - 1e-12):
+                return best
+            k = min(4 * k, n)
