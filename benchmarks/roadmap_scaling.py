@@ -109,13 +109,16 @@ def _qhull_diagram(points: np.ndarray):
     return VoronoiDiagram(vor.vertices, ridges[finite], np.asarray(vor.ridge_points)[finite])
 
 
-def _median_time(fn, repeat: int) -> float:
-    times = []
+def _alternating_medians(fns: list, repeat: int) -> list[float]:
+    """Median wall time of each of ``fns`` over ``repeat`` rounds, one call of each per
+    round (so that both codes see the same moments of a shared machine)."""
+    times: list[list[float]] = [[] for _ in fns]
     for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+        for fn, out in zip(fns, times, strict=True):
+            t0 = time.perf_counter()
+            fn()
+            out.append(time.perf_counter() - t0)
+    return [statistics.median(t) for t in times]
 
 
 def diagram_ab(sizes: list[int], repeat: int) -> None:
@@ -139,8 +142,8 @@ def diagram_ab(sizes: list[int], repeat: int) -> None:
         inputs.append((f"{n} circles: {len(pts):,} points", pts))
     for name, pts in inputs:
         _qhull_diagram(pts), voronoi_diagram(pts)             # first calls, not timed
-        ours = _median_time(lambda p=pts: voronoi_diagram(p), repeat)
-        theirs = _median_time(lambda p=pts: _qhull_diagram(p), repeat)
+        ours, theirs = _alternating_medians([lambda p=pts: voronoi_diagram(p),
+                                             lambda p=pts: _qhull_diagram(p)], repeat)
         print(f"{name:>28s} {1e3 * ours:12.2f} {1e3 * theirs:8.2f} {ours / theirs:6.2f}")
     print(f"roadmap stage (voronoi_path, median of {repeat}, ms) with each diagram")
     print(f"{'world':>12s} {'GEOS (ours)':>12s} {'Qhull':>8s} {'ratio':>6s} same path nodes")

@@ -13,8 +13,10 @@ Why not ``scipy.spatial.Voronoi`` (Qhull), which the roadmap used before: ``impo
 scipy.spatial`` also loads ``scipy.sparse`` and ``scipy.linalg``, 0.3-0.6 s on this
 project's 2-core machine, and that was most of the start-up of every ``prtv-bench plan``;
 the triangulation GEOS computes through shapely (already loaded for the obstacles) is
-faster, too (``benchmarks/roadmap_scaling.py --diagram``: 2.0 ms against Qhull's 5.4 ms for
-1,000 random points, 103 against 227 ms for 20,000).
+faster, too: ``python benchmarks/roadmap_scaling.py --diagram --repeat 9`` printed 4.0
+against Qhull's 4.8 ms on the 1,021 reference points of workspace 1, 36 against 66 ms on
+the 8,057 of 400 circles, 164 against 375 ms on 20,000 random points (the two alternating
+in one process, this diagram whole: triangulation, centres, contraction).
 
 Degenerate input: four or more reference points on one circle (the corner of a border
 sampled every 0.5 m, two walls sampled at the same positions) have several valid
