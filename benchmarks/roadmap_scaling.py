@@ -28,7 +28,7 @@ roadmap used before), the two alternating in this process, median of ``--repeat`
 calls each: on uniform random points (1,000, 5,000 and 20,000) and on the reference points
 of the scaled worlds of ``--sizes`` (condition 0, every point); then the whole roadmap stage
 (``voronoi_path``) of those worlds with each diagram plugged in, and whether the two give
-the same path nodes.
+the same path nodes (and how far apart their vertices are).
 """
 
 from __future__ import annotations
@@ -146,7 +146,8 @@ def diagram_ab(sizes: list[int], repeat: int) -> None:
                                              lambda p=pts: _qhull_diagram(p)], repeat)
         print(f"{name:>28s} {1e3 * ours:12.2f} {1e3 * theirs:8.2f} {ours / theirs:6.2f}")
     print(f"roadmap stage (voronoi_path, median of {repeat}, ms) with each diagram")
-    print(f"{'world':>12s} {'GEOS (ours)':>12s} {'Qhull':>8s} {'ratio':>6s} same path nodes")
+    print(f"{'world':>12s} {'GEOS (ours)':>12s} {'Qhull':>8s} {'ratio':>6s} "
+          "same path nodes (largest vertex distance)")
     for n, ws in worlds:
         times: dict[str, list[float]] = {"ours": [], "qhull": []}
         paths = {}
@@ -161,8 +162,10 @@ def diagram_ab(sizes: list[int], repeat: int) -> None:
                     voronoi.voronoi_diagram = ours_fn
         ours, theirs = statistics.median(times["ours"]), statistics.median(times["qhull"])
         same = paths["ours"].shape == paths["qhull"].shape
+        gap = (f"yes ({np.abs(paths['ours'] - paths['qhull']).max():.1e} m)" if same
+               else f"no ({len(paths['ours'])} against {len(paths['qhull'])} nodes)")
         print(f"{n:>4d} circles {1e3 * ours:12.1f} {1e3 * theirs:8.1f} {ours / theirs:6.2f} "
-              f"{'yes' if same else 'no'}")
+              f"{gap}")
 
 
 def main() -> None:

@@ -9,8 +9,9 @@ depend on the tree's own rounding or tie order. Why pykdtree and not ``scipy.spa
 ``import scipy.spatial`` also loads ``scipy.sparse`` and ``scipy.linalg`` (0.3-0.6 s on this
 project's machine), which made up most of the start-up of ``prtv-bench plan``; pykdtree
 loads in about 2 ms and answers as fast (6 µs for one 4-neighbour query among 700 points).
-The package caps OpenMP at one thread (``prtv_bench/__init__.py``), so its queries run in
-the calling thread.
+Its queries may use OpenMP threads over the query points (one unless ``OMP_NUM_THREADS`` is
+set, ``prtv_bench/__init__.py``); each point's answer is computed alone, so it does not depend
+on the number of threads.
 """
 
 from __future__ import annotations

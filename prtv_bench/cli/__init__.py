@@ -173,8 +173,11 @@ def main() -> None:
     numpy, shapely and pydantic objects of a ``plan`` made that collection about a fifth
     of the command's wall time (0.458 against 0.363 s, medians of 21 runs alternating,
     ``startup_small.yaml``). The operating system reclaims the memory either way; what
-    must happen at exit does not wait for the collector (files are closed by ``with``
-    blocks, logging and the worker pools shut down from ``atexit``).
+    must happen at exit does not wait for the collector: files are closed by ``with``
+    blocks, the results store writes through its own descriptors, logging flushes from
+    ``atexit``, and the loky pool and the dask session are shut down by the batch itself.
+    ``main`` is meant to be the last thing a process does: what it leaves behind is never
+    collected.
     """
     try:
         cli(prog_name="prtv-bench")

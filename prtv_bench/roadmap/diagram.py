@@ -23,10 +23,10 @@ sampled every 0.5 m, two walls sampled at the same positions) have several valid
 triangulations, and GEOS picks one: their triangles share one circumcentre up to rounding,
 joined by ridges of (nearly) zero length. Those ridges are contracted
 (:func:`_merge_cocircular`), so the group is one Voronoi vertex, as Qhull returns it.
-Voronoi vertices are computed here, so they differ from Qhull's in the last bits
-(the same path nodes on every shipped world and 8 random worlds of 40-400 circles,
-with ``prune_narrow`` on and off, the vertices at most 3.6e-13 m apart:
-``tests/roadmap/test_diagram.py`` compares the two).
+Voronoi vertices are computed here, so they differ from Qhull's in the last bits: the
+roadmap's paths had the same nodes on the shipped worlds, at most 6.0e-14 m apart, and on
+the hard and random worlds of 40-400 circles, at most 3.6e-13 m (docs/planner.md;
+``tests/roadmap/test_diagram.py`` checks 7 of those worlds).
 """
 
 from __future__ import annotations
@@ -35,6 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
+from shapely.errors import GEOSException
 
 
 class DiagramError(ValueError):
@@ -51,17 +52,25 @@ class VoronoiDiagram:
 
 
 def delaunay_triangles(points: np.ndarray) -> np.ndarray:
-    """(t, 3) input-point numbers of the Delaunay triangles of ``points`` (n, 2), distinct
-    points; GEOS's triangulation (``shapely.delaunay_triangles``, tolerance 0).
+    """(t, 3) input-point numbers of the Delaunay triangles of ``points`` (n, 2); GEOS's
+    triangulation (``shapely.delaunay_triangles``, tolerance 0).
 
     GEOS returns the triangles as polygons of the input coordinates themselves; each corner
-    is mapped back to its point number by an exact lookup. Raises :class:`DiagramError`
-    when there is no triangle (fewer than three points, or all collinear).
+    is mapped back to its point number by an exact lookup. A point given twice is one
+    point to GEOS, and its corners get the lower of its numbers (the roadmap's reference
+    points are distinct anyway). Raises :class:`DiagramError` when there is no triangle
+    (fewer than three points, or all collinear), for non-finite coordinates and when GEOS
+    itself fails.
     """
     pts = np.ascontiguousarray(points, dtype=float).reshape(-1, 2)
     if len(pts) < 3:
         raise DiagramError(f"{len(pts)} points have no triangulation")
-    parts = shapely.get_parts(shapely.delaunay_triangles(shapely.multipoints(pts)))
+    if not np.isfinite(pts).all():
+        raise DiagramError("non-finite coordinates")
+    try:
+        parts = shapely.get_parts(shapely.delaunay_triangles(shapely.multipoints(pts)))
+    except GEOSException as err:
+        raise DiagramError(f"the triangulation failed ({err})") from None
     if not len(parts):
         raise DiagramError("the points are collinear: no triangle")
     corners = shapely.get_coordinates(parts).reshape(len(parts), 4, 2)[:, :3]
@@ -72,8 +81,7 @@ def delaunay_triangles(points: np.ndarray) -> np.ndarray:
     wanted = (corners[..., 0] + 1j * corners[..., 1]).ravel()
     at = np.minimum(np.searchsorted(sorted_keys, wanted), len(pts) - 1)
     if not (sorted_keys[at] == wanted).all():
-        raise DiagramError("the triangulation moved an input point (duplicate or "
-                           "non-finite coordinates?)")
+        raise DiagramError("the triangulation returned a point that is not an input point")
     return order[at].reshape(-1, 3)
 
 
@@ -98,10 +106,10 @@ def circumcentres(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
 
 
 def voronoi_diagram(points: np.ndarray) -> VoronoiDiagram:
-    """The Voronoi diagram of ``points`` (n, 2), distinct: its vertices and its finite
+    """The Voronoi diagram of ``points`` (n, 2): its vertices and its finite
     ridges, in the order of the Delaunay edges (by their smaller, then larger point number).
 
-    Raises :class:`DiagramError` when the points have no triangle.
+    Raises :class:`DiagramError` as :func:`delaunay_triangles` does.
     """
     pts = np.ascontiguousarray(points, dtype=float).reshape(-1, 2)
     tri = delaunay_triangles(pts)
@@ -146,13 +154,18 @@ def _merge_cocircular(vertices: np.ndarray, ridges: np.ndarray, sites: np.ndarra
         return ridges, sites
     a, b = ridges[short, 0], ridges[short, 1]
     label = np.arange(len(vertices))
-    while True:                     # every group settles on its lowest vertex number
-        low = np.minimum(label[a], label[b])
-        if (label[a] == low).all() and (label[b] == low).all():
+    while True:     # every group settles on its lowest vertex number (connected components
+        la, lb = label[a], label[b]                 # by hooking roots, then shortcutting)
+        if np.array_equal(la, lb):
             break
-        np.minimum.at(label, a, low)
-        np.minimum.at(label, b, low)
-        label = label[label]
+        low = np.minimum(la, lb)
+        np.minimum.at(label, la, low)               # a root takes the lower root it meets
+        np.minimum.at(label, lb, low)
+        while True:
+            jumped = label[label]
+            if np.array_equal(jumped, label):
+                break
+            label = jumped
     ridges = label[ridges[~short]]
     sites = sites[~short]
     apart = ridges[:, 0] != ridges[:, 1]

@@ -283,7 +283,7 @@ def prtv_plan(workspace: Workspace, spec, params: PlannerParams, rng: np.random.
 def _no_roadmap_reason(err: NoRoadmapPath) -> str:
     """The plan's reason for a roadmap without a path: ``no roadmap path`` when the graph
     has no route, followed by the cause when there was no graph to search (too many
-    reference points for Qhull, too few, Qhull's own failure): a 100 km world said only
+    reference points for the diagram, too few, no triangle among them): a 100 km world said only
     "no roadmap path" and hid that its border alone needed 400,000 points."""
     detail = str(err)
     if not detail or detail == NO_ROUTE:

@@ -163,19 +163,30 @@ class Workspace:
 
     def _circle_distance_kdtree(self, pts: np.ndarray) -> np.ndarray:
         """min over circles of |p - c| - r, exactly as the brute force computes it, looking
-        only at circles that can be the nearest: the k nearest centres, plus (rarely) the
-        circles within best + r_max when a larger circle further away could beat them."""
+        only at circles that can be the nearest: the k nearest centres. A circle left out
+        is at least ``dist_k - r_max`` away; where that does not exceed the best found (one
+        large circle among small ones makes most points so), the point is asked again with
+        4x as many centres, up to all of them. The minimum over a set that holds the
+        nearest circle is the brute force's float."""
         _, centers, radii = self._circle_arrays
         tree = self._circle_kdtree
-        k = min(_KDTREE_K, len(centers))
-        dist, idx = tree.query(pts, k=k)
-        cand = centers[idx]                                        # (n, k, 2)
-        best = (np.linalg.norm(pts[:, None, :] - cand, axis=2) - radii[idx]).min(axis=1)
         r_max = float(radii.max())
-        unsure = np.flatnonzero(dist[:, -1] - r_max <= best + 1e-9)   # margin: ties
-        for i in unsure:            # rare: every circle, as the brute force does it
-            d = np.linalg.norm(pts[i][None, :] - centers, axis=1) - radii
-            best[i] = min(best[i], d.min())
+        best = np.empty(len(pts))
+        todo = np.arange(len(pts))
+        k = min(_KDTREE_K, len(centers))
+        while len(todo):
+            unsure = []
+            step = max(1, (1 << 20) // k)          # bound the (points, k, 2) temporary
+            for lo in range(0, len(todo), step):
+                rows = todo[lo:lo + step]
+                dist, idx = tree.query(pts[rows], k=k)
+                got = (np.linalg.norm(pts[rows, None, :] - centers[idx], axis=2)
+                       - radii[idx]).min(axis=1)
+                best[rows] = got
+                if k < len(centers):
+                    unsure.append(rows[dist[:, -1] - r_max <= got + 1e-9])  # margin: ties
+            todo = np.concatenate(unsure) if unsure else np.zeros(0, dtype=int)
+            k = min(4 * k, len(centers))
         return best
 
     @cached_property

@@ -150,3 +150,20 @@ def test_index_is_built_once_per_workspace():
     assert clearance_index(ws) is clearance_index(ws)
     assert isinstance(clearance_index(ws), ClearanceIndex)
     assert clearance_index(world(4, 10, 0, 20.0)) is not clearance_index(ws)
+
+
+def test_workspace_distance_with_one_large_circle_among_many_small_is_the_brute_force():
+    """Above 256 circles the workspace's own d_min picks candidates from a KD-tree; one
+    large circle among small ones leaves most points unsure of their k nearest, and those
+    are asked again with more centres: still the brute force's floats."""
+    rng = np.random.default_rng(5)
+    circles = [Circle((float(x), float(y)), 0.3) for x, y in rng.uniform(5, 95, (400, 2))]
+    circles.append(Circle((50.0, 50.0), 12.0))
+    ws = Workspace(name="one large", bounds=Bounds(0, 100, 0, 100), start=(1.0, 1.0),
+                   goal=(99.0, 99.0), obstacles=tuple(circles))
+    pts = rng.uniform(0, 100, (5000, 2))
+    centres = np.array([c.center for c in circles])
+    radii = np.array([c.radius_m for c in circles])
+    brute = np.maximum((np.linalg.norm(pts[:, None, :] - centres[None], axis=2)
+                        - radii).min(axis=1), 0.0)
+    assert np.array_equal(ws.distance_to_obstacles(pts), brute)

@@ -20,12 +20,13 @@ from prtv_bench.params import PlannerParams
 from prtv_bench.roadmap.diagram import (
     DiagramError,
     VoronoiDiagram,
+    _merge_cocircular,
     circumcentres,
     delaunay_triangles,
     voronoi_diagram,
 )
 from prtv_bench.roadmap.voronoi import NoRoadmapPath, voronoi_path
-from prtv_bench.workspace import Bounds, Workspace
+from prtv_bench.workspace import Bounds, Circle, Workspace
 from prtv_bench.workspace.loader import load_workspace
 
 
@@ -117,8 +118,10 @@ def test_cocircular_points_are_one_vertex_as_in_qhull():
 
 
 @pytest.mark.parametrize("points", [np.zeros((0, 2)), np.array([[0.0, 0.0], [1.0, 1.0]]),
-                                    np.column_stack([np.arange(10.0), 2 * np.arange(10.0)])],
-                         ids=["none", "two", "collinear"])
+                                    np.column_stack([np.arange(10.0), 2 * np.arange(10.0)]),
+                                    np.array([[0.0, 0.0], [1.0, 0.0], [0.0, np.nan]]),
+                                    np.array([[0.0, 0.0], [1.0, 0.0], [np.inf, 1.0]])],
+                         ids=["none", "two", "collinear", "nan", "inf"])
 def test_points_without_a_triangle_raise(points):
     with pytest.raises(DiagramError):
         voronoi_diagram(points)
@@ -143,13 +146,83 @@ WORLDS = [("ws1_random_circles.yaml", c) for c in (0, 5, 11, 13)] + [
 @pytest.mark.parametrize("prune_narrow", [True, False])
 @pytest.mark.parametrize("name, condition", WORLDS)
 def test_voronoi_paths_are_those_of_qhulls_diagram(name, condition, prune_narrow, monkeypatch):
-    """The same route as the roadmap on Qhull's diagram: the same length to rounding and
-    the same curve (Hausdorff distance), on worlds of circles, polygons and rectangles."""
+    """The same route as the roadmap on Qhull's diagram, on worlds of circles, polygons and
+    rectangles: the same path nodes, each within 1e-12 m of Qhull's (6.0e-14 m measured on
+    these), the same length to rounding."""
     ws = load_workspace(SHIPPED_WORKSPACES / name, condition=condition)
     params = PlannerParams(prune_narrow=prune_narrow)
     ours = voronoi_path(ws, params).path
     monkeypatch.setattr(voronoi_module, "voronoi_diagram", qhull_diagram)
     theirs = voronoi_path(ws, params).path
+    assert ours.shape == theirs.shape
+    assert np.abs(ours - theirs).max() <= 1e-12
     la, lb = shapely.LineString(ours), shapely.LineString(theirs)
     assert math.isclose(la.length, lb.length, rel_tol=1e-12)
-    assert la.hausdorff_distance(lb) <= 1e-9
+
+
+def union_find_labels(n: int, pairs: np.ndarray) -> np.ndarray:
+    """The lowest member of each vertex's group (groups: connected by ``pairs``)."""
+    parent = list(range(n))
+
+    def root(v: int) -> int:
+        while parent[v] != v:
+            parent[v] = parent[parent[v]]
+            v = parent[v]
+        return v
+
+    for a, b in pairs.tolist():
+        ra, rb = root(a), root(b)
+        parent[max(ra, rb)] = min(ra, rb)
+    return np.array([root(v) for v in range(n)])
+
+
+@settings(max_examples=100, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(2, 300))
+def test_zero_length_ridges_are_contracted_to_the_lowest_vertex_of_their_group(seed, n):
+    # vertices on a few points: a ridge between two vertices on one point has length 0
+    rng = np.random.default_rng(seed)
+    where = rng.integers(0, max(1, n // 5), n)
+    vertices = np.column_stack([where.astype(float), np.zeros(n)])
+    m = 3 * n
+    ridges = rng.integers(0, n, (m, 2))
+    ridges = ridges[ridges[:, 0] != ridges[:, 1]]
+    points = np.array([[0.0, 0.0], [1.0, 0.0]])
+    sites = np.tile([0, 1], (len(ridges), 1))
+    got, got_sites = _merge_cocircular(vertices, ridges, sites, points)
+    short = where[ridges[:, 0]] == where[ridges[:, 1]]
+    label = union_find_labels(n, ridges[short])
+    want = label[ridges[~short]]
+    want = want[want[:, 0] != want[:, 1]]
+    assert np.array_equal(got, want)
+    assert len(got_sites) == len(got)
+
+
+def test_a_long_chain_of_zero_length_ridges_numbered_at_random_is_one_vertex():
+    # the numbering of a chain decides how many rounds label propagation takes: pushing
+    # labels along ridges took 27,447 rounds (29 s) here; hooking roots and shortcutting
+    # takes a dozen
+    rng = np.random.default_rng(0)
+    n = 100_000
+    order = rng.permutation(n)
+    ridges = np.column_stack([order[:-1], order[1:]])
+    got, _ = _merge_cocircular(np.zeros((n, 2)), ridges, np.tile([0, 1], (n - 1, 1)),
+                               np.array([[0.0, 0.0], [1.0, 0.0]]))
+    assert len(got) == 0            # one vertex: every ridge is gone
+
+
+@pytest.mark.parametrize("offset", [1e4, 1e5])
+def test_a_world_moved_far_from_the_origin_has_the_same_voronoi_path(offset):
+    # the centres are computed relative to a triangle's corner, so moving the world moves
+    # the path by the same amount (Qhull's vertices drifted by decimetres there)
+    ws = load_workspace(SHIPPED_WORKSPACES / "ws1_random_circles.yaml", condition=0)
+    b = ws.bounds
+    moved = Workspace(name="moved", bounds=Bounds(b.x_min + offset, b.x_max + offset,
+                                                  b.y_min + offset, b.y_max + offset),
+                      start=(ws.start[0] + offset, ws.start[1] + offset),
+                      goal=(ws.goal[0] + offset, ws.goal[1] + offset),
+                      obstacles=tuple(Circle((o.center[0] + offset, o.center[1] + offset),
+                                             o.radius_m) for o in ws.obstacles))
+    here = voronoi_path(ws, PlannerParams()).path
+    there = voronoi_path(moved, PlannerParams()).path - offset
+    assert here.shape == there.shape
+    assert np.abs(here - there).max() <= 1e-9 * offset

@@ -57,7 +57,7 @@ def segments(rm: Roadmap) -> np.ndarray:
 
 
 def assert_same_roadmap(a: Roadmap, b: Roadmap, tol: float = 1e-9) -> None:
-    """Same kept edges one to one (to ``tol``: Qhull's rounding) and the same path as a
+    """Same kept edges one to one (to ``tol``: the rounding of the vertices) and the same path as a
     curve. The node lists may differ where Dijkstra meets an exact tie that rounding
     breaks either way: e.g. start, v1, v2 collinear (a start on the diagonal of a square
     world), where start→v2 and start→v1→v2 are equally long."""
