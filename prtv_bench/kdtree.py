@@ -60,3 +60,38 @@ class KDTree:
             if k >= n or float(d2.min()) < far * far * (1.0 - 1e-12):
                 return best
             k = min(4 * k, n)
+
+
+def circle_signed_distance(tree: KDTree, radii: np.ndarray, pts: np.ndarray,
+                           k: int) -> np.ndarray:
+    """min over circles of ``‖p - c‖ - r`` for each of ``pts`` (n, 2), ``tree`` over the
+    circles' centres and ``radii`` theirs: exactly the brute force's float.
+
+    Each point looks at its ``k`` nearest centres first. A circle left out is at least
+    ``dist_k - r_max`` away; where that does not exceed the best found (+1e-9 for the
+    tree's rounding; one large circle among small ones makes most points so), the point
+    is asked again with 4x as many centres, up to all. The minimum over a set that holds
+    the nearest circle, with the brute force's numpy expression, is the brute force's
+    value. A point costs O(k log n) instead of O(n).
+    """
+    centers = tree.points
+    m = len(centers)
+    r_max = float(np.max(radii))
+    out = np.empty(len(pts))
+    todo = np.arange(len(pts))
+    k = min(k, m)
+    while len(todo):
+        unsure = []
+        step = max(1, (1 << 20) // k)              # bound the (points, k, 2) temporary
+        for lo in range(0, len(todo), step):
+            rows = todo[lo:lo + step]
+            p = pts[rows]
+            dist, idx = tree.query(p, k=k)
+            best = (np.linalg.norm(p[:, None, :] - centers[idx], axis=2)
+                    - radii[idx]).min(axis=1)
+            out[rows] = best
+            if k < m:
+                unsure.append(rows[dist[:, -1] - r_max <= best + 1e-9])
+        todo = np.concatenate(unsure) if unsure else np.zeros(0, dtype=int)
+        k = min(4 * k, m)
+    return out

@@ -52,7 +52,7 @@ import shapely
 from shapely.geometry.base import BaseGeometry
 
 from prtv_bench.errors import PlanningError, PlanningTimeout
-from prtv_bench.kdtree import KDTree
+from prtv_bench.kdtree import KDTree, circle_signed_distance
 from prtv_bench.params import PlannerParams
 from prtv_bench.roadmap.diagram import DiagramError, voronoi_diagram
 from prtv_bench.roadmap.graph import shortest_path
@@ -127,27 +127,9 @@ class ClearanceIndex:
         """min over circles of ``‖p - c‖ - r`` per point (negative inside a circle; ``inf``
         without circles): the brute force's value, found through the KD-tree."""
         pts = np.atleast_2d(np.asarray(pts, dtype=float))
-        out = np.full(len(pts), np.inf)
-        m = len(self.radii)
         if self.tree is None or not len(pts):
-            return out
-        todo = np.arange(len(pts))
-        k = min(_KDTREE_K, m)
-        while len(todo):
-            unsure = []
-            step = max(1, (1 << 20) // k)              # bound the (points, k, 2) temporary
-            for lo in range(0, len(todo), step):
-                rows = todo[lo:lo + step]
-                p = pts[rows]
-                dist, idx = self.tree.query(p, k=k)
-                best = (np.linalg.norm(p[:, None, :] - self.centers[idx], axis=2)
-                        - self.radii[idx]).min(axis=1)
-                out[rows] = best
-                if k < m:
-                    unsure.append(rows[dist[:, -1] - self.r_max <= best + 1e-9])
-            todo = np.concatenate(unsure) if unsure else np.zeros(0, dtype=int)
-            k = min(4 * k, m)
-        return out
+            return np.full(len(pts), np.inf)
+        return circle_signed_distance(self.tree, self.radii, pts, _KDTREE_K)
 
     def distance(self, pts: np.ndarray, signed: np.ndarray | None = None) -> np.ndarray:
         """d_min per point: 0 inside an obstacle, ``inf`` without obstacles. ``signed`` is

@@ -163,31 +163,12 @@ class Workspace:
 
     def _circle_distance_kdtree(self, pts: np.ndarray) -> np.ndarray:
         """min over circles of |p - c| - r, exactly as the brute force computes it, looking
-        only at circles that can be the nearest: the k nearest centres. A circle left out
-        is at least ``dist_k - r_max`` away; where that does not exceed the best found (one
-        large circle among small ones makes most points so), the point is asked again with
-        4x as many centres, up to all of them. The minimum over a set that holds the
-        nearest circle is the brute force's float."""
-        _, centers, radii = self._circle_arrays
-        tree = self._circle_kdtree
-        r_max = float(radii.max())
-        best = np.empty(len(pts))
-        todo = np.arange(len(pts))
-        k = min(_KDTREE_K, len(centers))
-        while len(todo):
-            unsure = []
-            step = max(1, (1 << 20) // k)          # bound the (points, k, 2) temporary
-            for lo in range(0, len(todo), step):
-                rows = todo[lo:lo + step]
-                dist, idx = tree.query(pts[rows], k=k)
-                got = (np.linalg.norm(pts[rows, None, :] - centers[idx], axis=2)
-                       - radii[idx]).min(axis=1)
-                best[rows] = got
-                if k < len(centers):
-                    unsure.append(rows[dist[:, -1] - r_max <= got + 1e-9])  # margin: ties
-            todo = np.concatenate(unsure) if unsure else np.zeros(0, dtype=int)
-            k = min(4 * k, len(centers))
-        return best
+        only at circles that can be the nearest (:func:`prtv_bench.kdtree.
+        circle_signed_distance`)."""
+        from prtv_bench.kdtree import circle_signed_distance
+
+        return circle_signed_distance(self._circle_kdtree, self._circle_arrays[2], pts,
+                                      _KDTREE_K)
 
     @cached_property
     def _other_tree(self) -> shapely.STRtree:
