@@ -242,7 +242,7 @@ def sample_reference_points(workspace: Workspace, border: BaseGeometry, spacing_
     sampled = np.concatenate([np.array([border], dtype=object), geoms])
     pts, _ = _boundary_samples(sampled, spacing_m)
     single = _single_ring(sampled)
-    return np.unique(np.round(pts, 9), axis=0), single
+    return _unique(np.round(pts, 9), axis=0), single
 
 
 def reference_points(workspace: Workspace, border: BaseGeometry,
@@ -297,6 +297,14 @@ def hidden_sites(points: np.ndarray, workspace: Workspace, border: BaseGeometry,
     return bound > 0.5 * spacing_m + _SITE_SLACK_M
 
 
+def _unique(values: np.ndarray, axis: int | None = None) -> np.ndarray:
+    """``np.unique(values, axis=axis)``: the sorted distinct values. Asked with
+    ``return_index`` because numpy 2.3 and later check ``np.ma.is_masked`` on the plain call,
+    which imports ``numpy.ma`` (10 ms of every ``plan``'s start-up); the values are the
+    same."""
+    return np.unique(values, return_index=True, axis=axis)[0]
+
+
 def _check_deadline(deadline: float | None, stage: str) -> None:
     if deadline is not None and time.perf_counter() > deadline:
         raise PlanningTimeout(f"time limit exceeded during {stage}")
@@ -343,7 +351,7 @@ def voronoi_path(workspace: Workspace, params: PlannerParams, *,
     segs = verts[ridges]                                    # (m, 2, 2)
     index = clearance_index(workspace)
     bad = np.zeros(len(ridges), dtype=bool)
-    ends = np.unique(ridges)
+    ends = _unique(ridges)
     signed = np.full(len(verts), np.inf)
     if index.tree is not None and len(ends):
         signed[ends] = index.circle_signed_distance(verts[ends])
@@ -352,12 +360,12 @@ def voronoi_path(workspace: Workspace, params: PlannerParams, *,
     if len(workspace.geometries) and len(ridges):
         test = np.flatnonzero(~bad)
         hit, _ = workspace.tree.query(shapely.linestrings(segs[test]), predicate="intersects")
-        bad[test[np.unique(hit)]] = True
+        bad[test[_unique(hit)]] = True
     _check_deadline(deadline, "Voronoi pruning")
     if params.prune_narrow:
         need = params.min_nominal_length_m / (params.alpha * math.sqrt(3.0))
         test = np.flatnonzero(~bad)
-        ends = np.unique(ridges[test])
+        ends = _unique(ridges[test])
         vert_clear = np.full(len(verts), np.inf)
         vert_clear[ends] = index.distance(verts[ends], signed[ends]
                                           if index.tree is not None else None)
@@ -369,7 +377,7 @@ def voronoi_path(workspace: Workspace, params: PlannerParams, *,
     ridges = ridges[~bad]
     lengths = np.linalg.norm(segs[~bad, 1] - segs[~bad, 0], axis=1)
 
-    used = np.unique(ridges)
+    used = _unique(ridges)
     n_verts = len(verts)
     start, goal = n_verts, n_verts + 1          # the two extra nodes of the graph
     extra = [(start, int(v), d) for v, d in _visible_vertices(
@@ -415,7 +423,7 @@ def _visible_vertices(point: np.ndarray, used: np.ndarray, verts: np.ndarray,
     blocked = np.zeros(len(cand), dtype=bool)
     if len(workspace.geometries):
         hit, _ = workspace.tree.query(lines, predicate="intersects")
-        blocked[np.unique(hit)] = True
+        blocked[_unique(hit)] = True
     return [(int(v), float(dist)) for v, dist in
             list(zip(cand[~blocked], d[order][~blocked], strict=True))[:_CONNECT_K]]
 

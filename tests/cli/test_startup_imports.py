@@ -98,6 +98,8 @@ def test_a_prtv_plan_loads_no_plotting_table_batch_or_peer_library(tmp_path):
     # ... and none of what only plots, tables, batches or other planners need
     assert loaded(modules, NEVER) == []
     assert loaded(modules, BATCH_LAYERS) == []
+    # numpy's masked arrays (10 ms), which numpy >= 2.3 imports on a plain np.unique call
+    assert loaded(modules, ("numpy.ma",)) == []
     # the step limits need the locomotion parameters, not the gait, checks or kernels
     assert loaded(modules, ("prtv_bench.locomotion.checks", "prtv_bench.locomotion.rolling",
                             "prtv_bench.locomotion.gait", "prtv_bench.locomotion.kernels")) == []
