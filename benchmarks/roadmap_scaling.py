@@ -97,18 +97,6 @@ def profile(n: int, seeds: int, time_limit_s: float) -> None:
     pstats.Stats(prof).sort_stats("cumulative").print_stats(25)
 
 
-def _qhull_diagram(points: np.ndarray):
-    """Qhull's finite ridges in the form of ``voronoi_diagram`` (the previous code)."""
-    from scipy.spatial import Voronoi
-
-    from prtv_bench.roadmap.diagram import VoronoiDiagram
-
-    vor = Voronoi(points)
-    ridges = np.asarray(vor.ridge_vertices, dtype=int).reshape(-1, 2)
-    finite = (ridges >= 0).all(axis=1)
-    return VoronoiDiagram(vor.vertices, ridges[finite], np.asarray(vor.ridge_points)[finite])
-
-
 def _alternating_medians(fns: list, repeat: int) -> list[float]:
     """Median wall time of each of ``fns`` over ``repeat`` rounds, one call of each per
     round (so that both codes see the same moments of a shared machine)."""
@@ -124,6 +112,7 @@ def _alternating_medians(fns: list, repeat: int) -> list[float]:
 def diagram_ab(sizes: list[int], repeat: int) -> None:
     """The diagram, and the roadmap stage, with GEOS's triangulation and with Qhull."""
     import prtv_bench.roadmap.voronoi as voronoi
+    from prtv_bench.roadmap.diagram import qhull_diagram as _qhull_diagram
     from prtv_bench.roadmap.diagram import voronoi_diagram
 
     repeat = max(repeat, 5)

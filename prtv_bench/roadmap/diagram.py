@@ -31,15 +31,22 @@ the hard and random worlds of 40-400 circles, at most 3.6e-13 m (docs/planner.md
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 
 import numpy as np
 import shapely
 from shapely.errors import GEOSException
 
+log = logging.getLogger(__name__)
+
 
 class DiagramError(ValueError):
     """The points have no Voronoi diagram with a finite ridge (collinear, or too few)."""
+
+
+class TriangulationFailed(DiagramError):
+    """GEOS could not triangulate the points (its own error, not a property of them)."""
 
 
 @dataclass(frozen=True)
@@ -70,7 +77,7 @@ def delaunay_triangles(points: np.ndarray) -> np.ndarray:
     try:
         parts = shapely.get_parts(shapely.delaunay_triangles(shapely.multipoints(pts)))
     except GEOSException as err:
-        raise DiagramError(f"the triangulation failed ({err})") from None
+        raise TriangulationFailed(f"the triangulation failed ({err})") from None
     if not len(parts):
         raise DiagramError("the points are collinear: no triangle")
     corners = shapely.get_coordinates(parts).reshape(len(parts), 4, 2)[:, :3]
@@ -109,10 +116,19 @@ def voronoi_diagram(points: np.ndarray) -> VoronoiDiagram:
     """The Voronoi diagram of ``points`` (n, 2): its vertices and its finite
     ridges, in the order of the Delaunay edges (by their smaller, then larger point number).
 
-    Raises :class:`DiagramError` as :func:`delaunay_triangles` does.
+    When GEOS itself fails on points that do have a triangulation (JTS, which GEOS ports,
+    has a report of a "could not locate vertex" failure on finite input at tolerance 0;
+    none was met here in 3,000 fuzzed inputs), Qhull's diagram is used instead, through
+    ``scipy.spatial`` (loaded only then), with a warning: a plan of such a world still gets
+    its roadmap, the same one on every run. Raises :class:`DiagramError` as
+    :func:`delaunay_triangles` does otherwise.
     """
     pts = np.ascontiguousarray(points, dtype=float).reshape(-1, 2)
-    tri = delaunay_triangles(pts)
+    try:
+        tri = delaunay_triangles(pts)
+    except TriangulationFailed as err:
+        log.warning("%s; the roadmap uses Qhull's Voronoi diagram instead", err)
+        return qhull_diagram(pts)
     vertices = circumcentres(pts, tri)
     edges = np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])
     owner = np.tile(np.arange(len(tri)), 3)
@@ -128,6 +144,23 @@ def voronoi_diagram(points: np.ndarray) -> VoronoiDiagram:
     ridges, sites = ridges[keep], sites[keep]
     ridges, sites = _merge_cocircular(vertices, ridges, sites, pts)
     return VoronoiDiagram(vertices=vertices, ridge_vertices=ridges, ridge_points=sites)
+
+
+def qhull_diagram(points: np.ndarray) -> VoronoiDiagram:
+    """Qhull's Voronoi diagram of ``points`` (``scipy.spatial.Voronoi``): its vertices
+    and finite ridges, the form :func:`voronoi_diagram` returns (Qhull merges cocircular
+    groups itself). Raises :class:`DiagramError` when Qhull fails."""
+    from scipy.spatial import QhullError, Voronoi
+
+    try:
+        vor = Voronoi(points)
+    except (QhullError, ValueError) as err:
+        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        raise DiagramError(f"Qhull failed: {first}") from None
+    ridges = np.asarray(vor.ridge_vertices, dtype=np.int64).reshape(-1, 2)
+    finite = (ridges >= 0).all(axis=1)
+    return VoronoiDiagram(vertices=vor.vertices, ridge_vertices=ridges[finite],
+                          ridge_points=np.asarray(vor.ridge_points, dtype=np.int64)[finite])
 
 
 #: a ridge shorter than this fraction of the distance between the two points it separates

@@ -13,7 +13,7 @@ import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from plan_checks import SHIPPED_WORKSPACES
-from scipy.spatial import Voronoi, cKDTree
+from scipy.spatial import cKDTree
 
 import prtv_bench.roadmap.voronoi as voronoi_module
 from prtv_bench.params import PlannerParams
@@ -23,20 +23,12 @@ from prtv_bench.roadmap.diagram import (
     _merge_cocircular,
     circumcentres,
     delaunay_triangles,
+    qhull_diagram,
     voronoi_diagram,
 )
 from prtv_bench.roadmap.voronoi import NoRoadmapPath, voronoi_path
 from prtv_bench.workspace import Bounds, Circle, Workspace
 from prtv_bench.workspace.loader import load_workspace
-
-
-def qhull_diagram(points: np.ndarray) -> VoronoiDiagram:
-    """Qhull's finite ridges in the form of voronoi_diagram (the reference)."""
-    vor = Voronoi(points)
-    ridges = np.array(vor.ridge_vertices, dtype=int).reshape(-1, 2)
-    finite = (ridges >= 0).all(axis=1)
-    return VoronoiDiagram(vor.vertices, ridges[finite],
-                          np.asarray(vor.ridge_points)[finite])
 
 
 def ridge_segments(d: VoronoiDiagram) -> np.ndarray:
@@ -226,3 +218,24 @@ def test_a_world_moved_far_from_the_origin_has_the_same_voronoi_path(offset):
     there = voronoi_path(moved, PlannerParams()).path - offset
     assert here.shape == there.shape
     assert np.abs(here - there).max() <= 1e-9 * offset
+
+
+def test_a_geos_failure_falls_back_to_qhulls_diagram(monkeypatch, caplog):
+    """GEOS failing on points that have a triangulation (not met here, reported for JTS):
+    the roadmap takes Qhull's diagram, with a warning, and plans the same path."""
+    from shapely.errors import GEOSException
+
+    import prtv_bench.roadmap.diagram as diagram
+
+    ws = load_workspace(SHIPPED_WORKSPACES / "ws1_random_circles.yaml", condition=0)
+    ours = voronoi_path(ws, PlannerParams()).path
+
+    def fail(*args, **kwargs):
+        raise GEOSException("LocateFailureException: Could not locate vertex.")
+
+    monkeypatch.setattr(diagram.shapely, "delaunay_triangles", fail)
+    with caplog.at_level("WARNING", logger="prtv_bench.roadmap.diagram"):
+        fallback = voronoi_path(ws, PlannerParams()).path
+    assert "Qhull's Voronoi diagram instead" in caplog.text
+    assert fallback.shape == ours.shape
+    assert np.abs(fallback - ours).max() <= 1e-12
