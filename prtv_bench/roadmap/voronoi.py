@@ -318,9 +318,11 @@ def voronoi_path(workspace: Workspace, params: PlannerParams, *,
     (False); by default (None) it does so above :data:`PRUNE_SITES_ABOVE` reference points.
     The kept edges are the same either way, but the triangulation of fewer points may name
     a triangle's corners in another order, so a vertex's coordinates may differ in the last
-    bits (measured on the path: at most 4.7e-13 m on 120-400 circles), and an exact tie
-    between two shortest paths may be broken the other way; small worlds therefore keep
-    every point.
+    bits (measured on the path: at most 4.7e-13 m on 120-400 circles; up to 2e-9 m on a
+    kept edge where four reference points lie on one circle to within their 1e-9 m
+    rounding, whose two triangulations are both valid), and an exact tie between two
+    shortest paths may be broken the other way; small worlds therefore keep every
+    point.
 
     The obstacle test of a ridge is skipped when an end lies surely inside a circle
     (:meth:`ClearanceIndex.surely_inside_circle`: it intersects that obstacle), and

@@ -144,7 +144,13 @@ def test_pruned_roadmap_is_the_full_one_on_ws1(condition):
 @given(seed=st.integers(0, 2**31), n=st.integers(5, 80), side=st.floats(12.0, 40.0),
        r_hi=st.floats(0.6, 4.0), rects=st.integers(0, 3))
 @example(seed=2**31, n=73, side=28.521484375, r_hi=2.6875, rects=1)  # a vertical edge
+@example(seed=14, n=14, side=15.0, r_hi=2.0, rects=0)   # a vertex 1.2e-9 m apart (below)
 def test_pruned_roadmap_is_the_full_one_on_random_worlds(seed, n, side, r_hi, rects):
+    # to 1e-8 m: the reference points are rounded to 1e-9 m, so four of them can be on one
+    # circle to within that rounding; both diagonals of such a quadrilateral are then a valid
+    # triangulation, and which one the triangulation takes depends on its input, so the
+    # two circumcentres, a few 1e-9 m apart, may swap between the full and the pruned input
+    # (219 random worlds of this test's kind: largest edge distance 2.05e-9 m)
     rng = np.random.default_rng(seed)
     start, goal = (1.0, 1.0), (side - 1.0, side - 1.0)
     obstacles = []
@@ -163,7 +169,7 @@ def test_pruned_roadmap_is_the_full_one_on_random_worlds(seed, n, side, r_hi, re
         with pytest.raises(type(err)):
             voronoi_path(ws, P, prune_sites=True)
         return
-    assert_same_roadmap(full, voronoi_path(ws, P, prune_sites=True))
+    assert_same_roadmap(full, voronoi_path(ws, P, prune_sites=True), tol=1e-8)
 
 
 def test_large_worlds_are_pruned_by_default_small_ones_not():
