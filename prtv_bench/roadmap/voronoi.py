@@ -98,15 +98,11 @@ class Roadmap:
 class ClearanceIndex:
     """Exact d_min queries for one workspace.
 
-    Circles: for each point, the ``k`` nearest centres from a KD-tree (``k`` = 4 first),
-    and d = min over them of ``‖p - c‖ - r`` with the same numpy expression as the brute
-    force of :meth:`Workspace.distance_to_obstacles`. Any circle not among them is at least
-    ``dist_k - r_max`` away (``dist_k`` the k-th nearest centre distance), so when that
-    exceeds d (by 1e-9, for the tree's own rounding) d is the minimum over *all* circles,
-    the same float the brute force gives; otherwise the point is asked again with 4x as
-    many centres, up to all of them. A point costs O(k log n) instead of O(n): the brute
-    force over 160-200 circles (Voronoi vertices and ridge midpoints) was half of the
-    roadmap's time.
+    Circles: :func:`prtv_bench.kdtree.circle_signed_distance` from the 4 nearest centres
+    first (more where they do not prove the minimum), the same floats as the brute force
+    of :meth:`Workspace.distance_to_obstacles`; a point costs O(k log n) instead of O(n):
+    the brute force over 160-200 circles (Voronoi vertices and ridge midpoints) was half of
+    the roadmap's time.
 
     Other obstacles (rectangles, polygons): shapely's nearest-geometry query on an STRtree,
     as the workspace does it.
