@@ -177,6 +177,16 @@ def main(argv: list[str] | None = None) -> int:
           f"(quartiles {quart[0]:.3f}-{quart[2]:.3f}; rounds "
           f"{', '.join(f'{x:.3f}' for x in ratios)})")
     print(f"same rows (steps, locomotion verdict and time): {same} of {count}")
+    pairs = list(zip(first["current"], first[args.baseline], strict=True))
+    verdicts = sum(a.get("locomotion_feasible") == b.get("locomotion_feasible")
+                   for a, b in pairs)
+    changes = [a["locomotion_time_s"] / b["locomotion_time_s"] - 1 for a, b in pairs
+               if (a.get("locomotion_time_s") or 0) > 0 and (b.get("locomotion_time_s") or 0) > 0]
+    sizes = [abs(c) for c in changes]
+    print(f"same locomotion verdict: {verdicts} of {count}"
+          + (f"; locomotion time current / {args.baseline} - 1: median "
+             f"{statistics.median(changes):+.4f}, |median| {statistics.median(sizes):.4f}, "
+             f"largest |.| {max(sizes):.4f} ({len(changes)} rows)" if changes else ""))
     print(f"current code, round 1: planning {plan_s:.1f} s, simulation {sim_s:.1f} s")
     for planner, items in sorted(sim.items()):
         per_polygon = [t / n * 1e3 for t, n in items]

@@ -105,6 +105,13 @@ def test_compiled_modules_lists_every_module_whose_code_is_compiled(monkeypatch)
                 monkeypatch.setattr(module, name, value)
     monkeypatch.setattr(kernels, "njit", recording)
     kernels._build()
+    import prtv_bench.locomotion.sqp as sqp
+    for name in ("_values_jit", "_qp_jit", "_relaxed_jit", "_objective_jit", "_batch_jit",
+                 "_sqp", "_state"):
+        monkeypatch.setattr(sqp, name, getattr(sqp, name))   # restored after
+    monkeypatch.setattr(sqp, "njit", recording)
+    sqp._build()
+    assert sqp._sqp is not None
     monkeypatch.setattr(grid_index, "njit", recording)
     monkeypatch.setattr(grid_index, "_state", "unset")
     monkeypatch.setattr(grid_index, "_compiled", None)

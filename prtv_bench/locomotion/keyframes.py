@@ -22,12 +22,13 @@ straight-line motion between two keyframes has room before any limit is reached.
 from an earlier step of the same kind, transformed into this step's frame): when it already
 satisfies every tightened bound it is taken as it is (most steps of a plan). A guess that a
 small change of the step pushed just past a margin gets a few minimum-norm Gauss-Newton
-steps on the constraints near their bounds (~4 evaluations of g, a solve ~25). Else SLSQP
-(scipy) minimises the shape objective Σ(L/L_ref − 1)² + w·‖x − x_guess‖² under ``g ≥ 0``,
-in units of L̂ (poses scale with the nominal length, so one normalised problem serves every
-size). The finite-difference Jacobian is computed for all perturbations in one vectorised
-call. A solution that misses a *true* limit (not only a margin) means the plan step itself
-has no admissible pose; the caller reports it with the constraints named.
+steps on the constraints near their bounds (~4 evaluations of g, a solve ~25). Else the
+shape objective Σ(L/L_ref − 1)² + w·‖x − x_guess‖² is minimised under ``g ≥ 0``, in units
+of L̂ (poses scale with the nominal length, so one normalised problem serves every size),
+by the compiled SQP of :mod:`.sqp`, and by scipy's SLSQP where that does not reach an
+accepted point (or numba is not in use); each forward-difference Jacobian is one batch of
+poses. A solution that misses a *true* limit (not only a margin) means the plan step
+itself has no admissible pose; the caller reports it with the constraints named.
 """
 
 from __future__ import annotations
@@ -49,6 +50,7 @@ from prtv_bench.locomotion.kernels import (
     segments_covered,
 )
 from prtv_bench.locomotion.params import LocomotionParams
+from prtv_bench.locomotion.sqp import keyframe_sqp
 from prtv_bench.locomotion.truss import (
     ANGLE_TRIPLES,
     FACE_ANGLE_MASK,
@@ -567,26 +569,24 @@ def solve_keyframe(problem: KeyframeProblem, guesses: list[np.ndarray],
             memo[key] = _forward_jacobian(problem, x, eye)
         return memo[key]
 
-    def cons(x):
-        return batch(x)[0]
-
-    def cons_jac(x):
-        return batch(x)[1]
+    def polished(x):
+        worst = float(min(batch(x)[0].min(), 0.0))
+        if -_POLISH_REACH <= worst < -1e-7:
+            return _polish(problem, x, eye, worst)
+        return x, worst
 
     for x0 in xs[:2]:  # the two best-informed guesses (a third rarely helps, and costs)
-        def fun(x, x0=x0):
-            return float(problem.objective(x, x0, weight)[0])
-
-        def fun_jac(x, x0=x0):
-            return problem.objective_gradient(x, x0, weight)
-
-        res = minimize(fun, x0, jac=fun_jac, method="SLSQP",
-                       constraints=[{"type": "ineq", "fun": cons, "jac": cons_jac}],
-                       options={"maxiter": max_iterations, "ftol": 1e-7})
-        x = res.x if np.isfinite(res.x).all() else x0
-        worst = float(min(cons(x).min(), 0.0))
-        if -_POLISH_REACH <= worst < -1e-7:
-            x, worst = _polish(problem, x, eye, worst)
+        # the compiled SQP (sqp.py); SLSQP (scipy) where it does not reach an accepted point
+        x, _ = keyframe_sqp(problem, x0, x0, weight, max_iterations, 1e-7, step)
+        tried = [] if x is None else [polished(x)]
+        if not tried or tried[0][1] < -1e-7:
+            res = minimize(lambda y, x0=x0: float(problem.objective(y, x0, weight)[0]), x0,
+                           jac=lambda y, x0=x0: problem.objective_gradient(y, x0, weight),
+                           method="SLSQP", options={"maxiter": max_iterations, "ftol": 1e-7},
+                           constraints=[{"type": "ineq", "fun": lambda y: batch(y)[0],
+                                         "jac": lambda y: batch(y)[1]}])
+            tried.append(polished(res.x if np.isfinite(res.x).all() else x0))
+        x, worst = max(tried, key=lambda pair: pair[1])
         if best is None or worst > best[0]:
             best = (worst, x)
         if worst >= -1e-7:

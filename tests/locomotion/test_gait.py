@@ -333,10 +333,11 @@ def test_a_hover_pose_that_raising_the_front_node_alone_would_break_is_solved():
 
 
 def test_every_step_with_a_violated_limit_is_named_in_the_report():
-    """With no via poses allowed (max_repair_depth 0) the grow step of this strip keeps a
-    violation in one of its moves: the report must name that step and the constraint (it
+    """With no via poses allowed (max_repair_depth 0) a step of this strip keeps a
+    violation in one of its moves (a node angle in the transfer of step 3, with the compiled
+    solver and with SLSQP alike): the report must name that step and the constraint (it
     used to list only steps whose keyframes had no pose)."""
-    plan = make_plan(strip([1.0, 1.0, 1.3, 1.3, 1.0, 0.8], distortion=0.15, seed=1))
+    plan = make_plan(strip([1.0, 1.2, 1.45, 1.2, 1.0], distortion=0.15, seed=1))
     res = simulate_plan(plan, LocomotionParams(max_repair_depth=0))
     assert not res.feasible
     violated_steps = {e.step for e in res.events if e.constraint != "obstacle"}

@@ -1,0 +1,524 @@
+"""A compiled sequential quadratic programme for one keyframe (SLSQP's method, no Python in
+its loop).
+
+A keyframe that no template fits is solved by minimising the shape objective under
+``g(x) ≥ 0`` (:func:`.keyframes.solve_keyframe`). scipy's SLSQP did that from Python: each of
+its ~9 iterations called back into Python for the objective, its gradient, the constraint
+values and their Jacobian, and went through scipy's wrapper, for a problem of 6 or 9
+variables. The compiled kernel evaluating g was a fraction of the ~2 ms a solve took; the
+callbacks, the wrapper and SLSQP's general least-squares subproblem were the rest, and the
+solves were a third of the time of rolling a PRT-V plan. This module runs the same method
+as one compiled call:
+
+- **Subproblem** (each iteration): the quadratic programme
+  ``min ½dᵀBd + ∇fᵀd  s.t.  J d ≥ −g`` (J the forward-difference Jacobian of g, step
+  1e-6 in units of L̂, as the Python code used), solved by the dual active-set method of
+  Goldfarb and Idnani (*Math. Programming* 27, 1983): it starts from the unconstrained
+  minimum −B⁻¹∇f and adds the most violated constraint at a time, keeping the active
+  normals in the factorisation J_Gᵀ N = [R; 0] with J_G = L⁻ᵀQ (B = LLᵀ), updated by Givens
+  rotations when a constraint enters or leaves. It needs no feasible start and reports an
+  inconsistent linearisation as infeasible.
+- **Merit and line search** (Han, Powell): the ℓ₁ merit f + Σ μᵢ max(0, −gᵢ) with Powell's
+  penalties μᵢ ← max(|λᵢ|, ½(μᵢ + |λᵢ|)); a step α = 1 is shrunk by quadratic
+  interpolation (to no less than 0.1 α) until the merit falls by a tenth of its
+  directional derivative, at most 10 times, as in Kraft's SLSQP (DFVLR-FB 88-28, 1988).
+- **Hessian**: B starts as the identity and takes Powell's damped BFGS update of the
+  Lagrangian's gradient, which keeps it positive definite.
+- **Stop**: as SLSQP with ``ftol``: when the objective changes by less than ``ftol`` (or
+  the step is shorter than it) and the constraints are violated by less than ``ftol`` in
+  all.
+
+The method is SLSQP's, not its code: the iterates differ in their rounding and in details
+of the subproblem (SLSQP solves it as a least-squares problem with NNLS, and augments an
+inconsistent linearisation with an extra variable, which this code does not), so a
+keyframe may come out a little different. Whenever this solver stops without converging
+(an infeasible subproblem, a failed line search, the iteration limit, a non-finite value),
+the caller runs scipy's SLSQP from the same guess instead, as it always did, so a keyframe
+this code cannot solve loses nothing. The code is plain Python over numpy arrays compiled
+by numba (:func:`keyframe_sqp` compiles it on first use, its on-disk cache keyed to this
+file, :data:`prtv_bench.numba_support.COMPILED_MODULES`); without numba (``PRTV_BENCH_NUMBA=0``)
+the caller uses scipy's SLSQP as before. ``tests/locomotion/test_sqp.py`` compares the
+subproblem solver with an exhaustive active-set search and the whole method with SLSQP.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+
+from prtv_bench.numba_support import njit
+
+log = logging.getLogger(__name__)
+
+#: return codes of :func:`_sqp_py`
+CONVERGED, SUBPROBLEM_FAILED, LINE_SEARCH_FAILED, ITERATION_LIMIT, NOT_FINITE = range(5)
+
+#: the weight of the relaxation variable of an inconsistent subproblem (_relaxed_step_py)
+RELAX_WEIGHT = 100.0
+
+#: the compiled functions, once built (see _build); _values_jit is kernels' compiled kernel
+_values_jit = None
+_relaxed_jit = None
+_qp_jit = None
+_objective_jit = None
+_batch_jit = None
+_sqp = None
+_state = "unset"    # "unset" | "numba" | "off"
+
+
+def _dual_qp_py(hess, lin, rows, rhs, d, lam, tol):
+    """Minimise ½dᵀ·hess·d + linᵀd subject to rows·d ≥ rhs (Goldfarb-Idnani, see the module
+    docstring); ``d`` (n,) and ``lam`` (m,) receive the solution and the multipliers.
+    Returns 0 (solved), 1 (infeasible), 2 (hess not positive definite) or 3 (no end after
+    an iteration limit)."""
+    n = hess.shape[0]
+    m = rows.shape[0]
+    low = np.zeros((n, n))
+    for i in range(n):                      # Cholesky hess = low·lowᵀ
+        for j in range(i + 1):
+            s = hess[i, j]
+            for k in range(j):
+                s -= low[i, k] * low[j, k]
+            if i == j:
+                if not s > 0.0:
+                    return 2
+                low[i, i] = np.sqrt(s)
+            else:
+                low[i, j] = s / low[j, j]
+    jg = np.zeros((n, n))                   # jg = low⁻ᵀ (then rotated: low⁻ᵀQ)
+    for c in range(n):
+        for i in range(c, n):
+            s = 1.0 if i == c else 0.0
+            for k in range(c, i):
+                s -= low[i, k] * jg[c, k]
+            jg[c, i] = s / low[i, i]        # (low⁻¹)[i, c], stored transposed
+    tmp = np.zeros(n)
+    for i in range(n):                      # d = −hess⁻¹·lin = −jg·jgᵀ·lin
+        s = 0.0
+        for k in range(n):
+            s += jg[k, i] * lin[k]
+        tmp[i] = s
+    for i in range(n):
+        s = 0.0
+        for k in range(n):
+            s += jg[i, k] * tmp[k]
+        d[i] = -s
+    r_mat = np.zeros((n, n))
+    act = np.zeros(n, dtype=np.int64)
+    u = np.zeros(n + 1)
+    is_active = np.zeros(m, dtype=np.bool_)
+    dv = np.zeros(n)
+    z = np.zeros(n)
+    r = np.zeros(n)
+    for i in range(m):
+        lam[i] = 0.0
+    q = 0
+    for _ in range(10 * (m + n) + 10):
+        p = -1
+        worst = 0.0
+        for i in range(m):
+            if is_active[i]:
+                continue
+            s = -rhs[i]
+            norm = 0.0
+            for k in range(n):
+                s += rows[i, k] * d[k]
+                norm += rows[i, k] * rows[i, k]
+            if s < -tol * (1.0 + np.sqrt(norm)) and s < worst:
+                worst = s
+                p = i
+        if p < 0:
+            for j in range(q):
+                lam[act[j]] = u[j]
+            return 0
+        up = 0.0
+        while True:
+            for i in range(n):
+                s = 0.0
+                for k in range(n):
+                    s += jg[k, i] * rows[p, k]
+                dv[i] = s
+            for k in range(n):
+                s = 0.0
+                for i in range(q, n):
+                    s += jg[k, i] * dv[i]
+                z[k] = s
+            for i in range(q - 1, -1, -1):
+                s = dv[i]
+                for j in range(i + 1, q):
+                    s -= r_mat[i, j] * r[j]
+                r[i] = s / r_mat[i, i]
+            t1 = np.inf
+            drop = -1
+            for j in range(q):
+                if r[j] > 1e-14 and u[j] / r[j] < t1:
+                    t1 = u[j] / r[j]
+                    drop = j
+            zz = 0.0
+            total = 0.0
+            for i in range(n):
+                total += dv[i] * dv[i]
+                if i >= q:
+                    zz += dv[i] * dv[i]
+            t2 = np.inf
+            if zz > 1e-20 * total:
+                s = -rhs[p]
+                for k in range(n):
+                    s += rows[p, k] * d[k]
+                t2 = -s / zz
+            t = t1 if t1 < t2 else t2
+            if t == np.inf:
+                return 1
+            if t2 < np.inf:
+                for k in range(n):
+                    d[k] += t * z[k]
+            for j in range(q):
+                u[j] -= t * r[j]
+            up += t
+            if t2 <= t1:                    # full step: p becomes active
+                for j in range(n - 1, q, -1):
+                    a, b = dv[j - 1], dv[j]
+                    if b == 0.0:
+                        continue
+                    h = np.hypot(a, b)
+                    c, sn = a / h, b / h
+                    dv[j - 1] = h
+                    dv[j] = 0.0
+                    for k in range(n):
+                        x1, x2 = jg[k, j - 1], jg[k, j]
+                        jg[k, j - 1] = c * x1 + sn * x2
+                        jg[k, j] = -sn * x1 + c * x2
+                for i in range(q + 1):
+                    r_mat[i, q] = dv[i]
+                act[q] = p
+                u[q] = up
+                is_active[p] = True
+                q += 1
+                break
+            # partial step: constraint `drop` leaves the active set, p is tried again
+            is_active[act[drop]] = False
+            for j in range(drop, q - 1):
+                act[j] = act[j + 1]
+                u[j] = u[j + 1]
+                for i in range(q):
+                    r_mat[i, j] = r_mat[i, j + 1]
+            q -= 1
+            for j in range(drop, q):
+                a, b = r_mat[j, j], r_mat[j + 1, j]
+                if b == 0.0:
+                    continue
+                h = np.hypot(a, b)
+                c, sn = a / h, b / h
+                for col in range(j, q):
+                    x1, x2 = r_mat[j, col], r_mat[j + 1, col]
+                    r_mat[j, col] = c * x1 + sn * x2
+                    r_mat[j + 1, col] = -sn * x1 + c * x2
+                for k in range(n):
+                    x1, x2 = jg[k, j], jg[k, j + 1]
+                    jg[k, j] = c * x1 + sn * x2
+                    jg[k, j + 1] = -sn * x1 + c * x2
+            for i in range(q + 1):
+                r_mat[i, q] = 0.0
+    return 3
+
+
+def _relaxed_step_py(hess, grad, jac, g, d, lam):
+    """The subproblem of an inconsistent linearisation, relaxed as SLSQP relaxes it: one
+    more variable δ ∈ [0, 1] moves every violated constraint's linearisation
+    ``Jᵢd + gᵢ ≥ 0`` to ``Jᵢd + gᵢ(1 − δ) ≥ 0`` (d = 0, δ = 1 is feasible), at a cost
+    ½·RELAX_WEIGHT·δ². Fills d and lam (the first m multipliers); returns δ (1.0: no step
+    toward feasibility, or the relaxed problem failed too)."""
+    n = grad.shape[0]
+    m = g.shape[0]
+    hess_a = np.zeros((n + 1, n + 1))
+    for i in range(n):
+        for j in range(n):
+            hess_a[i, j] = hess[i, j]
+    hess_a[n, n] = RELAX_WEIGHT
+    lin = np.zeros(n + 1)
+    rows = np.zeros((m + 2, n + 1))
+    rhs = np.empty(m + 2)
+    for i in range(n):
+        lin[i] = grad[i]
+    for c in range(m):
+        for i in range(n):
+            rows[c, i] = jac[c, i]
+        rows[c, n] = -g[c] if g[c] < 0.0 else 0.0
+        rhs[c] = -g[c]
+    rows[m, n] = 1.0                        # δ ≥ 0
+    rhs[m] = 0.0
+    rows[m + 1, n] = -1.0                   # δ ≤ 1
+    rhs[m + 1] = -1.0
+    d_a = np.empty(n + 1)
+    lam_a = np.empty(m + 2)
+    if _qp_jit(hess_a, lin, rows, rhs, d_a, lam_a, 1e-12) != 0:
+        return 1.0
+    for i in range(n):
+        d[i] = d_a[i]
+    for c in range(m):
+        lam[c] = lam_a[c]
+    return d_a[n]
+
+
+def _objective_py(x, guess, weight, base, free, scale, l_ref, members, ends, grad, pose):
+    """The shape objective of :meth:`.keyframes.KeyframeProblem.objective` at x (n,) and
+    its exact gradient (into ``grad``); ``pose`` (6, 3) receives the pose of x."""
+    for i in range(6):
+        for c in range(3):
+            pose[i, c] = base[i, c]
+    for f in range(free.shape[0]):
+        for c in range(3):
+            pose[free[f], c] = x[3 * f + c] * scale
+    nodes = np.zeros((6, 3))
+    value = 0.0
+    for q in range(members.shape[0]):
+        i, j = ends[members[q], 0], ends[members[q], 1]
+        vx = pose[j, 0] - pose[i, 0]
+        vy = pose[j, 1] - pose[i, 1]
+        vz = pose[j, 2] - pose[i, 2]
+        length = np.sqrt(vx * vx + vy * vy + vz * vz)
+        ratio = length / l_ref
+        over = ratio - 1.1 if ratio > 1.1 else 0.0
+        value += 0.1 * (ratio - 1.0) ** 2 + 100.0 * over * over
+        den = length * l_ref if length * l_ref > 1e-12 else 1e-12
+        coef = (0.2 * (ratio - 1.0) + 200.0 * over) / den
+        nodes[j, 0] += coef * vx
+        nodes[j, 1] += coef * vy
+        nodes[j, 2] += coef * vz
+        nodes[i, 0] -= coef * vx
+        nodes[i, 1] -= coef * vy
+        nodes[i, 2] -= coef * vz
+    for f in range(free.shape[0]):
+        for c in range(3):
+            k = 3 * f + c
+            step = x[k] - guess[k]
+            value += weight * step * step
+            grad[k] = nodes[free[f], c] * scale + 2.0 * weight * step
+    return value
+
+
+def _batch_py(x, count, step, base, free, scale, members, triples, face, pairs, weights,
+              sup_n, sup_c, reg_n, reg_c, lim, sign, ends, out, manip, poses):
+    """g at x (row 0 of ``out``) and, for ``count`` > 1, at x + step·eᵢ (rows 1..n), from
+    one call of the compiled kernel (its near-pair rule then spans the batch, as the
+    Python code's forward-difference batches do). False when a value is not finite."""
+    for k in range(count):
+        for i in range(6):
+            for c in range(3):
+                poses[k, i, c] = base[i, c]
+        for f in range(free.shape[0]):
+            for c in range(3):
+                v = x[3 * f + c]
+                if k == 3 * f + c + 1:
+                    v = v + step
+                poses[k, free[f], c] = v * scale
+    _values_jit(poses[:count], members, triples, face, pairs, free, weights, sup_n, sup_c,
+                reg_n, reg_c, lim, scale, sign, ends, out[:count], -np.inf, manip[:count])
+    for k in range(count):
+        for c in range(out.shape[1]):
+            if not np.isfinite(out[k, c]):
+                return False
+    return True
+
+
+def _sqp_py(x0, guess, weight, base, free, scale, l_ref, members, triples, face, pairs,
+            weights, sup_n, sup_c, reg_n, reg_c, lim, sign, ends, size, max_iterations,
+            ftol, step, x_out):
+    """The method of the module docstring from x0; the point into ``x_out``. Returns
+    (CONVERGED or the reason it stopped, iterations)."""
+    n = x0.shape[0]
+    m = size
+    poses = np.empty((n + 1, 6, 3))
+    out = np.empty((n + 1, m))
+    manip = np.empty(n + 1)
+    pose = np.empty((6, 3))
+    x = x0.copy()
+    grad = np.empty(n)
+    f = _objective_jit(x, guess, weight, base, free, scale, l_ref, members, ends, grad, pose)
+    if not _batch_jit(x, n + 1, step, base, free, scale, members, triples, face, pairs,
+                      weights, sup_n, sup_c, reg_n, reg_c, lim, sign, ends, out, manip,
+                      poses):
+        return NOT_FINITE, 0
+    g = out[0].copy()
+    jac = np.empty((m, n))
+    for i in range(n):
+        for c in range(m):
+            jac[c, i] = (out[i + 1, c] - g[c]) / step
+    hess = np.eye(n)
+    mu = np.zeros(m)
+    lam = np.zeros(m)
+    d = np.empty(n)
+    xt = np.empty(n)
+    grad_t = np.empty(n)
+    rhs = np.empty(m)
+    for it in range(max_iterations):
+        for c in range(m):
+            rhs[c] = -g[c]
+        status = _qp_jit(hess, grad, jac, rhs, d, lam, 1e-12)
+        if status == 2:                     # (rounding) restart the Hessian once
+            hess = np.eye(n)
+            status = _qp_jit(hess, grad, jac, rhs, d, lam, 1e-12)
+        relax = 0.0
+        if status == 1:
+            relax = _relaxed_jit(hess, grad, jac, g, d, lam)
+            status = 0 if relax < 1.0 else 1
+        if status != 0:
+            return SUBPROBLEM_FAILED, it
+        violation = 0.0
+        for c in range(m):
+            mu[c] = max(abs(lam[c]), 0.5 * (mu[c] + abs(lam[c])))
+            if g[c] < 0.0:
+                violation += mu[c] * -g[c]
+        slope = -(1.0 - relax) * violation
+        for k in range(n):
+            slope += grad[k] * d[k]
+        merit = f + violation
+        if not slope < 0.0:
+            step_norm = 0.0
+            for k in range(n):
+                step_norm += d[k] * d[k]
+            infeasible = 0.0
+            for c in range(m):
+                if g[c] < 0.0:
+                    infeasible -= g[c]
+            if np.sqrt(step_norm) < ftol and infeasible < ftol:
+                for k in range(n):
+                    x_out[k] = x[k]
+                return CONVERGED, it
+            return LINE_SEARCH_FAILED, it
+        alpha = 1.0
+        accepted = False
+        f_t = 0.0
+        for _ in range(10):
+            for k in range(n):
+                xt[k] = x[k] + alpha * d[k]
+            f_t = _objective_jit(xt, guess, weight, base, free, scale, l_ref, members,
+                                 ends, grad_t, pose)
+            finite = _batch_jit(xt, 1, step, base, free, scale, members, triples, face,
+                                pairs, weights, sup_n, sup_c, reg_n, reg_c, lim, sign, ends,
+                                out, manip, poses)
+            merit_t = np.inf
+            if finite and np.isfinite(f_t):
+                merit_t = f_t
+                for c in range(m):
+                    if out[0, c] < 0.0:
+                        merit_t += mu[c] * -out[0, c]
+            if merit_t - merit <= 0.1 * alpha * slope:
+                accepted = True
+                break
+            shrink = 0.1
+            if merit_t < np.inf:
+                shrink = max(0.5 * alpha * slope / (alpha * slope - (merit_t - merit)), 0.1)
+            alpha *= min(shrink, 1.0)
+        if not accepted:
+            return LINE_SEARCH_FAILED, it
+        infeasible = 0.0
+        for c in range(m):
+            if out[0, c] < 0.0:
+                infeasible -= out[0, c]
+        moved = 0.0
+        for k in range(n):
+            moved += (alpha * d[k]) ** 2
+        if (abs(f_t - f) < ftol or np.sqrt(moved) < ftol) and infeasible < ftol:
+            for k in range(n):
+                x_out[k] = xt[k]
+            return CONVERGED, it + 1
+        # the Lagrangian's gradient before and after the step (the same multipliers)
+        old_l = np.empty(n)
+        for k in range(n):
+            s = grad[k]
+            for c in range(m):
+                s -= jac[c, k] * lam[c]
+            old_l[k] = s
+        if not _batch_jit(xt, n + 1, step, base, free, scale, members, triples, face,
+                          pairs, weights, sup_n, sup_c, reg_n, reg_c, lim, sign, ends, out,
+                          manip, poses):
+            return NOT_FINITE, it + 1
+        for c in range(m):
+            g[c] = out[0, c]
+        for i in range(n):
+            for c in range(m):
+                jac[c, i] = (out[i + 1, c] - g[c]) / step
+        s_vec = np.empty(n)
+        y_vec = np.empty(n)
+        for k in range(n):
+            grad[k] = grad_t[k]
+            s = grad[k]
+            for c in range(m):
+                s -= jac[c, k] * lam[c]
+            y_vec[k] = s - old_l[k]
+            s_vec[k] = xt[k] - x[k]
+            x[k] = xt[k]
+        f = f_t
+        # Powell's damped BFGS update (keeps hess positive definite)
+        hs = hess @ s_vec
+        shs = 0.0
+        sy = 0.0
+        for k in range(n):
+            shs += s_vec[k] * hs[k]
+            sy += s_vec[k] * y_vec[k]
+        if shs > 1e-300:
+            if sy < 0.2 * shs:
+                theta = 0.8 * shs / (shs - sy)
+                for k in range(n):
+                    y_vec[k] = theta * y_vec[k] + (1.0 - theta) * hs[k]
+                sy = 0.2 * shs
+            if sy > 1e-300:
+                for i in range(n):
+                    for j in range(n):
+                        hess[i, j] += y_vec[i] * y_vec[j] / sy - hs[i] * hs[j] / shs
+    for k in range(n):
+        x_out[k] = x[k]
+    return ITERATION_LIMIT, max_iterations
+
+
+def _build() -> None:
+    """Compile this module's functions (numba, cached on disk) over kernels' compiled
+    constraint kernel; leaves the module "off" when that kernel is not in use."""
+    global _values_jit, _qp_jit, _relaxed_jit, _objective_jit, _batch_jit, _sqp, _state
+    from prtv_bench.locomotion import kernels
+
+    if kernels.backend() != "numba":
+        _state = "off"
+        return
+    try:
+        _values_jit = kernels._kernel
+        _qp_jit = njit(_dual_qp_py)
+        _relaxed_jit = njit(_relaxed_step_py)
+        _objective_jit = njit(_objective_py)
+        _batch_jit = njit(_batch_py)
+        _sqp = njit(_sqp_py)
+        _state = "numba"
+    except Exception as err:  # noqa: BLE001 - any failure to compile: SLSQP (scipy) decides
+        _state = "off"
+        log.warning("compiled keyframe SQP unavailable (%s: %s); SLSQP (scipy) solves "
+                    "every keyframe", type(err).__name__, err)
+
+
+def keyframe_sqp(problem, x0: np.ndarray, guess: np.ndarray, weight: float,
+                 max_iterations: int, ftol: float, step: float
+                 ) -> tuple[np.ndarray | None, int]:
+    """Minimise ``problem``'s shape objective (:meth:`~.keyframes.KeyframeProblem.objective`
+    with ``guess`` and ``weight``) under its constraints from x0 (normalised coordinates)
+    with the compiled method; (the point, CONVERGED) when it converged, else (None, the
+    reason it stopped): the caller then solves with scipy's SLSQP. (None, -1) when the
+    compiled code is not in use (``PRTV_BENCH_NUMBA=0``, no numba)."""
+    if _state == "unset":
+        _build()
+    if _sqp is None:
+        return None, -1
+    (members, triples, face, pairs, free, weights, sup_n, sup_c, reg_n, reg_c,
+     lim) = problem._kernel_args
+    from prtv_bench.locomotion.kernels import _MEMBER_ENDS, _SIGN
+
+    x = np.empty(len(x0))
+    status, _ = _sqp(np.ascontiguousarray(x0, dtype=np.float64),
+                     np.ascontiguousarray(guess, dtype=np.float64), float(weight),
+                     np.ascontiguousarray(problem.base, dtype=np.float64), free,
+                     problem.scale, problem.l_ref, members, triples, face, pairs, weights,
+                     sup_n, sup_c, reg_n, reg_c, lim, _SIGN, _MEMBER_ENDS, problem.size,
+                     int(max_iterations), float(ftol), float(step), x)
+    if status != CONVERGED or not np.isfinite(x).all():
+        return None, status
+    return x, status

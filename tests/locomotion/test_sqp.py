@@ -1,0 +1,171 @@
+"""The compiled keyframe SQP: its subproblem solver against an exhaustive active-set search,
+the whole method against scipy's SLSQP on the gait's own keyframe problems, and the gait's
+fall-back to SLSQP."""
+
+from __future__ import annotations
+
+import itertools
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.optimize import minimize
+
+import prtv_bench.locomotion.gait as gait_module
+import prtv_bench.locomotion.keyframes as keyframes
+from prtv_bench.locomotion import LocomotionParams, kernels, simulate_plan, sqp
+from prtv_bench.locomotion.synthetic import make_plan, strip
+from prtv_bench.plan import read_plan
+
+needs_numba = pytest.mark.skipif(kernels.backend() != "numba",
+                                 reason="numba is not available (SLSQP solves every keyframe)")
+
+
+def _brute_force_qp(hess, lin, rows, rhs):
+    """The optimum of the strictly convex QP by trying every active set (KKT), or None."""
+    n, m = len(lin), len(rhs)
+    best = None
+    for k in range(min(n, m) + 1):
+        for subset in itertools.combinations(range(m), k):
+            s = list(subset)
+            kkt = np.zeros((n + k, n + k))
+            kkt[:n, :n] = hess
+            kkt[:n, n:] = -rows[s].T
+            kkt[n:, :n] = rows[s]
+            try:
+                sol = np.linalg.solve(kkt, np.concatenate([-lin, rhs[s]]))
+            except np.linalg.LinAlgError:
+                continue
+            x, lam = sol[:n], sol[n:]
+            if (rows @ x - rhs >= -1e-9).all() and (lam >= -1e-9).all():
+                value = 0.5 * x @ hess @ x + lin @ x
+                if best is None or value < best[0]:
+                    best = (value, x)
+    return best
+
+
+@pytest.fixture(scope="module")
+def compiled_qp():
+    if kernels.backend() != "numba":
+        pytest.skip("numba is not available")
+    sqp._build()
+    return sqp._qp_jit
+
+
+@pytest.mark.parametrize("compiled", [False, True], ids=["python", "numba"])
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 5), m=st.integers(1, 7))
+def test_the_subproblem_solver_finds_the_optimum_or_reports_infeasibility(compiled, seed, n,
+                                                                          m, request):
+    solve = request.getfixturevalue("compiled_qp") if compiled else sqp._dual_qp_py
+    rng = np.random.default_rng(seed)
+    a = rng.normal(size=(n, n))
+    hess = a @ a.T + 0.1 * np.eye(n)
+    lin, rows, rhs = rng.normal(size=n), rng.normal(size=(m, n)), rng.normal(size=m)
+    d, lam = np.empty(n), np.empty(m)
+    status = solve(hess, lin, rows, rhs, d, lam, 1e-12)
+    ref = _brute_force_qp(hess, lin, rows, rhs)
+    if ref is None:
+        assert status == 1                  # infeasible
+        return
+    assert status == 0
+    assert np.allclose(d, ref[1], atol=1e-7)
+    # KKT: stationarity with non-negative multipliers, complementary slackness
+    assert np.abs(hess @ d + lin - rows.T @ lam).max() < 1e-8
+    assert lam.min() >= 0.0
+    assert np.abs(lam * (rows @ d - rhs)).max() < 1e-8
+
+
+def test_an_inconsistent_subproblem_is_reported_and_a_non_convex_one_refused():
+    d, lam = np.empty(1), np.empty(2)
+    rows, rhs = np.array([[1.0], [-1.0]]), np.array([1.0, 0.0])      # x >= 1 and x <= 0
+    assert sqp._dual_qp_py(np.eye(1), np.zeros(1), rows, rhs, d, lam, 1e-12) == 1
+    assert sqp._dual_qp_py(-np.eye(1), np.zeros(1), rows, rhs, d, lam, 1e-12) == 2
+
+
+def _recorded_problems(plan, monkeypatch):
+    """(problem, x0, weight) of every keyframe the gait hands to the solver in a roll."""
+    seen = []
+    solver = keyframes.keyframe_sqp
+
+    def recording(problem, x0, guess, weight, *args):
+        seen.append((problem, np.array(x0), weight))
+        return solver(problem, x0, guess, weight, *args)
+
+    monkeypatch.setattr(keyframes, "keyframe_sqp", recording)
+    simulate_plan(plan)
+    monkeypatch.setattr(keyframes, "keyframe_sqp", solver)
+    return seen
+
+
+def _slsqp(problem, x0, weight):
+    eye = 1e-6 * np.eye(len(x0))
+    res = minimize(lambda y: float(problem.objective(y, x0, weight)[0]), x0,
+                   jac=lambda y: problem.objective_gradient(y, x0, weight), method="SLSQP",
+                   constraints=[{"type": "ineq",
+                                 "fun": lambda y: keyframes._forward_jacobian(problem, y,
+                                                                              eye)[0],
+                                 "jac": lambda y: keyframes._forward_jacobian(problem, y,
+                                                                              eye)[1]}],
+                   options={"maxiter": 80, "ftol": 1e-7})
+    return res.x
+
+
+@needs_numba
+def test_the_compiled_sqp_reaches_slsqps_optima_on_the_gaits_keyframes(monkeypatch):
+    """A PRT-V plan of Table I (workspace 1, condition 3, seed 1; its size changes make
+    keyframes no template fits): every keyframe the gait had to solve, solved by both
+    methods from the same guess. The compiled one converges on nearly all of them, its
+    points meet the constraints wherever SLSQP's do, and nearly all reach the same
+    optimum."""
+    plan = read_plan(Path(__file__).with_name("data") / "table1_prtv_ws1_c3_s1.json")
+    problems = _recorded_problems(plan, monkeypatch)
+    assert len(problems) >= 15
+    converged = same = 0
+    for problem, x0, weight in problems:
+        x, status = sqp.keyframe_sqp(problem, x0, x0, weight, 80, 1e-7, 1e-6)
+        ref = _slsqp(problem, x0, weight)
+        ref_ok = problem.values(problem.poses(ref))[0].min() >= -1e-7
+        if x is None:
+            assert status in (sqp.SUBPROBLEM_FAILED, sqp.LINE_SEARCH_FAILED,
+                              sqp.ITERATION_LIMIT, sqp.NOT_FINITE)
+            continue
+        converged += 1
+        worst = problem.values(problem.poses(x))[0].min()
+        assert worst >= -1e-6 or not ref_ok
+        ours = float(problem.objective(x, x0, weight)[0])
+        theirs = float(problem.objective(ref, x0, weight)[0])
+        same += abs(ours - theirs) <= 1e-6 * max(1.0, abs(theirs))
+    assert converged >= 0.9 * len(problems)
+    assert same >= 0.8 * len(problems)
+
+
+@needs_numba
+def test_the_compiled_sqp_is_deterministic():
+    plan = make_plan(strip([1.0, 1.15, 1.3, 1.3], distortion=0.12, seed=5))
+    a, b = simulate_plan(plan), simulate_plan(plan)
+    assert a.metrics["locomotion_time_s"] == b.metrics["locomotion_time_s"]
+    assert np.array_equal(a.series.poses, b.series.poses)
+
+
+def test_keyframes_the_compiled_sqp_does_not_solve_go_to_slsqp(monkeypatch):
+    """When the compiled method stops without converging (here: always), every keyframe is
+    solved by scipy's SLSQP as before, and the strip still rolls."""
+    calls = []
+    real = keyframes.minimize
+
+    def counting(*args, **kwargs):
+        calls.append(kwargs.get("method"))
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(keyframes, "keyframe_sqp",
+                        lambda *args: (None, sqp.SUBPROBLEM_FAILED))
+    monkeypatch.setattr(keyframes, "minimize", counting)
+    plan = make_plan(strip([1.0, 1.1, 1.25, 1.25, 1.1], distortion=0.12, seed=3))
+    result = simulate_plan(plan, LocomotionParams())
+    assert result.feasible
+    assert calls and set(calls) == {"SLSQP"}
+    assert result.metrics["keyframes_solved"] >= 1
+    assert gait_module.solve_keyframe is keyframes.solve_keyframe
