@@ -50,7 +50,7 @@ from prtv_bench.locomotion.kernels import (
     segments_covered,
 )
 from prtv_bench.locomotion.params import LocomotionParams
-from prtv_bench.locomotion.sqp import keyframe_sqp
+from prtv_bench.locomotion.sqp import SUBPROBLEM_FAILED, keyframe_sqp
 from prtv_bench.locomotion.truss import (
     ANGLE_TRIPLES,
     FACE_ANGLE_MASK,
@@ -576,10 +576,10 @@ def solve_keyframe(problem: KeyframeProblem, guesses: list[np.ndarray],
         return x, worst
 
     for x0 in xs[:2]:  # the two best-informed guesses (a third rarely helps, and costs)
-        # the compiled SQP (sqp.py); SLSQP (scipy) where it does not reach an accepted point
-        x, _ = keyframe_sqp(problem, x0, x0, weight, max_iterations, 1e-7, step)
-        tried = [] if x is None else [polished(x)]
-        if not tried or tried[0][1] < -1e-7:
+        # the compiled SQP (sqp.py), else SLSQP (scipy): see sqp.py's docstring for when
+        x, status = keyframe_sqp(problem, x0, x0, weight, max_iterations, 1e-7, step)
+        tried = [polished(x0 if x is None else x)]
+        if status != SUBPROBLEM_FAILED and tried[0][1] < -1e-7:
             res = minimize(lambda y, x0=x0: float(problem.objective(y, x0, weight)[0]), x0,
                            jac=lambda y, x0=x0: problem.objective_gradient(y, x0, weight),
                            method="SLSQP", options={"maxiter": max_iterations, "ftol": 1e-7},

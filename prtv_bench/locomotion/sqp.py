@@ -27,14 +27,19 @@ as one compiled call:
 - **Stop**: as SLSQP with ``ftol``: when the objective changes by less than ``ftol`` (or
   the step is shorter than it) and the constraints are violated by less than ``ftol`` in
   all.
+- **Inconsistent linearisation**: relaxed as SLSQP relaxes it (:func:`_relaxed_step_py`).
 
 The method is SLSQP's, not its code: the iterates differ in their rounding and in details
-of the subproblem (SLSQP solves it as a least-squares problem with NNLS, and augments an
-inconsistent linearisation with an extra variable, which this code does not), so a
-keyframe may come out a little different. Whenever this solver stops without converging
-(an infeasible subproblem, a failed line search, the iteration limit, a non-finite value),
-the caller runs scipy's SLSQP from the same guess instead, as it always did, so a keyframe
-this code cannot solve loses nothing. The code is plain Python over numpy arrays compiled
+of the subproblem (SLSQP solves it as a least-squares problem with NNLS), so a keyframe may
+come out a little different (a local optimum of the shape cost other than SLSQP's on 3 of
+the 23 keyframes of the test's PRT-V plan). When this solver stops without converging after
+a failed line search, at the iteration limit or on a non-finite value, or its point is not
+accepted, the caller runs scipy's SLSQP from the same guess, as it always did, and keeps
+the better point. When it stops because even the relaxed subproblem allows no step toward
+feasibility, SLSQP is not run: on the keyframes of 4 PRT-V plans and 3 paper-rules plans
+of workspace 1 (281 solves) that happened 42 times, and SLSQP found no admissible pose in
+any of them, while it cost most of the time of rolling a paper-rules plan. (After a failed
+line search, 38 times, SLSQP found one.) The code is plain Python over numpy arrays compiled
 by numba (:func:`keyframe_sqp` compiles it on first use, its on-disk cache keyed to this
 file, :data:`prtv_bench.numba_support.COMPILED_MODULES`); without numba (``PRTV_BENCH_NUMBA=0``)
 the caller uses scipy's SLSQP as before. ``tests/locomotion/test_sqp.py`` compares the

@@ -150,22 +150,42 @@ def test_the_compiled_sqp_is_deterministic():
     assert np.array_equal(a.series.poses, b.series.poses)
 
 
-def test_keyframes_the_compiled_sqp_does_not_solve_go_to_slsqp(monkeypatch):
-    """When the compiled method stops without converging (here: always), every keyframe is
-    solved by scipy's SLSQP as before, and the strip still rolls."""
+@pytest.mark.parametrize("status", [sqp.LINE_SEARCH_FAILED, sqp.ITERATION_LIMIT,
+                                    sqp.NOT_FINITE, -1])
+def test_keyframes_the_compiled_sqp_does_not_solve_go_to_slsqp(monkeypatch, status):
+    """When the compiled method stops without converging (here: always; -1: numba not in
+    use), every keyframe is solved by scipy's SLSQP as before, and the strip still rolls."""
     calls = []
     real = keyframes.minimize
 
     def counting(*args, **kwargs):
-        calls.append(kwargs.get("method"))
+        calls.append("phase 1" if kwargs.get("bounds") else kwargs.get("method"))
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(keyframes, "keyframe_sqp", lambda *args: (None, status))
+    monkeypatch.setattr(keyframes, "minimize", counting)
+    plan = make_plan(strip([1.0, 1.1, 1.25, 1.25, 1.1], distortion=0.12, seed=3))
+    result = simulate_plan(plan, LocomotionParams())
+    assert result.feasible
+    assert calls and set(calls) == {"SLSQP"}
+    assert result.metrics["keyframes_solved"] >= len(calls)
+    assert gait_module.solve_keyframe is keyframes.solve_keyframe
+
+
+def test_a_keyframe_without_a_step_toward_feasibility_is_not_handed_to_slsqp(monkeypatch):
+    """SUBPROBLEM_FAILED (even the relaxed subproblem allows no step): the guess is kept and
+    only the phase-1 search for the most feasible pose runs, no SLSQP of the shape cost."""
+    calls = []
+    real = keyframes.minimize
+
+    def counting(*args, **kwargs):
+        calls.append("phase 1" if kwargs.get("bounds") else kwargs.get("method"))
         return real(*args, **kwargs)
 
     monkeypatch.setattr(keyframes, "keyframe_sqp",
                         lambda *args: (None, sqp.SUBPROBLEM_FAILED))
     monkeypatch.setattr(keyframes, "minimize", counting)
     plan = make_plan(strip([1.0, 1.1, 1.25, 1.25, 1.1], distortion=0.12, seed=3))
-    result = simulate_plan(plan, LocomotionParams())
-    assert result.feasible
-    assert calls and set(calls) == {"SLSQP"}
-    assert result.metrics["keyframes_solved"] >= 1
-    assert gait_module.solve_keyframe is keyframes.solve_keyframe
+    simulate_plan(plan, LocomotionParams())
+    assert "SLSQP" not in calls
+    assert "phase 1" in calls       # the guesses missed, so phase 1 looked for the best pose
