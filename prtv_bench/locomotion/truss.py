@@ -313,24 +313,32 @@ def obstacle_clearance(pose: np.ndarray, workspace: Workspace | None,
     end = xy[:, MEMBERS[:, 1], :]
     per_member = np.full((count, N_MEMBERS), np.inf)
     lines = None
+    circles = [int(i) for i in candidates if isinstance(workspace.obstacles[int(i)], Circle)]
+    # the circles in chunks, each one broadcast pass (the same floats as one per circle)
+    for lo in range(0, len(circles), _CIRCLE_CHUNK):
+        chunk = [workspace.obstacles[i] for i in circles[lo:lo + _CIRCLE_CHUNK]]
+        centres = np.array([c.center for c in chunk], dtype=float)[:, None, None, :]
+        radii = np.array([c.radius_m for c in chunk], dtype=float)[:, None, None]
+        d = np.maximum(_point_segment_distance(centres, start, end) - radii, 0.0)
+        per_member = np.minimum(per_member, d.min(axis=0))
     for idx in candidates:
-        obstacle = workspace.obstacles[int(idx)]
-        if isinstance(obstacle, Circle):
-            centre = np.asarray(obstacle.center, dtype=float)
-            d = _point_segment_distance(centre, start, end) - obstacle.radius_m
-            d = np.maximum(d, 0.0)
-        else:
-            if lines is None:
-                coords = np.stack([start, end], axis=-2).reshape(-1, 2, 2)
-                lines = shapely.linestrings(coords)
-            d = shapely.distance(lines, workspace.geometries[int(idx)]).reshape(
-                count, N_MEMBERS)
+        if isinstance(workspace.obstacles[int(idx)], Circle):
+            continue
+        if lines is None:
+            coords = np.stack([start, end], axis=-2).reshape(-1, 2, 2)
+            lines = shapely.linestrings(coords)
+        d = shapely.distance(lines, workspace.geometries[int(idx)]).reshape(count, N_MEMBERS)
         per_member = np.minimum(per_member, d)
     closest = per_member.argmin(axis=1)
     clearance = per_member[np.arange(count), closest]
     if math.isfinite(horizon):
         clearance = np.where(clearance > horizon, np.inf, clearance)
     return clearance, closest
+
+
+#: circles measured in one broadcast pass by obstacle_clearance (bounds its memory:
+#: chunk × instants × 12 members)
+_CIRCLE_CHUNK = 64
 
 
 def _point_segment_distance(point: np.ndarray, start: np.ndarray, end: np.ndarray) -> np.ndarray:

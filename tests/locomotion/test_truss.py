@@ -198,6 +198,34 @@ def test_obstacle_clearance_of_projected_members():
     assert far[0] == np.inf  # nothing within the horizon
 
 
+def test_obstacle_clearance_of_many_circles_is_the_circle_by_circle_minimum():
+    """The circles are measured in broadcast chunks (more than one chunk here, beside a
+    rectangle): the same floats as measuring one circle at a time, and the same member."""
+    rng = np.random.default_rng(7)
+    circles = tuple(Circle((float(x), float(y)), float(r)) for x, y, r in zip(
+        rng.uniform(-8, 8, 150), rng.uniform(-8, 8, 150), rng.uniform(0.1, 0.6, 150),
+        strict=True))
+    ws = Workspace(name="w", bounds=Bounds(-10, 10, -10, 10), start=(0, 0), goal=(9, 9),
+                   obstacles=circles + (Rectangle((-9.5, -9.5), (-9.0, 9.0)),))
+    poses = T.regular_octahedron(1.2)[None] + np.concatenate(
+        [rng.uniform(-6, 6, (40, 1, 2)), np.zeros((40, 1, 1))], axis=2)
+    clearance, member = T.obstacle_clearance(poses, ws)
+    xy = poses[..., :2]
+    start, end = xy[:, T.MEMBERS[:, 0]], xy[:, T.MEMBERS[:, 1]]
+    per_member = np.full((len(poses), 12), np.inf)
+    for c in circles:
+        d = T._point_segment_distance(np.array(c.center), start, end) - c.radius_m
+        per_member = np.minimum(per_member, np.maximum(d, 0.0))
+    import shapely
+    lines = shapely.linestrings(np.stack([start, end], axis=-2).reshape(-1, 2, 2))
+    per_member = np.minimum(per_member, shapely.distance(lines, ws.geometries[-1]).reshape(
+        len(poses), 12))
+    assert T._CIRCLE_CHUNK < len(circles)
+    assert np.array_equal(member, per_member.argmin(axis=1))
+    assert np.array_equal(clearance, per_member.min(axis=1))
+    assert (clearance == 0.0).any() and (clearance > 0.0).any()
+
+
 @settings(max_examples=40, deadline=None, derandomize=True)
 @given(seed=st.integers(0, 2**32 - 1), horizon=st.sampled_from([0.3, 1.0, 2.5]))
 def test_obstacle_clearance_within_a_horizon_equals_the_full_measurement(seed, horizon):
