@@ -302,10 +302,8 @@ class KeyframeGait:
                 support_len: float, target_len: float,
                 last_ground: list[int] | None = None,
                 manip: np.ndarray | None = None) -> None:
-        """Record the instants ``poses`` (and, when the check that passed them computed
-        it, their manipulability; else NaN)."""
-        self.out.manip.extend([math.nan] * len(poses) if manip is None
-                              else manip.tolist())
+        """Record the instants ``poses`` as one block (and, when the check that passed them
+        computed it, their manipulability; else NaN)."""
         count = len(poses)
         if not count:
             return
@@ -316,11 +314,13 @@ class KeyframeGait:
             mask[-1, last_ground] = True
         out = self.out
         out.poses.append(poses)
-        out.phase.extend([phase] * count)
-        out.step.extend([step] * count)
+        out.manip.append(np.full(count, math.nan) if manip is None else manip)
         out.ground.append(mask)
-        out.support.extend([support_len] * count)
-        out.target.extend([target_len] * count)
+        out.counts.append(count)
+        out.phase.append(phase)
+        out.step.append(step)
+        out.support.append(support_len)
+        out.target.append(target_len)
 
     # ----------------------------------------------------------------- the walk
     def run(self, nodes0: np.ndarray) -> GaitOutput:
@@ -358,7 +358,8 @@ class KeyframeGait:
         mask = np.zeros((1, N_NODES), dtype=bool)
         mask[:, ground] = True
         self.out.poses.append(pose[None])
-        self.out.manip.append(math.nan)
+        self.out.manip.append(np.full(1, math.nan))
+        self.out.counts.append(1)
         self.out.phase.append(START)
         self.out.step.append(0)
         self.out.ground.append(mask)

@@ -22,6 +22,15 @@ class EdgeFrame:
     n: np.ndarray
     scale: float
 
+    def __post_init__(self):
+        # the maps as one affine 3×3 each (two numpy calls per transform, not seven: they
+        # run for every keyframe and template)
+        self._offset = np.array([self.origin[0], self.origin[1], 0.0])
+        self._to_local = np.array([[self.u[0], self.n[0], 0.0], [self.u[1], self.n[1], 0.0],
+                                   [0.0, 0.0, 1.0]]) / self.scale
+        self._to_world = np.array([[self.u[0], self.u[1], 0.0], [self.n[0], self.n[1], 0.0],
+                                   [0.0, 0.0, 1.0]]) * self.scale
+
     @classmethod
     def of_edge(cls, pa: np.ndarray, pb: np.ndarray, toward: np.ndarray,
                 scale: float) -> EdgeFrame:
@@ -33,14 +42,12 @@ class EdgeFrame:
         return cls(mid, u, n, float(scale))
 
     def to_local(self, points: np.ndarray) -> np.ndarray:
-        pts = np.asarray(points, dtype=float)
-        d = pts[:, :2] - self.origin
-        return np.column_stack([d @ self.u, d @ self.n, pts[:, 2]]) / self.scale
+        """(k, 3) world points in the frame: (along u, along n, height), over the scale."""
+        return (np.asarray(points, dtype=float) - self._offset) @ self._to_local
 
     def to_world(self, local: np.ndarray) -> np.ndarray:
-        q = np.asarray(local, dtype=float) * self.scale
-        xy = self.origin + q[:, :1] * self.u + q[:, 1:2] * self.n
-        return np.column_stack([xy, q[:, 2]])
+        """The inverse of :meth:`to_local`."""
+        return np.asarray(local, dtype=float) @ self._to_world + self._offset
 
 
 def balanced_guess(pose: np.ndarray, free: tuple[int, int], weights: np.ndarray,

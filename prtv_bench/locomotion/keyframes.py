@@ -164,8 +164,7 @@ def segments_in_union(starts: np.ndarray, ends: np.ndarray, region_a, region_b,
     return bool(covered.all())
 
 
-def straight_samples(p0: np.ndarray, p1: np.ndarray, res: float,
-                      max_steps: int) -> np.ndarray:
+def straight_samples(p0: np.ndarray, p1: np.ndarray, res: float, max_steps: int) -> np.ndarray:
     """Instants of the straight move p0 → p1 (p0 excluded), at most ``res`` of node motion
     and of member change apart (at least 2, at most ``max_steps``); from the compiled loop
     where numba is in use (the same floats)."""
@@ -261,6 +260,7 @@ class KeyframeProblem:
                  reference_length_m: float):
         self.base = np.array(base, dtype=float)
         self.free = np.array(free, dtype=int)
+        self._free_nodes = [int(node) for node in free]
         self.weights = np.asarray(weights, dtype=float)
         self.limits = limits
         self.support = support
@@ -282,10 +282,12 @@ class KeyframeProblem:
     # ----------------------------------------------------------------- poses
     def poses(self, x: np.ndarray) -> np.ndarray:
         """(K, 6, 3) poses for (K, 3·n_free) normalised free coordinates (×scale)."""
-        x = np.atleast_2d(x)
-        poses = np.empty((len(x), N_NODES, 3))
-        poses[:] = self.base
-        poses[:, self.free, :] = x.reshape(len(x), len(self.free), 3) * self.scale
+        x = np.asarray(x, dtype=float)
+        count = 1 if x.ndim == 1 else len(x)
+        poses = np.repeat(self.base[None], count, axis=0)
+        coords = x.reshape(count, -1, 3) * self.scale
+        for i, node in enumerate(self._free_nodes):   # basic indexing: cheaper than fancy
+            poses[:, node] = coords[:, i]
         return poses
 
     def encode(self, pose: np.ndarray) -> np.ndarray:
@@ -482,8 +484,7 @@ def _most_feasible(problem: KeyframeProblem, x0: np.ndarray, eye: np.ndarray,
         return jac
 
     def fun(y):
-        d = y[:n] - x0
-        return -y[n] + 1e-3 * float(d @ d)
+        return -y[n] + 1e-3 * float((y[:n] - x0) @ (y[:n] - x0))
 
     def fun_jac(y):
         return np.append(2e-3 * (y[:n] - x0), -1.0)
@@ -561,8 +562,7 @@ def solve_keyframe(problem: KeyframeProblem, guesses: list[np.ndarray],
     memo: dict = {}
 
     def batch(x):
-        """g and its forward-difference Jacobian at x from one vectorised call (SLSQP asks
-        for the value and the Jacobian at the same point; both come from this batch)."""
+        """g and its forward-difference Jacobian at x, from one batch (SLSQP asks for both)."""
         key = x.tobytes()
         if key not in memo:
             memo.clear()

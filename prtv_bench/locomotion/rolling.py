@@ -68,13 +68,17 @@ def roll_keyframes(polygons: list[SupportPolygon], params: LocomotionParams) -> 
     times = np.concatenate([[0.0], np.cumsum(dt)])
     if not (np.isfinite(lengths).all() and np.isfinite(times).all()):
         raise SimulationError("member lengths or times overflow (coordinates too large)")
+    counts = np.array(out.counts, dtype=np.int64)       # the blocks' values, per instant
+    manip = np.concatenate(out.manip)
     return Trajectory(
-        time_s=times, poses=poses, phase=np.array(out.phase, dtype=np.int8),
-        step=np.array(out.step, dtype=np.int32), ground=np.concatenate(out.ground),
-        support_length_m=np.array(out.support), target_length_m=np.array(out.target),
+        time_s=times, poses=poses, phase=np.repeat(np.array(out.phase, dtype=np.int8), counts),
+        step=np.repeat(np.array(out.step, dtype=np.int32), counts),
+        ground=np.concatenate(out.ground),
+        support_length_m=np.repeat(np.array(out.support, dtype=float), counts),
+        target_length_m=np.repeat(np.array(out.target, dtype=float), counts),
         weights=weights, landings=len(labels), landing_errors_m=np.zeros(len(labels)),
         infeasible_steps=out.infeasible_steps,
-        manipulability=np.array(out.manip) if len(out.manip) == len(poses) else None,
+        manipulability=manip if len(manip) == len(poses) else None,
         gait_stats={"keyframes_solved": out.keyframes_solved,
                     "keyframes_reused": out.keyframes_reused, "repairs": out.repairs,
                     "direct_lifts": out.direct, "arched_moves": out.arches,

@@ -44,7 +44,7 @@ class GaitOutput:
     """Instants of the keyframe gait, in the order they happen."""
 
     poses: list[np.ndarray]     # blocks of instants, (k, 6, 3) each
-    phase: list[int]
+    phase: list[int]            # per block (as step, support, target: see counts)
     step: list[int]
     ground: list[np.ndarray]    # the blocks' ground contacts, (k, 6) each
     support: list[float]
@@ -59,6 +59,9 @@ class GaitOutput:
     #: keyframes whose node shadows could not all be kept inside the hull of the triangles
     #: in use (+ shadow margin): every limit holds, the exact obstacle check decides
     unguarded_steps: list = field(default_factory=list)
-    #: per instant, the manipulability the gait's own check computed (NaN: not computed);
-    #: checks.evaluate takes it instead of solving the same eigenvalue problem again
+    #: per block, the manipulability of its instants the gait's own check computed (NaN:
+    #: not computed); checks.evaluate takes it instead of solving the same eigenvalue
+    #: problem again
     manip: list = field(default_factory=list)
+    #: the number of instants of each block
+    counts: list = field(default_factory=list)

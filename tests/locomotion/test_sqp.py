@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from scipy.optimize import minimize
 
@@ -39,7 +39,8 @@ def _brute_force_qp(hess, lin, rows, rhs):
             except np.linalg.LinAlgError:
                 continue
             x, lam = sol[:n], sol[n:]
-            if (rows @ x - rhs >= -1e-9).all() and (lam >= -1e-9).all():
+            scale = 1.0 + np.abs(sol).max()     # (some optima lie far out: relative)
+            if (rows @ x - rhs >= -1e-9 * scale).all() and (lam >= -1e-9 * scale).all():
                 value = 0.5 * x @ hess @ x + lin @ x
                 if best is None or value < best[0]:
                     best = (value, x)
@@ -55,7 +56,8 @@ def compiled_qp():
 
 
 @pytest.mark.parametrize("compiled", [False, True], ids=["python", "numba"])
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=150, deadline=None)
+@example(seed=354, n=2, m=5)        # feasible only far out (x ~ 1e4): tolerances relative
 @given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 5), m=st.integers(1, 7))
 def test_the_subproblem_solver_finds_the_optimum_or_reports_infeasibility(compiled, seed, n,
                                                                           m, request):
@@ -71,11 +73,12 @@ def test_the_subproblem_solver_finds_the_optimum_or_reports_infeasibility(compil
         assert status == 1                  # infeasible
         return
     assert status == 0
-    assert np.allclose(d, ref[1], atol=1e-7)
+    scale = 1.0 + np.abs(ref[1]).max() + np.abs(lam).max()
+    assert np.allclose(d, ref[1], atol=1e-7 * scale)
     # KKT: stationarity with non-negative multipliers, complementary slackness
-    assert np.abs(hess @ d + lin - rows.T @ lam).max() < 1e-8
+    assert np.abs(hess @ d + lin - rows.T @ lam).max() < 1e-8 * scale
     assert lam.min() >= 0.0
-    assert np.abs(lam * (rows @ d - rhs)).max() < 1e-8
+    assert np.abs(lam * (rows @ d - rhs)).max() < 1e-8 * scale * scale
 
 
 def test_an_inconsistent_subproblem_is_reported_and_a_non_convex_one_refused():
