@@ -25,10 +25,9 @@ small change of the step pushed just past a margin gets a few minimum-norm Gauss
 steps on the constraints near their bounds (~4 evaluations of g, a solve ~25). Else the
 shape objective Σ(L/L_ref − 1)² + w·‖x − x_guess‖² is minimised under ``g ≥ 0``, in units
 of L̂ (poses scale with the nominal length, so one normalised problem serves every size),
-by the compiled SQP of :mod:`.sqp`, and by scipy's SLSQP where that does not reach an
-accepted point (or numba is not in use); each forward-difference Jacobian is one batch of
-poses. A solution that misses a *true* limit (not only a margin) means the plan step
-itself has no admissible pose; the caller reports it with the constraints named.
+by the compiled SQP of :mod:`.sqp` (else scipy's SLSQP). A solution that misses a *true*
+limit (not only a margin) means the plan step itself has no admissible pose; the caller
+reports it with the constraints named.
 """
 
 from __future__ import annotations
@@ -50,7 +49,7 @@ from prtv_bench.locomotion.kernels import (
     segments_covered,
 )
 from prtv_bench.locomotion.params import LocomotionParams
-from prtv_bench.locomotion.sqp import SUBPROBLEM_FAILED, keyframe_sqp
+from prtv_bench.locomotion.sqp import SUBPROBLEM_FAILED, keyframe_projection, keyframe_sqp
 from prtv_bench.locomotion.truss import (
     ANGLE_TRIPLES,
     FACE_ANGLE_MASK,
@@ -412,11 +411,12 @@ def _project(problem: KeyframeProblem, accept: KeyframeProblem, x0: np.ndarray,
              slack: float = 1e-3) -> np.ndarray | None:
     """A few minimum-norm Gauss-Newton corrections of ``x0`` onto ``problem``'s tightened
     bounds (the constraints below ``slack``, kept as they become active); the point when it
-    meets ``accept``, else None (the caller then solves). Only for a guess within
-    ``reach`` (units of L̂) of feasibility: a template that a small change of the step
-    pushed just past a margin."""
-    x = x0
-    active = None
+    meets ``accept``, else None (the caller then solves; compiled in :mod:`.sqp`). Only for
+    a guess within ``reach`` (L̂) of feasibility: a template pushed just past a margin."""
+    done, x = keyframe_projection(problem, accept, x0, eye[0, 0], iterations, reach, slack)
+    if done:
+        return x
+    x, active = x0, None
     for _ in range(iterations):
         g, jac = _forward_jacobian(problem, x, eye)
         if not g.min() >= -reach:       # far from feasible, or not finite

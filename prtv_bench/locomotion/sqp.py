@@ -69,6 +69,7 @@ _qp_jit = None
 _objective_jit = None
 _batch_jit = None
 _sqp = None
+_project = None
 _state = "unset"    # "unset" | "numba" | "off"
 
 
@@ -478,10 +479,68 @@ def _sqp_py(x0, guess, weight, base, free, scale, l_ref, members, triples, face,
     return ITERATION_LIMIT, max_iterations
 
 
+def _project_py(x0, base, free, scale, members, triples, face, pairs, weights, sup_n, sup_c,
+                reg_n, reg_c, lim, accept_lim, sign, ends, size, iterations, reach, slack,
+                step, x_out):
+    """:func:`.keyframes._project` compiled: a few minimum-norm Gauss-Newton corrections of
+    x0 onto the constraints below ``slack`` (kept as they become active); True with the
+    point in ``x_out`` when it meets the limits ``accept_lim``, else False."""
+    n = x0.shape[0]
+    m = size
+    poses = np.empty((n + 1, 6, 3))
+    out = np.empty((n + 1, m))
+    manip = np.empty(n + 1)
+    x = x0.copy()
+    active = np.zeros(m, dtype=np.bool_)
+    for _ in range(iterations):
+        if not _batch_jit(x, n + 1, step, base, free, scale, members, triples, face, pairs,
+                          weights, sup_n, sup_c, reg_n, reg_c, lim, sign, ends, out, manip,
+                          poses):
+            return False        # not finite: leave the verdict to the full solve
+        low = 0
+        for c in range(m):
+            if not out[0, c] >= -reach:
+                return False    # far from feasible
+            if out[0, c] < slack:
+                active[c] = True
+                low += 1
+        if low == 0:
+            break
+        k = 0
+        for c in range(m):
+            if active[c]:
+                k += 1
+        rows = np.empty((k, n))
+        rhs = np.empty(k)
+        k = 0
+        for c in range(m):
+            if active[c]:
+                for i in range(n):
+                    rows[k, i] = (out[i + 1, c] - out[0, c]) / step
+                rhs[k] = 2.0 * slack - out[0, c]
+                k += 1
+        d = np.linalg.lstsq(rows, rhs, rcond=_EPS64 * max(k, n))[0]
+        for i in range(n):
+            x[i] += d[i]
+    _batch_jit(x, 1, step, base, free, scale, members, triples, face, pairs, weights, sup_n,
+               sup_c, reg_n, reg_c, accept_lim, sign, ends, out, manip, poses)
+    for c in range(m):
+        if not out[0, c] >= -1e-7:
+            return False
+    for i in range(n):
+        x_out[i] = x[i]
+    return True
+
+
+#: the rounding unit of float64 (numpy's lstsq cut-off is this times the larger dimension)
+_EPS64 = float(np.finfo(np.float64).eps)
+
+
 def _build() -> None:
     """Compile this module's functions (numba, cached on disk) over kernels' compiled
     constraint kernel; leaves the module "off" when that kernel is not in use."""
-    global _values_jit, _qp_jit, _relaxed_jit, _objective_jit, _batch_jit, _sqp, _state
+    global _values_jit, _qp_jit, _relaxed_jit, _objective_jit, _batch_jit, _sqp, _project
+    global _state
     from prtv_bench.locomotion import kernels
 
     if kernels.backend() != "numba":
@@ -494,6 +553,7 @@ def _build() -> None:
         _objective_jit = njit(_objective_py)
         _batch_jit = njit(_batch_py)
         _sqp = njit(_sqp_py)
+        _project = njit(_project_py)
         _state = "numba"
     except Exception as err:  # noqa: BLE001 - any failure to compile: SLSQP (scipy) decides
         _state = "off"
@@ -527,3 +587,28 @@ def keyframe_sqp(problem, x0: np.ndarray, guess: np.ndarray, weight: float,
     if status != CONVERGED or not np.isfinite(x).all():
         return None, status
     return x, status
+
+
+def keyframe_projection(problem, accept, x0: np.ndarray, step: float, iterations: int,
+                        reach: float, slack: float) -> tuple[bool, np.ndarray | None]:
+    """:func:`.keyframes._project` from the compiled code: (True, the point or None), or
+    (False, None) when the compiled code is not in use or ``accept`` differs from
+    ``problem`` in more than its limits (the caller then runs the numpy code)."""
+    if _state == "unset":
+        _build()
+    if (_project is None or accept.size != problem.size or accept.scale != problem.scale
+            or not np.array_equal(accept.base, problem.base)
+            or any(a is not b and not np.array_equal(a, b) for a, b in
+                   zip(accept._kernel_args[:-1], problem._kernel_args[:-1], strict=True))):
+        return False, None
+    (members, triples, face, pairs, free, weights, sup_n, sup_c, reg_n, reg_c,
+     lim) = problem._kernel_args
+    from prtv_bench.locomotion.kernels import _MEMBER_ENDS, _SIGN
+
+    x = np.empty(len(x0))
+    ok = _project(np.ascontiguousarray(x0, dtype=np.float64),
+                  np.ascontiguousarray(problem.base, dtype=np.float64), free, problem.scale,
+                  members, triples, face, pairs, weights, sup_n, sup_c, reg_n, reg_c, lim,
+                  accept._kernel_args[-1], _SIGN, _MEMBER_ENDS, problem.size,
+                  int(iterations), float(reach), float(slack), float(step), x)
+    return True, (x if ok else None)

@@ -146,6 +146,37 @@ def test_the_compiled_sqp_reaches_slsqps_optima_on_the_gaits_keyframes(monkeypat
 
 
 @needs_numba
+def test_the_compiled_projection_is_the_numpy_one(monkeypatch):
+    """The Gauss-Newton projection of a template pushed past a margin, compiled and in
+    numpy, on every keyframe a PRT-V plan of Table I projects: the same verdict and the
+    same point (both ask LAPACK's least-squares for the minimum-norm step)."""
+    seen = []
+    numpy_project = keyframes._project
+
+    def recording(problem, accept, x0, eye, *args):
+        seen.append((problem, accept, np.array(x0), eye))
+        return numpy_project(problem, accept, x0, eye, *args)
+
+    monkeypatch.setattr(keyframes, "_project", recording)
+    simulate_plan(read_plan(Path(__file__).with_name("data") / "table1_prtv_ws1_c3_s1.json"))
+    monkeypatch.setattr(keyframes, "_project", numpy_project)
+    assert len(seen) >= 20
+    found = 0
+    for problem, accept, x0, eye in seen:
+        done, compiled = sqp.keyframe_projection(problem, accept, x0, eye[0, 0], 4, 0.05,
+                                                 1e-3)
+        assert done
+        monkeypatch.setattr(sqp, "_project", None)      # the numpy code
+        reference = keyframes._project(problem, accept, x0, eye)
+        monkeypatch.undo()
+        assert (compiled is None) == (reference is None)
+        if compiled is not None:
+            found += 1
+            assert np.allclose(compiled, reference, rtol=0.0, atol=1e-12)
+    assert found >= 10
+
+
+@needs_numba
 def test_the_compiled_sqp_is_deterministic():
     plan = make_plan(strip([1.0, 1.15, 1.3, 1.3], distortion=0.12, seed=5))
     a, b = simulate_plan(plan), simulate_plan(plan)
