@@ -554,11 +554,41 @@ def _build() -> None:
         _batch_jit = njit(_batch_py)
         _sqp = njit(_sqp_py)
         _project = njit(_project_py)
+        _warm_up(kernels)       # numba compiles on the first call: fail here, not in a roll
         _state = "numba"
     except Exception as err:  # noqa: BLE001 - any failure to compile: SLSQP (scipy) decides
+        _sqp = _project = None
         _state = "off"
         log.warning("compiled keyframe SQP unavailable (%s: %s); SLSQP (scipy) solves "
                     "every keyframe", type(err).__name__, err)
+
+
+def _warm_up(kernels) -> None:
+    """Compile (or load from the cache) both entry points with the argument types of a real
+    call: a regular octahedron on its first three nodes, the other three free."""
+    from prtv_bench.locomotion.truss import (
+        ANGLE_TRIPLES,
+        FACE_ANGLE_MASK,
+        NONADJACENT_PAIRS,
+        regular_octahedron,
+    )
+
+    base = np.ascontiguousarray(regular_octahedron(1.0), dtype=np.float64)
+    free = np.arange(3, 6, dtype=np.int64)
+    triples = np.ascontiguousarray(ANGLE_TRIPLES, dtype=np.int64)
+    face = np.ascontiguousarray(FACE_ANGLE_MASK, dtype=np.bool_)
+    pairs = np.ascontiguousarray(NONADJACENT_PAIRS, dtype=np.int64)
+    halfn, halfc = np.zeros((3, 2)), np.ones(3)
+    size = 24 + len(triples) + int(face.sum()) + 1 + len(pairs) + 3 + 9 + 3
+    lim = np.zeros(len(kernels.LIMIT_FIELDS))
+    x0 = base[3:].ravel().copy()
+    args = (base, free, 1.0, np.arange(12, dtype=np.int64), triples, face, pairs,
+            np.full(6, 1 / 6), halfn, halfc, halfn, halfc, lim)
+    out = np.empty(len(x0))
+    _sqp(x0, x0, 0.05, *args[:2], 1.0, 1.0, *args[3:], kernels._SIGN, kernels._MEMBER_ENDS,
+         size, 1, 1e-7, 1e-6, out)
+    _project(x0, *args, lim, kernels._SIGN, kernels._MEMBER_ENDS, size, 1, 0.05, 1e-3, 1e-6,
+             out)
 
 
 def keyframe_sqp(problem, x0: np.ndarray, guess: np.ndarray, weight: float,

@@ -223,3 +223,32 @@ def test_a_keyframe_without_a_step_toward_feasibility_is_not_handed_to_slsqp(mon
     simulate_plan(plan, LocomotionParams())
     assert "SLSQP" not in calls
     assert "phase 1" in calls       # the guesses missed, so phase 1 looked for the best pose
+
+
+@needs_numba
+def test_the_compiled_solver_is_in_use_where_numba_is():
+    """A solver that failed to compile would fall back to SLSQP without a word but the
+    log's: where numba works, both entry points must be compiled."""
+    if sqp._state == "unset":
+        sqp._build()
+    assert sqp._state == "numba"
+    assert sqp._sqp is not None and sqp._project is not None
+
+
+def test_a_solver_that_does_not_compile_leaves_every_keyframe_to_slsqp(monkeypatch, caplog):
+    def broken(fn):
+        raise RuntimeError("no compiler here")
+
+    for name in ("_values_jit", "_qp_jit", "_relaxed_jit", "_objective_jit", "_batch_jit",
+                 "_sqp", "_project"):
+        monkeypatch.setattr(sqp, name, getattr(sqp, name))   # restored after
+    monkeypatch.setattr(sqp, "_state", "unset")
+    monkeypatch.setattr(sqp, "njit", broken)
+    plan = make_plan(strip([1.0, 1.1, 1.25, 1.25], distortion=0.12, seed=3))
+    with caplog.at_level("WARNING", logger="prtv_bench.locomotion.sqp"):
+        result = simulate_plan(plan)
+    assert result.feasible
+    if kernels.backend() == "numba":
+        assert sqp._state == "off" and sqp._sqp is None
+        assert "SLSQP (scipy) solves every keyframe" in caplog.text
+    assert sqp.keyframe_sqp(None, np.zeros(6), np.zeros(6), 0.05, 80, 1e-7, 1e-6) == (None, -1)
