@@ -49,7 +49,7 @@ from prtv_bench.locomotion.kernels import (
     segments_covered,
 )
 from prtv_bench.locomotion.params import LocomotionParams
-from prtv_bench.locomotion.sqp import SUBPROBLEM_FAILED, keyframe_projection, keyframe_sqp
+from prtv_bench.locomotion.sqp import CONVERGED, NO_FEASIBLE_STEP, keyframe_projection, keyframe_sqp
 from prtv_bench.locomotion.truss import (
     ANGLE_TRIPLES,
     FACE_ANGLE_MASK,
@@ -537,8 +537,8 @@ def solve_keyframe(problem: KeyframeProblem, guesses: list[np.ndarray],
     """The first guess that meets every bound of ``accept`` (the limits tightened by half
     the solver's margin, so a template solved at the margin survives small changes of the
     step), else the first guess corrected by a few Gauss-Newton steps (:func:`_project`)
-    when that meets ``accept``, else the SLSQP optimum of ``problem`` from each guess in
-    turn, stopping at the first that meets the true limits.
+    when that meets ``accept``, else the shape optimum of ``problem`` (:mod:`.sqp`, SLSQP)
+    from each of the first two guesses in turn, stopping at the first meeting the limits.
 
     ``true_problem`` is the same keyframe with untightened limits (for the verdict);
     ``guesses_checked``: :func:`accepted_guess` already found no guess meeting ``accept``.
@@ -578,8 +578,8 @@ def solve_keyframe(problem: KeyframeProblem, guesses: list[np.ndarray],
     for x0 in xs[:2]:  # the two best-informed guesses (a third rarely helps, and costs)
         # the compiled SQP (sqp.py), else SLSQP (scipy): see sqp.py's docstring for when
         x, status = keyframe_sqp(problem, x0, x0, weight, max_iterations, 1e-7, step)
-        tried = [polished(x0 if x is None else x)]
-        if status != SUBPROBLEM_FAILED and tried[0][1] < -1e-7:
+        tried = [polished(y) for y in ((x,) if status == CONVERGED else (x0, x)) if y is not None]
+        if status != NO_FEASIBLE_STEP and max(w for _, w in tried) < -1e-7:
             res = minimize(lambda y, x0=x0: float(problem.objective(y, x0, weight)[0]), x0,
                            jac=lambda y, x0=x0: problem.objective_gradient(y, x0, weight),
                            method="SLSQP", options={"maxiter": max_iterations, "ftol": 1e-7},

@@ -32,14 +32,16 @@ as one compiled call:
 The method is SLSQP's, not its code: the iterates differ in their rounding and in details
 of the subproblem (SLSQP solves it as a least-squares problem with NNLS), so a keyframe may
 come out a little different (a local optimum of the shape cost other than SLSQP's on 3 of
-the 23 keyframes of the test's PRT-V plan). When this solver stops without converging after
-a failed line search, at the iteration limit or on a non-finite value, or its point is not
-accepted, the caller runs scipy's SLSQP from the same guess, as it always did, and keeps
-the better point. When it stops because even the relaxed subproblem allows no step toward
-feasibility, SLSQP is not run: on the keyframes of 4 PRT-V plans and 3 paper-rules plans
-of workspace 1 (281 solves) that happened 42 times, and SLSQP found no admissible pose in
-any of them, while it cost most of the time of rolling a paper-rules plan. (After a failed
-line search, 38 times, SLSQP found one.) The code is plain Python over numpy arrays compiled
+the 23 keyframes of the test's PRT-V plan). When the relaxed subproblem prefers δ = 1 (the
+objective outweighs the relaxation), a step toward feasibility alone is sought
+(``FEASIBILITY_WEIGHT``, the objective left out, the penalties raised until the step
+descends); only when there is none either does the solver stop with
+``NO_FEASIBLE_STEP``. When it stops without converging (that, a failed line search, the
+iteration limit, a non-finite value, a subproblem it could not solve) or its point is not
+accepted, the caller also considers the guess itself and runs scipy's SLSQP from the same
+guess, as it always did, keeping the best point; after ``NO_FEASIBLE_STEP`` it does not
+run SLSQP (see :func:`.keyframes.solve_keyframe`).
+The code is plain Python over numpy arrays compiled
 by numba (:func:`keyframe_sqp` compiles it on first use, its on-disk cache keyed to this
 file, :data:`prtv_bench.numba_support.COMPILED_MODULES`); without numba (``PRTV_BENCH_NUMBA=0``)
 the caller uses scipy's SLSQP as before. ``tests/locomotion/test_sqp.py`` compares the
@@ -58,9 +60,14 @@ log = logging.getLogger(__name__)
 
 #: return codes of :func:`_sqp_py`
 CONVERGED, SUBPROBLEM_FAILED, LINE_SEARCH_FAILED, ITERATION_LIMIT, NOT_FINITE = range(5)
+#: return code of :func:`_sqp_py` when no step reduces the linearised violation, even with
+#: the objective left out (see _sqp_py)
+NO_FEASIBLE_STEP = 5
 
 #: the weight of the relaxation variable of an inconsistent subproblem (_relaxed_step_py)
 RELAX_WEIGHT = 100.0
+#: the same weight when the objective is left out (is there any step toward feasibility?)
+FEASIBILITY_WEIGHT = 1e4
 
 #: the compiled functions, once built (see _build); _values_jit is kernels' compiled kernel
 _values_jit = None
@@ -123,6 +130,9 @@ def _dual_qp_py(hess, lin, rows, rhs, d, lam, tol):
     for _ in range(10 * (m + n) + 10):
         p = -1
         worst = 0.0
+        size = 0.0                          # the violation test is relative to |d|, |rhs|
+        for k in range(n):
+            size = max(size, abs(d[k]))
         for i in range(m):
             if is_active[i]:
                 continue
@@ -131,7 +141,7 @@ def _dual_qp_py(hess, lin, rows, rhs, d, lam, tol):
             for k in range(n):
                 s += rows[i, k] * d[k]
                 norm += rows[i, k] * rows[i, k]
-            if s < -tol * (1.0 + np.sqrt(norm)) and s < worst:
+            if s < -tol * (1.0 + abs(rhs[i]) + np.sqrt(norm) * size) and s < worst:
                 worst = s
                 p = i
         if p < 0:
@@ -229,19 +239,19 @@ def _dual_qp_py(hess, lin, rows, rhs, d, lam, tol):
     return 3
 
 
-def _relaxed_step_py(hess, grad, jac, g, d, lam):
+def _relaxed_step_py(hess, grad, jac, g, d, lam, weight):
     """The subproblem of an inconsistent linearisation, relaxed as SLSQP relaxes it: one
     more variable δ ∈ [0, 1] moves every violated constraint's linearisation
     ``Jᵢd + gᵢ ≥ 0`` to ``Jᵢd + gᵢ(1 − δ) ≥ 0`` (d = 0, δ = 1 is feasible), at a cost
-    ½·RELAX_WEIGHT·δ². Fills d and lam (the first m multipliers); returns δ (1.0: no step
-    toward feasibility, or the relaxed problem failed too)."""
+    ½·weight·δ². Fills d and lam (the first m multipliers); returns δ (1.0: no step toward
+    feasibility is worth its cost, or the relaxed problem failed too)."""
     n = grad.shape[0]
     m = g.shape[0]
     hess_a = np.zeros((n + 1, n + 1))
     for i in range(n):
         for j in range(n):
             hess_a[i, j] = hess[i, j]
-    hess_a[n, n] = RELAX_WEIGHT
+    hess_a[n, n] = weight
     lin = np.zeros(n + 1)
     rows = np.zeros((m + 2, n + 1))
     rhs = np.empty(m + 2)
@@ -345,6 +355,7 @@ def _sqp_py(x0, guess, weight, base, free, scale, l_ref, members, triples, face,
     if not _batch_jit(x, n + 1, step, base, free, scale, members, triples, face, pairs,
                       weights, sup_n, sup_c, reg_n, reg_c, lim, sign, ends, out, manip,
                       poses):
+        x_out[:] = x
         return NOT_FINITE, 0
     g = out[0].copy()
     jac = np.empty((m, n))
@@ -366,19 +377,42 @@ def _sqp_py(x0, guess, weight, base, free, scale, l_ref, members, triples, face,
             hess = np.eye(n)
             status = _qp_jit(hess, grad, jac, rhs, d, lam, 1e-12)
         relax = 0.0
-        if status == 1:
-            relax = _relaxed_jit(hess, grad, jac, g, d, lam)
-            status = 0 if relax < 1.0 else 1
+        restoring = False
+        if status == 1:                     # an inconsistent linearisation
+            relax = _relaxed_jit(hess, grad, jac, g, d, lam, RELAX_WEIGHT)
+            status = 0
+            if relax >= 1.0 - 1e-9:
+                # the objective outweighs the relaxation: a step toward feasibility alone,
+                # if there is one (else the linearisation offers none: NO_FEASIBLE_STEP)
+                relax = _relaxed_jit(hess, np.zeros(n), jac, g, d, lam, FEASIBILITY_WEIGHT)
+                if relax >= 1.0 - 1e-9:
+                    x_out[:] = x
+                    return NO_FEASIBLE_STEP, it
+                restoring = True
         if status != 0:
+            x_out[:] = x
             return SUBPROBLEM_FAILED, it
         violation = 0.0
+        plain = 0.0
         for c in range(m):
-            mu[c] = max(abs(lam[c]), 0.5 * (mu[c] + abs(lam[c])))
+            if not restoring:               # (a feasibility step's multipliers are not f's)
+                mu[c] = max(abs(lam[c]), 0.5 * (mu[c] + abs(lam[c])))
             if g[c] < 0.0:
                 violation += mu[c] * -g[c]
+                plain -= g[c]
         slope = -(1.0 - relax) * violation
         for k in range(n):
             slope += grad[k] * d[k]
+        if restoring and not slope < 0.0:
+            # raise the penalties of the violated constraints until the step descends
+            extra = slope / ((1.0 - relax) * plain) + 1.0
+            for c in range(m):
+                if g[c] < 0.0:
+                    mu[c] += extra
+                    violation += extra * -g[c]
+            slope = -(1.0 - relax) * plain
+        if restoring:
+            lam[:] = 0.0                    # the Hessian then follows f alone
         merit = f + violation
         if not slope < 0.0:
             step_norm = 0.0
@@ -388,9 +422,8 @@ def _sqp_py(x0, guess, weight, base, free, scale, l_ref, members, triples, face,
             for c in range(m):
                 if g[c] < 0.0:
                     infeasible -= g[c]
+            x_out[:] = x
             if np.sqrt(step_norm) < ftol and infeasible < ftol:
-                for k in range(n):
-                    x_out[k] = x[k]
                 return CONVERGED, it
             return LINE_SEARCH_FAILED, it
         alpha = 1.0
@@ -418,6 +451,7 @@ def _sqp_py(x0, guess, weight, base, free, scale, l_ref, members, triples, face,
                 shrink = max(0.5 * alpha * slope / (alpha * slope - (merit_t - merit)), 0.1)
             alpha *= min(shrink, 1.0)
         if not accepted:
+            x_out[:] = x
             return LINE_SEARCH_FAILED, it
         infeasible = 0.0
         for c in range(m):
@@ -440,6 +474,7 @@ def _sqp_py(x0, guess, weight, base, free, scale, l_ref, members, triples, face,
         if not _batch_jit(xt, n + 1, step, base, free, scale, members, triples, face,
                           pairs, weights, sup_n, sup_c, reg_n, reg_c, lim, sign, ends, out,
                           manip, poses):
+            x_out[:] = x
             return NOT_FINITE, it + 1
         for c in range(m):
             g[c] = out[0, c]
@@ -596,9 +631,9 @@ def keyframe_sqp(problem, x0: np.ndarray, guess: np.ndarray, weight: float,
                  ) -> tuple[np.ndarray | None, int]:
     """Minimise ``problem``'s shape objective (:meth:`~.keyframes.KeyframeProblem.objective`
     with ``guess`` and ``weight``) under its constraints from x0 (normalised coordinates)
-    with the compiled method; (the point, CONVERGED) when it converged, else (None, the
-    reason it stopped): the caller then solves with scipy's SLSQP. (None, -1) when the
-    compiled code is not in use (``PRTV_BENCH_NUMBA=0``, no numba)."""
+    with the compiled method: (the point, CONVERGED) when it converged, else (the last
+    iterate, the reason it stopped), None for the point when it is not finite. (None, -1)
+    when the compiled code is not in use (``PRTV_BENCH_NUMBA=0``, no numba)."""
     if _state == "unset":
         _build()
     if _sqp is None:
@@ -607,16 +642,14 @@ def keyframe_sqp(problem, x0: np.ndarray, guess: np.ndarray, weight: float,
      lim) = problem._kernel_args
     from prtv_bench.locomotion.kernels import _MEMBER_ENDS, _SIGN
 
-    x = np.empty(len(x0))
+    x = np.array(x0, dtype=np.float64)
     status, _ = _sqp(np.ascontiguousarray(x0, dtype=np.float64),
                      np.ascontiguousarray(guess, dtype=np.float64), float(weight),
                      np.ascontiguousarray(problem.base, dtype=np.float64), free,
                      problem.scale, problem.l_ref, members, triples, face, pairs, weights,
                      sup_n, sup_c, reg_n, reg_c, lim, _SIGN, _MEMBER_ENDS, problem.size,
                      int(max_iterations), float(ftol), float(step), x)
-    if status != CONVERGED or not np.isfinite(x).all():
-        return None, status
-    return x, status
+    return (x if np.isfinite(x).all() else None), status
 
 
 def keyframe_projection(problem, accept, x0: np.ndarray, step: float, iterations: int,

@@ -129,15 +129,15 @@ def test_the_compiled_sqp_reaches_slsqps_optima_on_the_gaits_keyframes(monkeypat
     converged = same = 0
     for problem, x0, weight in problems:
         x, status = sqp.keyframe_sqp(problem, x0, x0, weight, 80, 1e-7, 1e-6)
-        ref = _slsqp(problem, x0, weight)
-        ref_ok = problem.values(problem.poses(ref))[0].min() >= -1e-7
-        if x is None:
+        assert x is not None and np.isfinite(x).all()       # the last iterate, at least
+        if status != sqp.CONVERGED:
             assert status in (sqp.SUBPROBLEM_FAILED, sqp.LINE_SEARCH_FAILED,
-                              sqp.ITERATION_LIMIT, sqp.NOT_FINITE)
+                              sqp.ITERATION_LIMIT, sqp.NO_FEASIBLE_STEP)
             continue
         converged += 1
-        worst = problem.values(problem.poses(x))[0].min()
-        assert worst >= -1e-6 or not ref_ok
+        # converged: the (tightened) limits hold to SLSQP's tolerance, whatever SLSQP does
+        assert problem.values(problem.poses(x))[0].min() >= -1e-7
+        ref = _slsqp(problem, x0, weight)
         ours = float(problem.objective(x, x0, weight)[0])
         theirs = float(problem.objective(ref, x0, weight)[0])
         same += abs(ours - theirs) <= 1e-6 * max(1.0, abs(theirs))
@@ -185,7 +185,7 @@ def test_the_compiled_sqp_is_deterministic():
 
 
 @pytest.mark.parametrize("status", [sqp.LINE_SEARCH_FAILED, sqp.ITERATION_LIMIT,
-                                    sqp.NOT_FINITE, -1])
+                                    sqp.NOT_FINITE, sqp.SUBPROBLEM_FAILED, -1])
 def test_keyframes_the_compiled_sqp_does_not_solve_go_to_slsqp(monkeypatch, status):
     """When the compiled method stops without converging (here: always; -1: numba not in
     use), every keyframe is solved by scipy's SLSQP as before, and the strip still rolls."""
@@ -207,7 +207,7 @@ def test_keyframes_the_compiled_sqp_does_not_solve_go_to_slsqp(monkeypatch, stat
 
 
 def test_a_keyframe_without_a_step_toward_feasibility_is_not_handed_to_slsqp(monkeypatch):
-    """SUBPROBLEM_FAILED (even the relaxed subproblem allows no step): the guess is kept and
+    """NO_FEASIBLE_STEP (not even a step toward feasibility alone): the guess is kept and
     only the phase-1 search for the most feasible pose runs, no SLSQP of the shape cost."""
     calls = []
     real = keyframes.minimize
@@ -217,7 +217,7 @@ def test_a_keyframe_without_a_step_toward_feasibility_is_not_handed_to_slsqp(mon
         return real(*args, **kwargs)
 
     monkeypatch.setattr(keyframes, "keyframe_sqp",
-                        lambda *args: (None, sqp.SUBPROBLEM_FAILED))
+                        lambda problem, x0, *args: (np.array(x0), sqp.NO_FEASIBLE_STEP))
     monkeypatch.setattr(keyframes, "minimize", counting)
     plan = make_plan(strip([1.0, 1.1, 1.25, 1.25, 1.1], distortion=0.12, seed=3))
     simulate_plan(plan, LocomotionParams())
@@ -252,3 +252,36 @@ def test_a_solver_that_does_not_compile_leaves_every_keyframe_to_slsqp(monkeypat
         assert sqp._state == "off" and sqp._sqp is None
         assert "SLSQP (scipy) solves every keyframe" in caplog.text
     assert sqp.keyframe_sqp(None, np.zeros(6), np.zeros(6), 0.05, 80, 1e-7, 1e-6) == (None, -1)
+
+
+def test_the_relaxed_subproblem_steps_toward_feasibility(monkeypatch):
+    """The violated row d ≥ 1 (g = −1) relaxed to d ≥ 1 − δ: with no objective, ½d² +
+    ½w·δ² on d = 1 − δ is least at δ = 1/(1 + w); an objective pulling the other way wins
+    over a small weight, and the answer is δ = 1 (no step)."""
+    monkeypatch.setattr(sqp, "_qp_jit", sqp._dual_qp_py)        # the Python code, uncompiled
+    hess, jac, g = np.eye(1), np.array([[1.0]]), np.array([-1.0])
+    d, lam = np.empty(1), np.empty(1)
+    for weight in (1.0, 100.0, 1e4):
+        delta = sqp._relaxed_step_py(hess, np.zeros(1), jac, g, d, lam, weight)
+        assert delta == pytest.approx(1.0 / (1.0 + weight), rel=1e-9)
+        assert d[0] == pytest.approx(1.0 - delta, rel=1e-9)
+    assert sqp._relaxed_step_py(hess, np.array([10.0]), jac, g, d, lam, 1.0) == 1.0
+    assert d[0] <= 1e-12
+
+
+def test_solve_keyframe_keeps_the_better_of_the_compiled_and_the_slsqp_point(monkeypatch):
+    """A compiled result that is not accepted (here: the guess pushed far off, reported as
+    converged) must not win over SLSQP's admissible optimum from the same guess."""
+    plan = make_plan(strip([1.0, 1.1, 1.25, 1.25, 1.1], distortion=0.12, seed=3))
+    bad_calls = []
+
+    def far_off(problem, x0, *args):
+        bad_calls.append(1)
+        return np.array(x0) + 5.0, sqp.CONVERGED
+
+    reference = simulate_plan(plan)
+    monkeypatch.setattr(keyframes, "keyframe_sqp", far_off)
+    result = simulate_plan(plan)
+    assert bad_calls
+    assert result.feasible == reference.feasible
+    assert result.metrics["infeasible_steps"] == []
