@@ -109,6 +109,8 @@ def test_compiled_modules_lists_every_module_whose_code_is_compiled(monkeypatch)
     for name in ("_values_jit", "_qp_jit", "_relaxed_jit", "_objective_jit", "_batch_jit",
                  "_sqp", "_project", "_state"):
         monkeypatch.setattr(sqp, name, getattr(sqp, name))   # restored after
+    import prtv_bench.locomotion.dual_qp as dual_qp
+    monkeypatch.setattr(dual_qp, "_qp_jit", dual_qp._qp_jit)            # restored after
     monkeypatch.setattr(sqp, "njit", recording)
     sqp._build()
     assert sqp._sqp is not None

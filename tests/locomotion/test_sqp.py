@@ -15,7 +15,7 @@ from scipy.optimize import minimize
 
 import prtv_bench.locomotion.gait as gait_module
 import prtv_bench.locomotion.keyframes as keyframes
-from prtv_bench.locomotion import LocomotionParams, kernels, simulate_plan, sqp
+from prtv_bench.locomotion import LocomotionParams, dual_qp, kernels, simulate_plan, sqp
 from prtv_bench.locomotion.synthetic import make_plan, strip
 from prtv_bench.plan import read_plan
 
@@ -61,7 +61,7 @@ def compiled_qp():
 @given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 5), m=st.integers(1, 7))
 def test_the_subproblem_solver_finds_the_optimum_or_reports_infeasibility(compiled, seed, n,
                                                                           m, request):
-    solve = request.getfixturevalue("compiled_qp") if compiled else sqp._dual_qp_py
+    solve = request.getfixturevalue("compiled_qp") if compiled else dual_qp._dual_qp_py
     rng = np.random.default_rng(seed)
     a = rng.normal(size=(n, n))
     hess = a @ a.T + 0.1 * np.eye(n)
@@ -84,8 +84,8 @@ def test_the_subproblem_solver_finds_the_optimum_or_reports_infeasibility(compil
 def test_an_inconsistent_subproblem_is_reported_and_a_non_convex_one_refused():
     d, lam = np.empty(1), np.empty(2)
     rows, rhs = np.array([[1.0], [-1.0]]), np.array([1.0, 0.0])      # x >= 1 and x <= 0
-    assert sqp._dual_qp_py(np.eye(1), np.zeros(1), rows, rhs, d, lam, 1e-12) == 1
-    assert sqp._dual_qp_py(-np.eye(1), np.zeros(1), rows, rhs, d, lam, 1e-12) == 2
+    assert dual_qp._dual_qp_py(np.eye(1), np.zeros(1), rows, rhs, d, lam, 1e-12) == 1
+    assert dual_qp._dual_qp_py(-np.eye(1), np.zeros(1), rows, rhs, d, lam, 1e-12) == 2
 
 
 def _recorded_problems(plan, monkeypatch):
@@ -242,6 +242,7 @@ def test_a_solver_that_does_not_compile_leaves_every_keyframe_to_slsqp(monkeypat
     for name in ("_values_jit", "_qp_jit", "_relaxed_jit", "_objective_jit", "_batch_jit",
                  "_sqp", "_project"):
         monkeypatch.setattr(sqp, name, getattr(sqp, name))   # restored after
+    monkeypatch.setattr(dual_qp, "_qp_jit", dual_qp._qp_jit)
     monkeypatch.setattr(sqp, "_state", "unset")
     monkeypatch.setattr(sqp, "njit", broken)
     plan = make_plan(strip([1.0, 1.1, 1.25, 1.25], distortion=0.12, seed=3))
@@ -258,14 +259,14 @@ def test_the_relaxed_subproblem_steps_toward_feasibility(monkeypatch):
     """The violated row d ≥ 1 (g = −1) relaxed to d ≥ 1 − δ: with no objective, ½d² +
     ½w·δ² on d = 1 − δ is least at δ = 1/(1 + w); an objective pulling the other way wins
     over a small weight, and the answer is δ = 1 (no step)."""
-    monkeypatch.setattr(sqp, "_qp_jit", sqp._dual_qp_py)        # the Python code, uncompiled
+    monkeypatch.setattr(dual_qp, "_qp_jit", dual_qp._dual_qp_py)    # the Python code, uncompiled
     hess, jac, g = np.eye(1), np.array([[1.0]]), np.array([-1.0])
     d, lam = np.empty(1), np.empty(1)
     for weight in (1.0, 100.0, 1e4):
-        delta = sqp._relaxed_step_py(hess, np.zeros(1), jac, g, d, lam, weight)
+        delta = dual_qp._relaxed_step_py(hess, np.zeros(1), jac, g, d, lam, weight)
         assert delta == pytest.approx(1.0 / (1.0 + weight), rel=1e-9)
         assert d[0] == pytest.approx(1.0 - delta, rel=1e-9)
-    assert sqp._relaxed_step_py(hess, np.array([10.0]), jac, g, d, lam, 1.0) == 1.0
+    assert dual_qp._relaxed_step_py(hess, np.array([10.0]), jac, g, d, lam, 1.0) == 1.0
     assert d[0] <= 1e-12
 
 
