@@ -40,7 +40,8 @@ from pathlib import Path
 #: the modules (relative to the package) whose functions are compiled, callees included:
 #: the cache folder's digest covers exactly these (a test checks the list is complete)
 COMPILED_MODULES = ("locomotion/kernels.py", "locomotion/move_kernels.py", "locomotion/sqp.py",
-                    "locomotion/dual_qp.py", "locomotion/spectrum.py", "search/grid_index.py")
+                    "locomotion/dual_qp.py", "locomotion/check_kernels.py",
+                    "locomotion/spectrum.py", "search/grid_index.py")
 
 _PACKAGE = Path(__file__).resolve().parent
 _DECORATING = threading.Lock()

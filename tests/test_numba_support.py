@@ -114,6 +114,12 @@ def test_compiled_modules_lists_every_module_whose_code_is_compiled(monkeypatch)
     monkeypatch.setattr(sqp, "njit", recording)
     sqp._build()
     assert sqp._sqp is not None
+    import prtv_bench.locomotion.check_kernels as check_kernels
+    for name in ("_margin", "_circles", "_state"):
+        monkeypatch.setattr(check_kernels, name, getattr(check_kernels, name))
+    monkeypatch.setattr(check_kernels, "njit", recording)
+    check_kernels._build()
+    assert check_kernels._state == "numba"
     monkeypatch.setattr(grid_index, "njit", recording)
     monkeypatch.setattr(grid_index, "_state", "unset")
     monkeypatch.setattr(grid_index, "_compiled", None)

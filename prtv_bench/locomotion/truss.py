@@ -14,6 +14,7 @@ from itertools import combinations
 
 import numpy as np
 
+from prtv_bench.locomotion.check_kernels import circle_clearance
 from prtv_bench.workspace.model import Circle, Workspace
 
 N_NODES = 6
@@ -314,8 +315,11 @@ def obstacle_clearance(pose: np.ndarray, workspace: Workspace | None,
     per_member = np.full((count, N_MEMBERS), np.inf)
     lines = None
     circles = [int(i) for i in candidates if isinstance(workspace.obstacles[int(i)], Circle)]
-    # the circles in chunks, each one broadcast pass (the same floats as one per circle)
-    for lo in range(0, len(circles), _CIRCLE_CHUNK):
+    compiled = circles and circle_clearance(
+        start, end, np.array([workspace.obstacles[i].center for i in circles], dtype=float),
+        np.array([workspace.obstacles[i].radius_m for i in circles], dtype=float), per_member)
+    # else the circles in chunks, each one broadcast pass (the same floats as one per circle)
+    for lo in range(0, 0 if compiled else len(circles), _CIRCLE_CHUNK):
         chunk = [workspace.obstacles[i] for i in circles[lo:lo + _CIRCLE_CHUNK]]
         centres = np.array([c.center for c in chunk], dtype=float)[:, None, None, :]
         radii = np.array([c.radius_m for c in chunk], dtype=float)[:, None, None]

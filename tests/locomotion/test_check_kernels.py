@@ -1,0 +1,88 @@
+"""The compiled per-instant checks give the numpy code's floats, and the numpy code takes over
+where they are not compiled."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from prtv_bench.locomotion import LocomotionParams, check_kernels, kernels, simulate_plan
+from prtv_bench.locomotion import truss as T
+from prtv_bench.locomotion.synthetic import make_plan, strip
+from prtv_bench.workspace import Bounds, Circle, Rectangle, Workspace
+
+needs_numba = pytest.mark.skipif(kernels.backend() != "numba",
+                                 reason="numba is not available (the numpy code is in use)")
+
+
+@needs_numba
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), k=st.sampled_from([3, 4]),
+       spread=st.sampled_from([1e-6, 1.0, 1e3]))
+def test_the_compiled_support_margin_is_the_numpy_one_bit_for_bit(seed, k, spread):
+    rng = np.random.default_rng(seed)
+    support = rng.normal(scale=spread, size=(300, k, 2))
+    support[:20, 2] = support[:20, 0]                  # repeated and collinear contacts
+    support[20:40, 2] = 0.5 * (support[20:40, 0] + support[20:40, 1])
+    point = rng.normal(scale=spread, size=(300, 2))
+    compiled = check_kernels.support_margin(point, support)
+    assert compiled is not None
+    assert np.array_equal(compiled, T.support_margin(point, support))
+
+
+@needs_numba
+def test_the_compiled_circle_clearance_is_the_numpy_one_bit_for_bit(monkeypatch):
+    rng = np.random.default_rng(3)
+    circles = tuple(Circle((float(x), float(y)), float(r)) for x, y, r in zip(
+        rng.uniform(-8, 8, 150), rng.uniform(-8, 8, 150), rng.uniform(0.1, 0.6, 150),
+        strict=True))
+    ws = Workspace(name="w", bounds=Bounds(-10, 10, -10, 10), start=(0, 0), goal=(9, 9),
+                   obstacles=circles + (Rectangle((-9.5, -9.5), (-9.0, 9.0)),))
+    poses = T.regular_octahedron(1.2)[None] + np.concatenate(
+        [rng.uniform(-6, 6, (60, 1, 2)), rng.uniform(0, 0.3, (60, 1, 1))], axis=2)
+    for horizon in (np.inf, 0.8):
+        compiled = T.obstacle_clearance(poses, ws, horizon=horizon)
+        monkeypatch.setattr(check_kernels, "_circles", None)      # the numpy code
+        reference = T.obstacle_clearance(poses, ws, horizon=horizon)
+        monkeypatch.undo()
+        assert np.array_equal(compiled[0], reference[0])
+        assert np.array_equal(compiled[1], reference[1])
+
+
+def test_a_roll_reports_the_same_without_the_compiled_checks(monkeypatch):
+    """The report of a strip beside circles, with the compiled checks and with the numpy
+    code (as PRTV_BENCH_NUMBA=0 or a failed compile leaves it): the same margins and
+    clearances, to the last bit."""
+    plan = make_plan(strip([1.25] * 6, distortion=0.1, seed=2))
+    feet = np.concatenate([p.feet for p in plan.polygons])
+    low, high = feet.min(axis=0), feet.max(axis=0)
+    circles = tuple(Circle((float(x), float(high[1] + 0.9)), 0.5)
+                    for x in np.linspace(low[0], high[0], 8))
+    ws = Workspace(name="w", bounds=Bounds(low[0] - 5, high[0] + 5, low[1] - 5, high[1] + 5),
+                   start=tuple(plan.polygons[0].center), goal=tuple(plan.polygons[-1].center),
+                   obstacles=circles)
+    first = simulate_plan(plan, LocomotionParams(), ws)
+    monkeypatch.setattr(check_kernels, "_margin", None)
+    monkeypatch.setattr(check_kernels, "_circles", None)
+    monkeypatch.setattr(check_kernels, "_state", "off")
+    second = simulate_plan(plan, LocomotionParams(), ws)
+    assert np.array_equal(first.series.stability_margin_m, second.series.stability_margin_m)
+    assert np.array_equal(first.series.obstacle_clearance_m,
+                          second.series.obstacle_clearance_m)
+    assert first.metrics["min_obstacle_clearance_m"] == second.metrics[
+        "min_obstacle_clearance_m"]
+    assert np.isfinite(first.series.obstacle_clearance_m).any()
+
+
+def test_without_numba_the_compiled_checks_step_aside(monkeypatch):
+    monkeypatch.setenv("PRTV_BENCH_NUMBA", "0")
+    monkeypatch.setattr(check_kernels, "_state", "unset")
+    monkeypatch.setattr(check_kernels, "_margin", None)
+    monkeypatch.setattr(check_kernels, "_circles", None)
+    assert check_kernels.support_margin(np.zeros((1, 2)), np.eye(3)[None, :, :2]) is None
+    assert not check_kernels.circle_clearance(np.zeros((1, 12, 2)), np.ones((1, 12, 2)),
+                                              np.zeros((1, 2)), np.ones(1),
+                                              np.full((1, 12), np.inf))
+    assert check_kernels._state == "off"
