@@ -6,6 +6,7 @@ worlds are built directly from the workspace dataclasses.
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from prtv_bench.locomotion import LocomotionParams, simulate_plan
@@ -38,3 +39,17 @@ def passage_plan(passage_nominal_lengths):
 def passage_result(passage_plan):
     """The shape-pull gait (the first one) on the passage: its size-change behaviour."""
     return simulate_plan(passage_plan, LocomotionParams(gait="shape_pull"))
+
+
+@pytest.fixture(scope="session")
+def circle_field():
+    """150 random circles (seed 7) and a rectangle in a 20 m square: more circles than one
+    chunk of the clearance check, beside an obstacle shapely measures."""
+    from prtv_bench.workspace import Bounds, Circle, Rectangle, Workspace
+
+    rng = np.random.default_rng(7)
+    circles = tuple(Circle((float(x), float(y)), float(r)) for x, y, r in zip(
+        rng.uniform(-8, 8, 150), rng.uniform(-8, 8, 150), rng.uniform(0.1, 0.6, 150),
+        strict=True))
+    return Workspace(name="w", bounds=Bounds(-10, 10, -10, 10), start=(0, 0), goal=(9, 9),
+                     obstacles=circles + (Rectangle((-9.5, -9.5), (-9.0, 9.0)),))

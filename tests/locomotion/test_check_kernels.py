@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from prtv_bench.locomotion import LocomotionParams, check_kernels, kernels, simulate_plan
 from prtv_bench.locomotion import truss as T
 from prtv_bench.locomotion.synthetic import make_plan, strip
-from prtv_bench.workspace import Bounds, Circle, Rectangle, Workspace
+from prtv_bench.workspace import Bounds, Circle, Workspace
 
 needs_numba = pytest.mark.skipif(kernels.backend() != "numba",
                                  reason="numba is not available (the numpy code is in use)")
@@ -33,13 +33,10 @@ def test_the_compiled_support_margin_is_the_numpy_one_bit_for_bit(seed, k, sprea
 
 
 @needs_numba
-def test_the_compiled_circle_clearance_is_the_numpy_one_bit_for_bit(monkeypatch):
+def test_the_compiled_circle_clearance_is_the_numpy_one_bit_for_bit(circle_field,
+                                                                   monkeypatch):
+    ws = circle_field
     rng = np.random.default_rng(3)
-    circles = tuple(Circle((float(x), float(y)), float(r)) for x, y, r in zip(
-        rng.uniform(-8, 8, 150), rng.uniform(-8, 8, 150), rng.uniform(0.1, 0.6, 150),
-        strict=True))
-    ws = Workspace(name="w", bounds=Bounds(-10, 10, -10, 10), start=(0, 0), goal=(9, 9),
-                   obstacles=circles + (Rectangle((-9.5, -9.5), (-9.0, 9.0)),))
     poses = T.regular_octahedron(1.2)[None] + np.concatenate(
         [rng.uniform(-6, 6, (60, 1, 2)), rng.uniform(0, 0.3, (60, 1, 1))], axis=2)
     for horizon in (np.inf, 0.8):

@@ -198,15 +198,18 @@ def test_obstacle_clearance_of_projected_members():
     assert far[0] == np.inf  # nothing within the horizon
 
 
-def test_obstacle_clearance_of_many_circles_is_the_circle_by_circle_minimum():
+def test_obstacle_clearance_of_many_circles_is_the_circle_by_circle_minimum(circle_field,
+                                                                             monkeypatch):
     """The circles are measured in broadcast chunks (more than one chunk here, beside a
-    rectangle): the same floats as measuring one circle at a time, and the same member."""
+    rectangle; the numpy code, not the compiled loop): the same floats as measuring one
+    circle at a time, and the same member."""
+    from prtv_bench.locomotion import check_kernels
+
+    monkeypatch.setattr(check_kernels, "_circles", None)
+    monkeypatch.setattr(check_kernels, "_state", "off")
+    ws = circle_field
+    circles = ws.obstacles[:-1]
     rng = np.random.default_rng(7)
-    circles = tuple(Circle((float(x), float(y)), float(r)) for x, y, r in zip(
-        rng.uniform(-8, 8, 150), rng.uniform(-8, 8, 150), rng.uniform(0.1, 0.6, 150),
-        strict=True))
-    ws = Workspace(name="w", bounds=Bounds(-10, 10, -10, 10), start=(0, 0), goal=(9, 9),
-                   obstacles=circles + (Rectangle((-9.5, -9.5), (-9.0, 9.0)),))
     poses = T.regular_octahedron(1.2)[None] + np.concatenate(
         [rng.uniform(-6, 6, (40, 1, 2)), np.zeros((40, 1, 1))], axis=2)
     clearance, member = T.obstacle_clearance(poses, ws)
