@@ -107,7 +107,7 @@ def test_compiled_modules_lists_every_module_whose_code_is_compiled(monkeypatch)
     kernels._build()
     import prtv_bench.locomotion.sqp as sqp
     for name in ("_values_jit", "_qp_jit", "_relaxed_jit", "_objective_jit", "_batch_jit",
-                 "_sqp", "_project", "_state"):
+                 "_linearise_jit", "_sqp", "_project", "_state"):
         monkeypatch.setattr(sqp, name, getattr(sqp, name))   # restored after
     import prtv_bench.locomotion.dual_qp as dual_qp
     monkeypatch.setattr(dual_qp, "_qp_jit", dual_qp._qp_jit)            # restored after

@@ -574,20 +574,23 @@ def _segment_distance_py(p1, q1, p2, q2):
     return np.sqrt(dx * dx + dy * dy + dz * dz)
 
 
-def _warm_up(kernel) -> None:
-    """Compile (or load from the cache) with the argument types of a real call."""
+def warm_up_problem() -> tuple:
+    """The kernel's problem arguments (members … limits, as KeyframeProblem passes them) and
+    its row count for the first three nodes fixed, the other three free: a real call's
+    argument types, for compiling (:func:`_warm_up`, ``sqp._warm_up``)."""
     from prtv_bench.locomotion.truss import ANGLE_TRIPLES, FACE_ANGLE_MASK, NONADJACENT_PAIRS
 
-    poses = np.zeros((1, 6, 3))
-    members = np.arange(12, dtype=np.int64)
     triples = np.ascontiguousarray(ANGLE_TRIPLES, dtype=np.int64)
     face = np.ascontiguousarray(FACE_ANGLE_MASK, dtype=np.bool_)
     pairs = np.ascontiguousarray(NONADJACENT_PAIRS, dtype=np.int64)
-    free = np.arange(3, 6, dtype=np.int64)
-    halfn = np.zeros((3, 2))
-    halfc = np.zeros(3)
+    halfn, halfc = np.zeros((3, 2)), np.ones(3)
     size = 24 + len(triples) + int(face.sum()) + 1 + len(pairs) + 3 + 9 + 3
-    out = np.empty((1, size))
-    kernel(poses, members, triples, face, pairs, free, np.full(6, 1 / 6), halfn, halfc,
-           halfn, halfc, np.zeros(len(LIMIT_FIELDS)), 1.0, _SIGN, _MEMBER_ENDS, out, -np.inf,
+    return ((np.arange(12, dtype=np.int64), triples, face, pairs, np.arange(3, 6, dtype=np.int64),
+             np.full(6, 1 / 6), halfn, halfc, halfn, halfc, np.zeros(len(LIMIT_FIELDS))), size)
+
+
+def _warm_up(kernel) -> None:
+    """Compile (or load from the cache) with the argument types of a real call."""
+    args, size = warm_up_problem()
+    kernel(np.zeros((1, 6, 3)), *args, 1.0, _SIGN, _MEMBER_ENDS, np.empty((1, size)), -np.inf,
            np.empty(1))

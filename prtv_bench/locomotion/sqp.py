@@ -76,6 +76,7 @@ _relaxed_jit = None
 _qp_jit = None
 _objective_jit = None
 _batch_jit = None
+_linearise_jit = None
 _sqp = None
 _project = None
 _state = "unset"    # "unset" | "numba" | "off"
@@ -142,6 +143,23 @@ def _batch_py(x, count, step, base, free, scale, members, triples, face, pairs, 
     return True
 
 
+def _linearise_py(x, step, base, free, scale, members, triples, face, pairs, weights, sup_n,
+                  sup_c, reg_n, reg_c, lim, sign, ends, out, manip, poses, g, jac):
+    """g at x (into ``g``) and its forward-difference Jacobian (into ``jac``, (m, n)), from
+    one batch of n + 1 poses (:func:`_batch_py`); False when a value is not finite."""
+    n = x.shape[0]
+    if not _batch_jit(x, n + 1, step, base, free, scale, members, triples, face, pairs,
+                      weights, sup_n, sup_c, reg_n, reg_c, lim, sign, ends, out, manip,
+                      poses):
+        return False
+    for c in range(g.shape[0]):
+        g[c] = out[0, c]
+    for i in range(n):
+        for c in range(g.shape[0]):
+            jac[c, i] = (out[i + 1, c] - g[c]) / step
+    return True
+
+
 def _sqp_py(x0, guess, weight, base, free, scale, l_ref, members, triples, face, pairs,
             weights, sup_n, sup_c, reg_n, reg_c, lim, sign, ends, size, max_iterations,
             ftol, step, x_out):
@@ -156,16 +174,13 @@ def _sqp_py(x0, guess, weight, base, free, scale, l_ref, members, triples, face,
     x = x0.copy()
     grad = np.empty(n)
     f = _objective_jit(x, guess, weight, base, free, scale, l_ref, members, ends, grad, pose)
-    if not _batch_jit(x, n + 1, step, base, free, scale, members, triples, face, pairs,
-                      weights, sup_n, sup_c, reg_n, reg_c, lim, sign, ends, out, manip,
-                      poses):
+    g = np.empty(m)
+    jac = np.empty((m, n))
+    if not _linearise_jit(x, step, base, free, scale, members, triples, face, pairs, weights,
+                          sup_n, sup_c, reg_n, reg_c, lim, sign, ends, out, manip, poses, g,
+                          jac):
         x_out[:] = x
         return NOT_FINITE, 0
-    g = out[0].copy()
-    jac = np.empty((m, n))
-    for i in range(n):
-        for c in range(m):
-            jac[c, i] = (out[i + 1, c] - g[c]) / step
     hess = np.eye(n)
     mu = np.zeros(m)
     lam = np.zeros(m)
@@ -275,16 +290,11 @@ def _sqp_py(x0, guess, weight, base, free, scale, l_ref, members, triples, face,
             for c in range(m):
                 s -= jac[c, k] * lam[c]
             old_l[k] = s
-        if not _batch_jit(xt, n + 1, step, base, free, scale, members, triples, face,
-                          pairs, weights, sup_n, sup_c, reg_n, reg_c, lim, sign, ends, out,
-                          manip, poses):
+        if not _linearise_jit(xt, step, base, free, scale, members, triples, face, pairs,
+                              weights, sup_n, sup_c, reg_n, reg_c, lim, sign, ends, out,
+                              manip, poses, g, jac):
             x_out[:] = x
             return NOT_FINITE, it + 1
-        for c in range(m):
-            g[c] = out[0, c]
-        for i in range(n):
-            for c in range(m):
-                jac[c, i] = (out[i + 1, c] - g[c]) / step
         s_vec = np.empty(n)
         y_vec = np.empty(n)
         for k in range(n):
@@ -330,17 +340,19 @@ def _project_py(x0, base, free, scale, members, triples, face, pairs, weights, s
     out = np.empty((n + 1, m))
     manip = np.empty(n + 1)
     x = x0.copy()
+    g = np.empty(m)
+    jac = np.empty((m, n))
     active = np.zeros(m, dtype=np.bool_)
     for _ in range(iterations):
-        if not _batch_jit(x, n + 1, step, base, free, scale, members, triples, face, pairs,
-                          weights, sup_n, sup_c, reg_n, reg_c, lim, sign, ends, out, manip,
-                          poses):
+        if not _linearise_jit(x, step, base, free, scale, members, triples, face, pairs,
+                              weights, sup_n, sup_c, reg_n, reg_c, lim, sign, ends, out, manip,
+                              poses, g, jac):
             return False        # not finite: leave the verdict to the full solve
         low = 0
         for c in range(m):
-            if not out[0, c] >= -reach:
+            if not g[c] >= -reach:
                 return False    # far from feasible
-            if out[0, c] < slack:
+            if g[c] < slack:
                 active[c] = True
                 low += 1
         if low == 0:
@@ -355,8 +367,8 @@ def _project_py(x0, base, free, scale, members, triples, face, pairs, weights, s
         for c in range(m):
             if active[c]:
                 for i in range(n):
-                    rows[k, i] = (out[i + 1, c] - out[0, c]) / step
-                rhs[k] = 2.0 * slack - out[0, c]
+                    rows[k, i] = jac[c, i]
+                rhs[k] = 2.0 * slack - g[c]
                 k += 1
         d = np.linalg.lstsq(rows, rhs, rcond=_EPS64 * max(k, n))[0]
         for i in range(n):
@@ -378,8 +390,8 @@ _EPS64 = float(np.finfo(np.float64).eps)
 def _build() -> None:
     """Compile this module's functions (numba, cached on disk) over kernels' compiled
     constraint kernel; leaves the module "off" when that kernel is not in use."""
-    global _values_jit, _qp_jit, _relaxed_jit, _objective_jit, _batch_jit, _sqp, _project
-    global _state
+    global _values_jit, _qp_jit, _relaxed_jit, _objective_jit, _batch_jit, _linearise_jit
+    global _sqp, _project, _state
     import prtv_bench.locomotion.kernels as kernels
 
     if kernels.backend() != "numba":
@@ -392,6 +404,7 @@ def _build() -> None:
         _relaxed_jit = njit(dual_qp._relaxed_step_py)
         _objective_jit = njit(_objective_py)
         _batch_jit = njit(_batch_py)
+        _linearise_jit = njit(_linearise_py)
         _sqp = njit(_sqp_py)
         _project = njit(_project_py)
         _warm_up(kernels)       # numba compiles on the first call: fail here, not in a roll
@@ -406,29 +419,18 @@ def _build() -> None:
 def _warm_up(kernels) -> None:
     """Compile (or load from the cache) both entry points with the argument types of a real
     call: a regular octahedron on its first three nodes, the other three free."""
-    from prtv_bench.locomotion.truss import (
-        ANGLE_TRIPLES,
-        FACE_ANGLE_MASK,
-        NONADJACENT_PAIRS,
-        regular_octahedron,
-    )
+    from prtv_bench.locomotion.truss import regular_octahedron
 
+    (members, triples, face, pairs, free, weights, sup_n, sup_c, reg_n, reg_c,
+     lim), size = kernels.warm_up_problem()
     base = np.ascontiguousarray(regular_octahedron(1.0), dtype=np.float64)
-    free = np.arange(3, 6, dtype=np.int64)
-    triples = np.ascontiguousarray(ANGLE_TRIPLES, dtype=np.int64)
-    face = np.ascontiguousarray(FACE_ANGLE_MASK, dtype=np.bool_)
-    pairs = np.ascontiguousarray(NONADJACENT_PAIRS, dtype=np.int64)
-    halfn, halfc = np.zeros((3, 2)), np.ones(3)
-    size = 24 + len(triples) + int(face.sum()) + 1 + len(pairs) + 3 + 9 + 3
-    lim = np.zeros(len(kernels.LIMIT_FIELDS))
     x0 = base[3:].ravel().copy()
-    args = (base, free, 1.0, np.arange(12, dtype=np.int64), triples, face, pairs,
-            np.full(6, 1 / 6), halfn, halfc, halfn, halfc, lim)
     out = np.empty(len(x0))
-    _sqp(x0, x0, 0.05, *args[:2], 1.0, 1.0, *args[3:], kernels._SIGN, kernels._MEMBER_ENDS,
+    rest = (members, triples, face, pairs, weights, sup_n, sup_c, reg_n, reg_c, lim)
+    _sqp(x0, x0, 0.05, base, free, 1.0, 1.0, *rest, kernels._SIGN, kernels._MEMBER_ENDS,
          size, 1, 1e-7, 1e-6, out)
-    _project(x0, *args, lim, kernels._SIGN, kernels._MEMBER_ENDS, size, 1, 0.05, 1e-3, 1e-6,
-             out)
+    _project(x0, base, free, 1.0, *rest, lim, kernels._SIGN, kernels._MEMBER_ENDS, size, 1,
+             0.05, 1e-3, 1e-6, out)
 
 
 def keyframe_sqp(problem, x0: np.ndarray, guess: np.ndarray, weight: float,

@@ -314,16 +314,16 @@ def obstacle_clearance(pose: np.ndarray, workspace: Workspace | None,
     end = xy[:, MEMBERS[:, 1], :]
     per_member = np.full((count, N_MEMBERS), np.inf)
     lines = None
-    circles = [int(i) for i in candidates if isinstance(workspace.obstacles[int(i)], Circle)]
-    compiled = circles and circle_clearance(
-        start, end, np.array([workspace.obstacles[i].center for i in circles], dtype=float),
-        np.array([workspace.obstacles[i].radius_m for i in circles], dtype=float), per_member)
+    circles = [workspace.obstacles[int(i)] for i in candidates
+               if isinstance(workspace.obstacles[int(i)], Circle)]
+    centres = np.array([c.center for c in circles], dtype=float).reshape(-1, 2)
+    radii = np.array([c.radius_m for c in circles], dtype=float)
+    compiled = bool(circles) and circle_clearance(start, end, centres, radii, per_member)
     # else the circles in chunks, each one broadcast pass (the same floats as one per circle)
     for lo in range(0, 0 if compiled else len(circles), _CIRCLE_CHUNK):
-        chunk = [workspace.obstacles[i] for i in circles[lo:lo + _CIRCLE_CHUNK]]
-        centres = np.array([c.center for c in chunk], dtype=float)[:, None, None, :]
-        radii = np.array([c.radius_m for c in chunk], dtype=float)[:, None, None]
-        d = np.maximum(_point_segment_distance(centres, start, end) - radii, 0.0)
+        hi = lo + _CIRCLE_CHUNK
+        d = np.maximum(_point_segment_distance(centres[lo:hi, None, None, :], start, end)
+                       - radii[lo:hi, None, None], 0.0)
         per_member = np.minimum(per_member, d.min(axis=0))
     for idx in candidates:
         if isinstance(workspace.obstacles[int(idx)], Circle):

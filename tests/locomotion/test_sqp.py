@@ -240,7 +240,7 @@ def test_a_solver_that_does_not_compile_leaves_every_keyframe_to_slsqp(monkeypat
         raise RuntimeError("no compiler here")
 
     for name in ("_values_jit", "_qp_jit", "_relaxed_jit", "_objective_jit", "_batch_jit",
-                 "_sqp", "_project"):
+                 "_linearise_jit", "_sqp", "_project"):
         monkeypatch.setattr(sqp, name, getattr(sqp, name))   # restored after
     monkeypatch.setattr(dual_qp, "_qp_jit", dual_qp._qp_jit)
     monkeypatch.setattr(sqp, "_state", "unset")
