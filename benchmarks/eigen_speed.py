@@ -2,16 +2,20 @@
 eigenvalues of ``prtv_bench/locomotion/spectrum.py``, per 12×12 Gram matrix RRᵀ.
 
     python benchmarks/eigen_speed.py [--poses 20000] [--repeats 5] [--baseline REF]
+                                     [--plan PLAN.json]
 
 The matrices are those of random poses about the regular octahedron (node spreads of 0.01,
-0.1 and 0.3·L̂, a third each), built once; both are timed as compiled loops over all of
+0.1 and 0.3·L̂, a third each), built once, or with ``--plan`` those of every instant of
+rolling that plan (what the gait's checks meet); both are timed as compiled loops over all of
 them (numba: ``np.linalg.eigvalsh`` calls LAPACK's ``dsyevd``), alternating, ``--repeats``
 times. Printed: the median time per matrix of each, their ratio, the largest difference
 of the extremes relative to the largest eigenvalue, and how many matrices the compiled
 routine handed to LAPACK (it does when it does not settle). ``--baseline REF`` also times
 ``spectrum.py`` as it is at git revision REF (``git show``, compiled the same way) in the
 same alternation, prints its median and the ratio, and whether both give the same extremes
-to the bit.
+to the bit. Also printed: the mean number of pivot passes (Laguerre steps, each one pass
+over the tridiagonal matrix) per matrix, counted in the plain-Python code on up to 2000 of
+the matrices, for this code and the baseline.
 """
 
 from __future__ import annotations
@@ -33,6 +37,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--poses", type=int, default=20000)
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--baseline", metavar="REF", help="also time spectrum.py of revision REF")
+    ap.add_argument("--plan", help="the Gram matrices of the instants of rolling this plan")
     args = ap.parse_args(argv)
 
     import numba
@@ -44,10 +49,13 @@ def main(argv: list[str] | None = None) -> int:
         raise SystemExit("numba is not available: nothing compiled to time")
     extremes = kernels._extremes_jit
 
-    rng = np.random.default_rng(0)
-    spread = np.repeat([0.01, 0.1, 0.3], -(-args.poses // 3))[: args.poses]
-    poses = regular_octahedron(1.0)[None] + spread[:, None, None] * rng.standard_normal(
-        (args.poses, 6, 3))
+    if args.plan:
+        poses = _rolled_poses(args.plan)
+    else:
+        rng = np.random.default_rng(0)
+        spread = np.repeat([0.01, 0.1, 0.3], -(-args.poses // 3))[: args.poses]
+        poses = regular_octahedron(1.0)[None] + spread[:, None, None] * rng.standard_normal(
+            (args.poses, 6, 3))
     vec = poses[:, MEMBERS[:, 1]] - poses[:, MEMBERS[:, 0]]
     unit = vec / np.linalg.norm(vec, axis=-1, keepdims=True)
     grams = np.ascontiguousarray(np.einsum("kic,kjc->kij", unit, unit) * kernels._SIGN)
@@ -86,7 +94,8 @@ def main(argv: list[str] | None = None) -> int:
             times[f"{args.baseline}"].append(time.perf_counter() - t)
     per = {name: 1e6 * statistics.median(ts) / len(grams) for name, ts in times.items()}
     error = float((np.abs(got - want) / want[:, 1:]).max())
-    print(f"{len(grams)} Gram matrices of random poses, {args.repeats} alternating rounds")
+    source = f"the instants of {args.plan}" if args.plan else "random poses"
+    print(f"{len(grams)} Gram matrices of {source}, {args.repeats} alternating rounds")
     for name, us in per.items():
         print(f"  {name:>14}: {us:.2f} us per matrix (median)")
     print(f"  ratio spectrum.py / LAPACK: {per['spectrum.py'] / per['LAPACK dsyevd']:.2f}")
@@ -96,15 +105,55 @@ def main(argv: list[str] | None = None) -> int:
         ratio = per["spectrum.py"] / per[args.baseline]
         print(f"  ratio spectrum.py / {args.baseline}'s: {ratio:.2f}; the same extremes to the "
               f"bit: {bool(np.array_equal(got, old_got))}")
+    sample = grams[:: max(1, len(grams) // 2000)]
+    counts = {"spectrum.py": _mean_passes(_spectrum_source("HEAD", worktree=True), sample)}
+    if args.baseline:
+        counts[args.baseline] = _mean_passes(_spectrum_source(args.baseline), sample)
+    print(f"  pivot passes per matrix (mean of {len(sample)}): "
+          + ", ".join(f"{name} {value:.2f}" for name, value in counts.items()))
     return 0
+
+
+def _rolled_poses(path: str) -> np.ndarray:
+    """(T, 6, 3) poses of every instant of rolling the plan at ``path``."""
+    from prtv_bench.locomotion import LocomotionParams
+    from prtv_bench.locomotion.rolling import roll
+    from prtv_bench.plan import read_plan
+
+    return roll(list(read_plan(path).polygons), LocomotionParams()).poses
+
+
+def _spectrum_source(ref: str, worktree: bool = False) -> str:
+    """spectrum.py's text in this checkout (``worktree``) or at git revision ``ref``."""
+    root = Path(__file__).resolve().parent.parent
+    if worktree:
+        return (root / "prtv_bench" / "locomotion" / "spectrum.py").read_text()
+    return subprocess.run(["git", "-C", str(root), "show",
+                           f"{ref}:prtv_bench/locomotion/spectrum.py"],
+                          capture_output=True, text=True, check=True).stdout
+
+
+def _mean_passes(source: str, grams: np.ndarray) -> float:
+    """Mean calls of ``_pivot_sums`` per matrix, the module ``source`` run as plain Python."""
+    namespace: dict = {"__name__": "spectrum_counted"}
+    exec(compile(source, "spectrum_counted", "exec"), namespace)  # noqa: S102 - our own file
+    inner = namespace["_pivot_sums"]
+    calls = [0]
+
+    def counted(*args):
+        calls[0] += 1
+        return inner(*args)
+
+    namespace["_pivot_sums"] = counted
+    a, rows = np.empty((12, 12)), np.empty((4, 12))
+    for gram in grams:
+        namespace["extreme_eigenvalues"](gram, a, rows[0], rows[1], rows[2], rows[3])
+    return calls[0] / len(grams)
 
 
 def _baseline_loop(ref: str, numba):
     """The loop of ``compiled`` over spectrum.py as it is at git revision ``ref``."""
-    root = Path(__file__).resolve().parent.parent
-    source = subprocess.run(["git", "-C", str(root), "show",
-                             f"{ref}:prtv_bench/locomotion/spectrum.py"],
-                            capture_output=True, text=True, check=True).stdout
+    source = _spectrum_source(ref)
     path = Path(tempfile.mkdtemp(prefix="eigen-speed-")) / "spectrum_baseline.py"
     path.write_text(source)
     spec = importlib.util.spec_from_file_location("spectrum_baseline", path)

@@ -47,6 +47,10 @@ import numpy as np
 #: Laguerre steps allowed per eigenvalue before the caller falls back to LAPACK
 _MAX_STEPS = 80
 _EPS = 2.220446049250313e-16
+#: a plain Laguerre step longer than this fraction of the one before marks linear
+#: convergence (a cluster of roots): the next step uses the estimated multiplicity; 0.5 to
+#: 0.9 gave the same pivot passes on the matrices of benchmarks/eigen_speed.py and a roll
+_SLOW_RATIO = 0.5
 
 
 def _tridiagonalize(a, d, e, v, p):
@@ -107,15 +111,21 @@ def _laguerre(d, e, n, x, pivmin, tol, below):
     spectrum (above it, or below it when ``below``), and whether the iteration settled.
 
     Near the regular octahedron five of the twelve eigenvalues of RRᵀ are close to 1, and
-    at a cluster of m roots plain Laguerre steps only halve the distance. The step is then
-    taken with the multiplicity m = ⌊G²/H⌋ it estimates (exact at an m-fold root); such a
-    step may pass the root, which the inertia of xI − T at the new point (the signs of
-    the pivots) shows. The root is then bracketed by the last point outside the spectrum
-    (``outer``) and the first inside (``inner``): the next points stay strictly between
+    at a cluster of m roots plain Laguerre steps only halve the distance. Once a plain step
+    is more than ``_SLOW_RATIO`` of the one before (linear convergence: a cluster), the step
+    is taken with the multiplicity m = ⌊G²/H⌋ it estimates (exact at an m-fold root). Not
+    before: far from the spectrum every root looks equally near and m ≈ n, so that step
+    overshoots (plain steps first: 11.25 instead of 18.04 pivot passes per matrix on the
+    4917 Gram matrices of a PRT-V roll, ``benchmarks/eigen_speed.py --plan``, and 14
+    instead of 22 at the regular octahedron itself). A multiplicity step may pass the root,
+    which the inertia of xI − T at the new point (the signs of the pivots) shows. The root
+    is then bracketed by the last point outside the spectrum (``outer``) and the first
+    inside (``inner``): the next points stay strictly between
     them, and the iteration ends when they are within ``tol`` of each other."""
     toward = 1.0 if below else -1.0        # the direction of the root from the start
     outer = x
     inner = np.nan                          # none known yet
+    last = np.inf                           # the previous plain step's length
     for step in range(_MAX_STEPS):
         crossed, g, h = _pivot_sums(d, e, n, x, pivmin, below)
         if crossed:
@@ -143,7 +153,9 @@ def _laguerre(d, e, n, x, pivmin, tol, below):
         if abs(plain) <= tol:
             return x - plain, True
         m = np.floor(g * g / h) if h > 0.0 else 1.0
-        if m >= 2.0:
+        slow = abs(plain) > _SLOW_RATIO * last
+        last = abs(plain)
+        if m >= 2.0 and slow:
             root = np.sqrt((n - m) / m * spread)
             nxt = x - n / (g + root if g > 0.0 else g - root)
         else:
