@@ -15,9 +15,10 @@ LAPACK's time on the gait's matrices, ``benchmarks/eigen_speed.py``):
    Laguerre's method converges monotonically from such a start to the nearest root, i.e.
    to λ_max from above and λ_min from below, and cubically at a simple root (Wilkinson,
    *The Algebraic Eigenvalue Problem*, §7.8; Parlett, *The Symmetric Eigenvalue Problem*,
-   §3.8). p and its derivatives come from the LDLᵀ pivots of xI − T:
-   d₁ = x − a₁, dᵢ = x − aᵢ − bᵢ₋₁²/dᵢ₋₁, so that p = Π dᵢ, G = p'/p = Σ dᵢ'/dᵢ and
-   H = G² − p''/p = Σ ((dᵢ'/dᵢ)² − dᵢ''/dᵢ), each dᵢ' and dᵢ'' from the same recurrence.
+   §3.8). p, p' and p'' come from the three-term recurrence of the leading principal
+   minors of xI − T, pᵢ = (x − aᵢ) pᵢ₋₁ − bᵢ₋₁² pᵢ₋₂, differentiated (no division on
+   the recurrence's path), and G = p'/p, H = G² − p''/p; the signs of the pivots
+   pᵢ/pᵢ₋₁ tell whether x is outside the spectrum (Sylvester's inertia).
    A step is x ← x − n / (G ± √((n − 1)(nH − G²))), the sign that of G.
 
 Both steps are backward stable; the results agree with LAPACK's to a few units of
@@ -47,6 +48,9 @@ import numpy as np
 #: Laguerre steps allowed per eigenvalue before the caller falls back to LAPACK
 _MAX_STEPS = 80
 _EPS = 2.220446049250313e-16
+#: the leading minors are rescaled (exactly, by a power of two) outside [_TINY, _HUGE]
+_HUGE = 2.0 ** 1000
+_TINY = 2.0 ** -1000
 #: a plain Laguerre step longer than this fraction of the one before marks linear
 #: convergence (a cluster of roots): the next step uses the estimated multiplicity; 0.5 to
 #: 0.9 gave the same pivot passes on the matrices of benchmarks/eigen_speed.py and a roll
@@ -168,7 +172,17 @@ def _laguerre(d, e, n, x, pivmin, tol, below):
 
 
 def _pivot_sums(d, e, n, x, pivmin, below):
-    """(crossed, G, H) at x, from one pass over the pivots of xI − T.
+    """(crossed, G, H) at x, from one pass over the leading principal minors of xI − T.
+
+    The minors follow the three-term recurrence pᵢ = (x − aᵢ) pᵢ₋₁ − bᵢ₋₁² pᵢ₋₂ (p₀ = 1),
+    and their first and second derivatives in x the recurrences it implies; the pivots of
+    the LDLᵀ factorisation of xI − T are qᵢ = pᵢ / pᵢ₋₁. The recurrence carries no
+    division, so a pass is a chain of multiplications and additions: the pivot recurrence
+    qᵢ = x − aᵢ − bᵢ₋₁²/qᵢ₋₁ had a division on its critical path and was the slower
+    (``benchmarks/eigen_speed.py``). Each pivot is still formed, off that path, for the
+    test below. Where a minor grows past 2¹⁰⁰⁰ or shrinks below 2⁻¹⁰⁰⁰ the last two minors
+    and their derivatives are scaled by the same power of two (exact: the pivots, G and H
+    are the same), so no magnitude of x or of the matrix overflows.
 
     ``crossed``: x is not strictly outside the spectrum of the tridiagonal (d, e) on its
     side. The pivots of xI − T are all negative below the spectrum and all positive above
@@ -177,27 +191,32 @@ def _pivot_sums(d, e, n, x, pivmin, below):
     block, and those interlace with T's: x is then not outside.) G and H are then not
     computed (0).
 
-    Else G = p'/p and H = G² − p''/p, from the pivots and their derivatives (every pivot is
-    then at least ``pivmin`` from zero)."""
-    q = x - d[0]
-    if q > -pivmin if below else q < pivmin:
-        return True, 0.0, 0.0
-    dq = 1.0        # d_i'
-    ddq = 0.0       # d_i''
-    g = dq / q
-    h = g * g
-    for i in range(1, n):
-        b2 = e[i - 1] * e[i - 1]
-        r = b2 / q / q          # not b2 / (q * q): q * q may underflow to 0
-        ddq = r * (ddq - 2.0 * dq * dq / q)
-        dq = 1.0 + r * dq
-        q = x - d[i] - b2 / q
+    Else G = p'/p and H = G² − p''/p of p = pₙ, the characteristic polynomial."""
+    p1 = 1.0        # p_{i-1} and its derivatives
+    dp1 = 0.0
+    ddp1 = 0.0
+    p2 = 0.0        # p_{i-2} and its derivatives
+    dp2 = 0.0
+    ddp2 = 0.0
+    b2 = 0.0
+    for i in range(n):
+        c = x - d[i]
+        p = c * p1 - b2 * p2
+        dp = p1 + c * dp1 - b2 * dp2
+        ddp = 2.0 * dp1 + c * ddp1 - b2 * ddp2
+        q = p / p1
         if q > -pivmin if below else q < pivmin:
             return True, 0.0, 0.0
-        t = dq / q
-        g += t
-        h += t * t - ddq / q
-    return False, g, h
+        mag = abs(p)
+        if mag > _HUGE or mag < _TINY:
+            f = _TINY if mag > _HUGE else _HUGE
+            p, dp, ddp, p1, dp1, ddp1 = p * f, dp * f, ddp * f, p1 * f, dp1 * f, ddp1 * f
+        p2, dp2, ddp2 = p1, dp1, ddp1
+        p1, dp1, ddp1 = p, dp, ddp
+        if i < n - 1:
+            b2 = e[i] * e[i]
+    g = dp1 / p1
+    return False, g, g * g - ddp1 / p1
 
 
 def extreme_eigenvalues(g, a, d, e, v, p):
