@@ -152,7 +152,6 @@ def evaluate(traj: Trajectory, params: LocomotionParams, polygons: list[SupportP
     p = params
     count = len(traj.time_s)
     poses = traj.poses
-    lengths = member_lengths(poses)
     min_angle = np.empty(count)
     min_angle_at = np.empty(count, dtype=int)
     max_face = np.empty(count)
@@ -161,9 +160,11 @@ def evaluate(traj: Trajectory, params: LocomotionParams, polygons: list[SupportP
     min_dist = np.empty(count)
     min_dist_at = np.empty(count, dtype=int)
     compiled = instant_metrics(poses, traj.manipulability)
-    if compiled is not None:    # the same extremes from one compiled loop (.kernels)
+    if compiled is not None:    # the same extremes and lengths from one compiled loop
         (min_angle[:], min_angle_at[:], max_face[:], max_face_at[:], manip[:], min_dist[:],
-         min_dist_at[:]) = compiled
+         min_dist_at[:], lengths) = compiled
+    else:
+        lengths = member_lengths(poses)
     for lo in range(0, count if compiled is None else 0, _CHUNK):
         sl = slice(lo, lo + _CHUNK)
         angles = node_angles_deg(poses[sl])

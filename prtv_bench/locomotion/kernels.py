@@ -124,8 +124,8 @@ def instant_metrics(poses: np.ndarray, manipulability: np.ndarray | None = None
                     ) -> tuple[np.ndarray, ...] | None:
     """Per instant of (T, 6, 3) ``poses``: smallest node angle (deg) and its ANGLE_TRIPLES
     index, largest face angle (deg) and its index, manipulability σ_min/σ_max, smallest
-    distance between non-adjacent members and its NONADJACENT_PAIRS index; None when the
-    numpy code is in use (the checks of :mod:`.checks` then compute them themselves).
+    distance between non-adjacent members and its NONADJACENT_PAIRS index, the (T, 12)
+    member lengths (truss.member_lengths' floats); None when the numpy code is in use.
     ``manipulability`` (T,): values already known (NaN: compute), taken as they are."""
     _ensure()
     if _metrics is None:
@@ -133,11 +133,12 @@ def instant_metrics(poses: np.ndarray, manipulability: np.ndarray | None = None
     count = len(poses)
     out_f = np.empty((4, count))
     out_i = np.empty((3, count), dtype=np.int64)
+    lengths = np.empty((count, 12))
     known = (np.full(count, np.nan) if manipulability is None
              else np.ascontiguousarray(manipulability, dtype=np.float64))
     _metrics(np.ascontiguousarray(poses, dtype=np.float64), _TRIPLES, _FACE, _PAIRS, _SIGN,
-             _MEMBER_ENDS, out_f, out_i, known)
-    return out_f[0], out_i[0], out_f[1], out_i[1], out_f[2], out_f[3], out_i[2]
+             _MEMBER_ENDS, out_f, out_i, known, lengths)
+    return out_f[0], out_i[0], out_f[1], out_i[1], out_f[2], out_f[3], out_i[2], lengths
 
 
 def move_samples(p0: np.ndarray, p1: np.ndarray, res: float,
@@ -260,7 +261,8 @@ def _build():
     _warm_up(kernel)
     metrics = jit(_metrics_py)
     metrics(np.zeros((1, 6, 3)), _TRIPLES, _FACE, _PAIRS, _SIGN, _MEMBER_ENDS,
-            np.empty((4, 1)), np.empty((3, 1), dtype=np.int64), np.full(1, np.nan))
+            np.empty((4, 1)), np.empty((3, 1), dtype=np.int64), np.full(1, np.nan),
+            np.empty((1, 12)))
     _metrics = metrics
     # callees first, as module globals of move_kernels (compiled code reads them there)
     moves._lengths_jit = lengths = jit(moves._lengths_py)
@@ -429,11 +431,12 @@ def _values_py(poses, members, triples, face, pairs, free, weights, sup_n, sup_c
     return n_pose
 
 
-def _metrics_py(poses, triples, face, pairs, sign, ends, out_f, out_i, known):
+def _metrics_py(poses, triples, face, pairs, sign, ends, out_f, out_i, known, lengths):
     """The per-instant metrics of :func:`instant_metrics` (truss.node_angles_deg,
-    truss.manipulability and truss.member_distances, reduced to their extremes); the
-    manipulability is ``known[k]`` where that is not NaN (the gait's checks computed it
-    from the same pose with the same operations)."""
+    truss.manipulability and truss.member_distances, reduced to their extremes, and
+    truss.member_lengths into ``lengths``); the manipulability is ``known[k]`` where that
+    is not NaN (the gait's checks computed it from the same pose with the same
+    operations)."""
     unit = np.empty((12, 3))
     gram = np.empty((12, 12))
     scratch = np.empty((12, 12))
@@ -476,6 +479,7 @@ def _metrics_py(poses, triples, face, pairs, sign, ends, out_f, out_i, known):
             y = poses[k, j, 1] - poses[k, i, 1]
             z = poses[k, j, 2] - poses[k, i, 2]
             ln = np.sqrt(x * x + y * y + z * z)
+            lengths[k, m] = ln
             half[m] = 0.5 * ln
             mid[m, 0] = 0.5 * (poses[k, i, 0] + poses[k, j, 0])
             mid[m, 1] = 0.5 * (poses[k, i, 1] + poses[k, j, 1])

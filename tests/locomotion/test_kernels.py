@@ -21,6 +21,7 @@ from prtv_bench.locomotion.truss import (
     FACE_ANGLE_MASK,
     manipulability,
     member_distances,
+    member_lengths,
     node_angles_deg,
     regular_octahedron,
 )
@@ -115,7 +116,10 @@ def test_first_violation_is_the_first_pose_that_misses_a_limit(free, seed, count
 def test_compiled_instant_metrics_equal_the_numpy_checks(seed, count, spread):
     poses = _poses(seed, count, 1.0, spread)
     (min_angle, min_at, max_face, face_at, manip, min_dist,
-     dist_at) = kernels.instant_metrics(poses)
+     dist_at, lengths) = kernels.instant_metrics(poses)
+    # the lengths are those of the numpy code to the bit (the report's member speeds and
+    # length limits read them)
+    np.testing.assert_array_equal(lengths, member_lengths(poses))
     angles = node_angles_deg(poses)
     np.testing.assert_allclose(min_angle, angles.min(axis=1), atol=1e-7)
     np.testing.assert_allclose(angles[np.arange(count), min_at], angles.min(axis=1),
@@ -283,7 +287,6 @@ def test_compiled_lift_times_are_the_numpy_times_bit_for_bit(seed, spread, rise,
     same order with either backend and rolls the same plan."""
     from prtv_bench.locomotion import keyframes
     from prtv_bench.locomotion.direct_lift import lift_candidates
-    from prtv_bench.locomotion.truss import member_lengths
 
     rng = np.random.default_rng(seed)
     lift = regular_octahedron(1.25) + 0.1 * rng.standard_normal((6, 3))
