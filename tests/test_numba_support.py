@@ -95,7 +95,7 @@ def test_compiled_modules_lists_every_module_whose_code_is_compiled(monkeypatch)
         return numba_support.njit(fn)
 
     for name in ("_seg_jit", "_metrics", "_manip_jit", "_extremes_jit", "_samples",
-                 "_sample_count", "_union", "_chain", "_lengths", "_halfplanes"):
+                 "_sample_count", "_union", "_lift_chains", "_halfplanes"):
         monkeypatch.setattr(kernels, name, getattr(kernels, name))   # restored after
     import prtv_bench.locomotion.move_kernels as moves
     import prtv_bench.locomotion.spectrum as spectrum

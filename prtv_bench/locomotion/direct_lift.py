@@ -6,15 +6,16 @@ every node moves straight to the hover pose of step k+1 (h = 0: straight from th
 pose). The gait tries the heights fastest first and takes the first whose move keeps every
 limit, so only the moves it checks need their instants: the times come from the largest
 member change between consecutive instants (what :func:`~.rolling.roll_keyframes` paces),
-which the compiled loop of :func:`.kernels.chain_changes` computes without building the
-instants (the same floats as the numpy code below, which is the fallback).
+which the compiled loop of :func:`.kernels.lift_changes` computes for all heights in one call
+without building the instants (the same floats as the numpy code below, which is the
+fallback).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from prtv_bench.locomotion.kernels import chain_changes
+from prtv_bench.locomotion.kernels import lift_changes
 from prtv_bench.locomotion.keyframes import straight_samples
 from prtv_bench.locomotion.truss import member_lengths
 
@@ -28,12 +29,14 @@ def lift_candidates(lift: np.ndarray, hover: np.ndarray, rear: int, length_m: fl
     the rise ``lift`` → raised pose (none for h = 0), then raised pose → ``hover``, with
     instants at most ``res`` apart and at most ``max_steps`` per move."""
     out = []
-    for h in heights:
+    compiled = lift_changes(lift, hover, rear, length_m, heights, res, max_steps)
+    for q, h in enumerate(heights):
         raised = lift.copy()
         raised[rear, 2] = h * length_m
-        moves = ([(lift, raised)] if h > 0 else []) + [(raised, hover)]
-        changes = chain_changes(lift, moves, res, max_steps)
-        if changes is None:
+        if compiled is not None:
+            changes = compiled[0][compiled[1][q]:compiled[1][q + 1]]
+        else:
+            moves = ([(lift, raised)] if h > 0 else []) + [(raised, hover)]
             instants = np.concatenate([lift[None]] + [straight_samples(p0, p1, res, max_steps)
                                                       for p0, p1 in moves])
             changes = np.abs(np.diff(member_lengths(instants), axis=0)).max(axis=1)

@@ -159,29 +159,27 @@ def move_samples(p0: np.ndarray, p1: np.ndarray, res: float,
     return out
 
 
-def chain_changes(start: np.ndarray, moves: list[tuple[np.ndarray, np.ndarray]],
-                  res: float, max_steps: int) -> np.ndarray | None:
-    """The largest member change between consecutive instants of ``start`` followed by
-    the :func:`~.keyframes.straight_samples` of straight moves (p0, p1) one after the
-    other: the same floats as ``np.abs(np.diff(member_lengths(...), axis=0)).max(axis=1)``
-    of those instants, without building them; None when the numpy code is in use or a
-    pose is not finite."""
+def lift_changes(lift: np.ndarray, hover: np.ndarray, rear: int, length_m: float,
+                 heights: list[float], res: float, max_steps: int
+                 ) -> tuple[np.ndarray, np.ndarray] | None:
+    """For every rise height h of the direct lift (:func:`.direct_lift.lift_candidates`),
+    the largest member change between consecutive instants of ``lift`` followed by the
+    :func:`~.keyframes.straight_samples` of its rise and of its move across: the same floats
+    as ``np.abs(np.diff(member_lengths(...), axis=0)).max(axis=1)`` of those instants,
+    without building them, all heights in one compiled call (flat, height q's at
+    ``offsets[q]:offsets[q + 1]``); None when the numpy code is in use or a pose is not
+    finite."""
     _ensure()
-    if _chain is None:
+    if _lift_chains is None:
         return None
+    out = np.empty(2 * int(max_steps) * len(heights))
+    offsets = np.empty(len(heights) + 1, dtype=np.int64)
     c = np.ascontiguousarray
-    moves = [(c(p0, dtype=np.float64), c(p1, dtype=np.float64)) for p0, p1 in moves]
-    counts = [_sample_count(p0, p1, float(res), int(max_steps), _MEMBER_ENDS)
-              for p0, p1 in moves]
-    if min(counts) < 0:
+    if not _lift_chains(c(lift, dtype=np.float64), c(hover, dtype=np.float64), int(rear),
+                        float(length_m), np.array(heights, dtype=np.float64), float(res),
+                        int(max_steps), _MEMBER_ENDS, out, offsets):
         return None
-    out = np.empty(sum(counts))
-    prev = np.empty(12)
-    _lengths(c(start, dtype=np.float64), _MEMBER_ENDS, prev)
-    at = 0
-    for (p0, p1), count in zip(moves, counts, strict=True):
-        at = _chain(p0, p1, count, prev, out, at, _MEMBER_ENDS)
-    return out
+    return out, offsets
 
 
 def hull_halfplanes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
@@ -244,14 +242,14 @@ _TRIPLES, _FACE, _PAIRS = _tables()
 _metrics = None         # the compiled _metrics_py, once built
 _samples = None         # the compiled move_kernels._samples_py, once built
 _sample_count = None    # the compiled move_kernels._sample_count_py, once built
-#: the compiled move_kernels._union_py, _chain_py, _lengths_py, _halfplanes_py, once built
-_union = _chain = _lengths = _halfplanes = None
+#: the compiled move_kernels._union_py, _lift_chains_py, _halfplanes_py, once built
+_union = _lift_chains = _halfplanes = None
 
 
 def _build():
     """Import numba and compile the kernel (cached on disk, see numba_support.njit)."""
     global _seg_jit, _metrics, _manip_jit, _extremes_jit
-    global _samples, _sample_count, _union, _chain, _lengths, _halfplanes
+    global _samples, _sample_count, _union, _lift_chains, _halfplanes
     jit = njit
     import prtv_bench.locomotion.move_kernels as moves  # the module: its callees are set
     _seg_jit = jit(_segment_distance_py)
@@ -265,19 +263,19 @@ def _build():
             np.empty((1, 12)))
     _metrics = metrics
     # callees first, as module globals of move_kernels (compiled code reads them there)
-    moves._lengths_jit = lengths = jit(moves._lengths_py)
+    moves._lengths_jit = jit(moves._lengths_py)
     moves._largest_change_jit = jit(moves._largest_change_py)
     moves._lerp_jit = jit(moves._lerp_py)
     moves._interval_jit = jit(moves._interval_py)
     moves._cross_jit = jit(moves._cross_py)
     count, samples = jit(moves._sample_count_py), jit(moves._samples_py)
-    chain = jit(moves._chain_py)
+    moves._sample_count_jit, moves._chain_jit = count, jit(moves._chain_py)
+    chains = jit(moves._lift_chains_py)
     pose = np.zeros((6, 3))
     samples(pose, pose, count(pose, pose, 1.0, 2, _MEMBER_ENDS), np.empty((2, 6, 3)))
-    prev = np.empty(12)
-    lengths(pose, _MEMBER_ENDS, prev)
-    chain(pose, pose, 2, prev, np.empty(2), 0, _MEMBER_ENDS)
-    _sample_count, _samples, _lengths, _chain = count, samples, lengths, chain
+    chains(pose, pose, 2, 1.0, np.array([0.0, 0.1]), 1.0, 2, _MEMBER_ENDS, np.empty(8),
+           np.empty(3, dtype=np.int64))
+    _sample_count, _samples, _lift_chains = count, samples, chains
     halfplanes = jit(moves._halfplanes_py)
     halfplanes(np.eye(3)[:, :2].copy(), np.empty((3, 2)), np.empty(3))
     union = jit(moves._union_py)

@@ -11,6 +11,8 @@ import numpy as np
 #: the compiled callees of the loops below (_interval_py, _cross_py, _lengths_py,
 #: _largest_change_py, _lerp_py; set by kernels._build before it compiles their callers)
 _interval_jit = _cross_jit = _lengths_jit = _largest_change_jit = _lerp_jit = None
+#: the compiled _sample_count_py and _chain_py, which _lift_chains_py calls (set likewise)
+_sample_count_jit = _chain_jit = None
 
 
 def _sample_count_py(p0, p1, res, max_steps, ends):
@@ -92,6 +94,34 @@ def _chain_py(p0, p1, count, prev, out, at, ends):
         out[at + k] = _largest_change_jit(lengths, prev)
         prev[:] = lengths
     return at + count
+
+
+def _lift_chains_py(lift, hover, rear, length, heights, res, max_steps, ends, out, offsets):
+    """_chain_py over the moves of every direct-lift candidate (direct_lift.lift_candidates):
+    for height h = ``heights[q]``, the rise ``lift`` → raised (``lift`` with node ``rear``
+    at z = h·``length``; none for h = 0), then raised → ``hover``, both from the lengths
+    of ``lift``, into ``out[offsets[q]:offsets[q + 1]]``; returns False when a move is not
+    finite (the numpy code handles it). ``out`` holds 2·``max_steps`` per height."""
+    raised = np.empty((6, 3))
+    prev = np.empty(12)
+    at = 0
+    offsets[0] = 0
+    for q in range(heights.shape[0]):
+        h = heights[q]
+        raised[:, :] = lift
+        raised[rear, 2] = h * length
+        _lengths_jit(lift, ends, prev)
+        if h > 0:
+            count = _sample_count_jit(lift, raised, res, max_steps, ends)
+            if count < 0:
+                return False
+            at = _chain_jit(lift, raised, count, prev, out, at, ends)
+        count = _sample_count_jit(raised, hover, res, max_steps, ends)
+        if count < 0:
+            return False
+        at = _chain_jit(raised, hover, count, prev, out, at, ends)
+        offsets[q + 1] = at
+    return True
 
 
 def _cross_py(ox, oy, ax, ay, bx, by):

@@ -291,17 +291,18 @@ def test_compiled_lift_times_are_the_numpy_times_bit_for_bit(seed, spread, rise,
     rng = np.random.default_rng(seed)
     lift = regular_octahedron(1.25) + 0.1 * rng.standard_normal((6, 3))
     hover = lift + spread * rng.standard_normal((6, 3))
-    raised = lift.copy()
-    raised[2, 2] = rise * 1.25
-    moves = ([(lift, raised)] if rise else []) + [(raised, hover)]
-    got = kernels.chain_changes(lift, moves, res, 200)
-    instants = np.concatenate([lift[None]] + [keyframes.straight_samples(p0, p1, res, 200)
-                                              for p0, p1 in moves])
-    want = np.abs(np.diff(member_lengths(instants), axis=0)).max(axis=1)
-    assert np.array_equal(got, want)
-    heights = [0.0, 0.1, 0.2, 0.3]
+    heights = [0.0, rise, 0.2, 0.3]
+    changes, offsets = kernels.lift_changes(lift, hover, 2, 1.25, heights, res, 200)
+    for q, h in enumerate(heights):
+        raised = lift.copy()
+        raised[2, 2] = h * 1.25
+        moves = ([(lift, raised)] if h else []) + [(raised, hover)]
+        instants = np.concatenate([lift[None]] + [keyframes.straight_samples(p0, p1, res, 200)
+                                                  for p0, p1 in moves])
+        want = np.abs(np.diff(member_lengths(instants), axis=0)).max(axis=1)
+        assert np.array_equal(changes[offsets[q]:offsets[q + 1]], want)
     compiled = lift_candidates(lift, hover, 2, 1.25, heights, res, 200)
-    with numpy_code("_chain"):
+    with numpy_code("_lift_chains"):
         fallback = lift_candidates(lift, hover, 2, 1.25, heights, res, 200)
     assert [(t, h) for t, h, _ in compiled] == [(t, h) for t, h, _ in fallback]
     assert [t for t, _, _ in compiled] == sorted(t for t, _, _ in compiled)
