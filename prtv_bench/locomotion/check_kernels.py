@@ -26,43 +26,64 @@ log = logging.getLogger(__name__)
 
 _EPS = 1e-12
 _margin = None
+_ground_margin = None
 _circles = None
+_margin_of_jit = None   # the compiled _margin_of_py, which the margin loops call
 _state = "unset"    # "unset" | "numba" | "off"
+
+
+def _margin_of_py(x, y, support, k):
+    """:func:`.truss.support_margin` of the point (x, y) in the hull of the first ``k``
+    rows of ``support`` (k, 2)."""
+    best = np.inf
+    for i in range(k):
+        for j in range(i + 1, k):
+            px, py = support[i, 0], support[i, 1]
+            dx, dy = support[j, 0] - px, support[j, 1] - py
+            nx, ny = -dy, dx
+            norm = np.sqrt(nx * nx + ny * ny)
+            norm = norm if norm > _EPS else _EPS
+            nx, ny = nx / norm, ny / norm
+            scale = 1e-9 * max(max(abs(dx), abs(dy)), 1.0)
+            positive = True
+            negative = True
+            for m in range(k):
+                if m == i or m == j:
+                    continue
+                side = (support[m, 0] - px) * nx + (support[m, 1] - py) * ny
+                if side < -scale:
+                    positive = False
+                if side > scale:
+                    negative = False
+            if not (positive or negative):
+                continue
+            dist = (x - px) * nx + (y - py) * ny
+            if not positive:
+                dist = -dist
+            if dist < best:
+                best = dist
+    return best
 
 
 def _support_margin_py(point, support, out):
     """:func:`.truss.support_margin` of (T, 2) points in the hulls of (T, K, 2) contacts."""
-    count = support.shape[0]
-    k = support.shape[1]
-    for t in range(count):
-        best = np.inf
-        for i in range(k):
-            for j in range(i + 1, k):
-                px, py = support[t, i, 0], support[t, i, 1]
-                dx, dy = support[t, j, 0] - px, support[t, j, 1] - py
-                nx, ny = -dy, dx
-                norm = np.sqrt(nx * nx + ny * ny)
-                norm = norm if norm > _EPS else _EPS
-                nx, ny = nx / norm, ny / norm
-                scale = 1e-9 * max(max(abs(dx), abs(dy)), 1.0)
-                positive = True
-                negative = True
-                for m in range(k):
-                    if m == i or m == j:
-                        continue
-                    side = (support[t, m, 0] - px) * nx + (support[t, m, 1] - py) * ny
-                    if side < -scale:
-                        positive = False
-                    if side > scale:
-                        negative = False
-                if not (positive or negative):
-                    continue
-                dist = (point[t, 0] - px) * nx + (point[t, 1] - py) * ny
-                if not positive:
-                    dist = -dist
-                if dist < best:
-                    best = dist
-        out[t] = best
+    for t in range(support.shape[0]):
+        out[t] = _margin_of_jit(point[t, 0], point[t, 1], support[t], support.shape[1])
+
+
+def _ground_margin_py(point, poses, ground, out):
+    """The report's stability margin (checks._stability) of (T, 2) points x_C: the margin
+    in the hull of the nodes on the ground at each instant ((T, 6) mask; their (x, y) in
+    node order, as the numpy code gathers them), -inf with fewer than three."""
+    support = np.empty((6, 2))
+    for t in range(poses.shape[0]):
+        k = 0
+        for n in range(6):
+            if ground[t, n]:
+                support[k, 0] = poses[t, n, 0]
+                support[k, 1] = poses[t, n, 1]
+                k += 1
+        out[t] = -np.inf if k < 3 else _margin_of_jit(point[t, 0], point[t, 1], support, k)
 
 
 def _circle_clearance_py(start, end, centres, radii, per_member):
@@ -89,17 +110,22 @@ def _circle_clearance_py(start, end, centres, radii, per_member):
 
 
 def _build() -> None:
-    global _margin, _circles, _state
+    global _margin, _ground_margin, _circles, _state, _margin_of_jit
     if numba_disabled():
         _state = "off"
         return
     try:
+        _margin_of_jit = njit(_margin_of_py)        # callee first (a module global)
         margin = njit(_support_margin_py)
+        ground_margin = njit(_ground_margin_py)
         circles = njit(_circle_clearance_py)
         margin(np.zeros((1, 2)), np.eye(3)[:, :2].reshape(1, 3, 2).copy(), np.empty(1))
+        ground_margin(np.zeros((1, 2)), np.zeros((1, 6, 3)), np.ones((1, 6), dtype=np.bool_),
+                      np.empty(1))
         circles(np.zeros((1, 12, 2)), np.ones((1, 12, 2)), np.zeros((1, 2)), np.ones(1),
                 np.full((1, 12), np.inf))
-        _margin, _circles, _state = margin, circles, "numba"
+        _margin, _ground_margin, _circles = margin, ground_margin, circles
+        _state = "numba"
     except Exception as err:  # noqa: BLE001 - any failure to import or compile: numpy
         _state = "off"
         log.warning("compiled checks unavailable (%s: %s); the numpy code measures them",
@@ -116,6 +142,22 @@ def support_margin(point: np.ndarray, support: np.ndarray) -> np.ndarray | None:
     out = np.empty(len(point))
     _margin(np.ascontiguousarray(point, dtype=np.float64),
             np.ascontiguousarray(support, dtype=np.float64), out)
+    return out
+
+
+def ground_margin(point: np.ndarray, poses: np.ndarray, ground: np.ndarray
+                  ) -> np.ndarray | None:
+    """The stability margin of (T, 2) points x_C in the hull of each instant's contacts
+    ((T, 6, 3) poses, (T, 6) ground mask; -inf with fewer than three) from the compiled
+    loop (the floats of the numpy code in checks._stability), or None when that is in use."""
+    if _state == "unset":
+        _build()
+    if _ground_margin is None:
+        return None
+    out = np.empty(len(point))
+    _ground_margin(np.ascontiguousarray(point, dtype=np.float64),
+                   np.ascontiguousarray(poses, dtype=np.float64),
+                   np.ascontiguousarray(ground, dtype=np.bool_), out)
     return out
 
 

@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from prtv_bench.locomotion.check_kernels import ground_margin
 from prtv_bench.locomotion.check_kernels import support_margin as compiled_margin
 from prtv_bench.locomotion.kernels import instant_metrics
 from prtv_bench.locomotion.params import LocomotionParams
@@ -337,7 +338,11 @@ def check_poses(poses: np.ndarray, *, support_length_m: float,
 
 
 def _stability(com: np.ndarray, poses: np.ndarray, ground: np.ndarray) -> np.ndarray:
-    """Margin of x_C inside the convex hull of the contacts at each instant."""
+    """Margin of x_C inside the convex hull of the contacts at each instant (-inf with
+    fewer than three contacts)."""
+    compiled = ground_margin(com, poses, ground)        # the same floats, or None
+    if compiled is not None:
+        return compiled
     margin = np.full(len(com), -np.inf)
     contacts = ground.sum(axis=1)
     for k in np.unique(contacts):

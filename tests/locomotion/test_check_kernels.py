@@ -33,6 +33,36 @@ def test_the_compiled_support_margin_is_the_numpy_one_bit_for_bit(seed, k, sprea
 
 
 @needs_numba
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), spread=st.sampled_from([1e-6, 1.0, 1e3]))
+def test_the_compiled_ground_margin_is_the_report_s_numpy_margin_bit_for_bit(seed, spread):
+    """The report's stability margin gathers each instant's contacts itself in the compiled
+    loop: the same floats as the numpy code, which sorts them out per contact count, for 0
+    to 6 contacts (fewer than three: -inf)."""
+    from prtv_bench.locomotion import checks
+
+    rng = np.random.default_rng(seed)
+    poses = rng.normal(scale=spread, size=(200, 6, 3))
+    ground = rng.random((200, 6)) < rng.uniform(0.2, 0.9, (200, 1))
+    ground[:5] = [True, True, True, False, False, False]
+    ground[5:10] = [True, True, True, True, False, False]
+    com = rng.normal(scale=spread, size=(200, 2))
+    compiled = checks._stability(com, poses, ground)
+    assert compiled is not None and np.isneginf(compiled[ground.sum(axis=1) < 3]).all()
+    reference = _numpy_stability(checks, com, poses, ground)
+    assert np.array_equal(compiled, reference)
+
+
+def _numpy_stability(checks, com, poses, ground):
+    saved = check_kernels._ground_margin, check_kernels._margin
+    check_kernels._ground_margin = check_kernels._margin = None
+    try:
+        return checks._stability(com, poses, ground)
+    finally:
+        check_kernels._ground_margin, check_kernels._margin = saved
+
+
+@needs_numba
 def test_the_compiled_circle_clearance_is_the_numpy_one_bit_for_bit(circle_field,
                                                                    monkeypatch):
     ws = circle_field
@@ -62,6 +92,7 @@ def test_a_roll_reports_the_same_without_the_compiled_checks(monkeypatch):
                    obstacles=circles)
     first = simulate_plan(plan, LocomotionParams(), ws)
     monkeypatch.setattr(check_kernels, "_margin", None)
+    monkeypatch.setattr(check_kernels, "_ground_margin", None)
     monkeypatch.setattr(check_kernels, "_circles", None)
     monkeypatch.setattr(check_kernels, "_state", "off")
     second = simulate_plan(plan, LocomotionParams(), ws)
@@ -77,8 +108,11 @@ def test_without_numba_the_compiled_checks_step_aside(monkeypatch):
     monkeypatch.setenv("PRTV_BENCH_NUMBA", "0")
     monkeypatch.setattr(check_kernels, "_state", "unset")
     monkeypatch.setattr(check_kernels, "_margin", None)
+    monkeypatch.setattr(check_kernels, "_ground_margin", None)
     monkeypatch.setattr(check_kernels, "_circles", None)
     assert check_kernels.support_margin(np.zeros((1, 2)), np.eye(3)[None, :, :2]) is None
+    assert check_kernels.ground_margin(np.zeros((1, 2)), np.zeros((1, 6, 3)),
+                                       np.ones((1, 6), dtype=bool)) is None
     assert not check_kernels.circle_clearance(np.zeros((1, 12, 2)), np.ones((1, 12, 2)),
                                               np.zeros((1, 2)), np.ones(1),
                                               np.full((1, 12), np.inf))
