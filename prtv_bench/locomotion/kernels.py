@@ -287,9 +287,7 @@ def _build():
 
 #: the compiled _segment_distance_py, _manipulability_py and
 #: spectrum.extreme_eigenvalues, which the compiled kernels call (set by _build)
-_seg_jit = None
-_manip_jit = None
-_extremes_jit = None
+_seg_jit = _manip_jit = _extremes_jit = None
 
 
 def _spectrum_kernel(jit):
@@ -397,8 +395,7 @@ def _values_py(poses, members, triples, face, pairs, free, weights, sup_n, sup_c
         for q in range(n_pair):
             if near[q]:
                 m1, m2 = pairs[q, 0], pairs[q, 1]
-                d = _seg_jit(poses[k, ends[m1, 0]], poses[k, ends[m1, 1]],
-                                      poses[k, ends[m2, 0]], poses[k, ends[m2, 1]])
+                d = _seg_jit(poses, k, ends[m1, 0], ends[m1, 1], ends[m2, 0], ends[m2, 1])
             else:
                 d = bound[k, q]
             out[k, col + q] = (d - min_dist) / s
@@ -504,8 +501,7 @@ def _metrics_py(poses, triples, face, pairs, sign, ends, out_f, out_i, known, le
             bound = np.sqrt(cx * cx + cy * cy + cz * cz) - (half[m1] + half[m2])
             if bound > best_dist * (1.0 + 1e-9) + 1e-12:
                 continue
-            d = _seg_jit(poses[k, ends[m1, 0]], poses[k, ends[m1, 1]],
-                         poses[k, ends[m2, 0]], poses[k, ends[m2, 1]])
+            d = _seg_jit(poses, k, ends[m1, 0], ends[m1, 1], ends[m2, 0], ends[m2, 1])
             if d < best_dist:
                 best_dist = d
                 best_dist_at = q
@@ -532,12 +528,17 @@ def _manipulability_py(unit, sign, gram, scratch, rows):
     return np.sqrt(lo / hi)
 
 
-def _segment_distance_py(p1, q1, p2, q2):
-    # Ericson, Real-Time Collision Detection 5.1.9: truss.segment_distances, one pair
+def _segment_distance_py(poses, k, n1, m1, n2, m2):
+    # Ericson, Real-Time Collision Detection 5.1.9: truss.segment_distances of members n1-m1
+    # and n2-m2 of pose k, read in place (views of the ends cost as much as the arithmetic)
+    p1x, p1y, p1z = poses[k, n1, 0], poses[k, n1, 1], poses[k, n1, 2]
+    q1x, q1y, q1z = poses[k, m1, 0], poses[k, m1, 1], poses[k, m1, 2]
+    p2x, p2y, p2z = poses[k, n2, 0], poses[k, n2, 1], poses[k, n2, 2]
+    q2x, q2y, q2z = poses[k, m2, 0], poses[k, m2, 1], poses[k, m2, 2]
     eps = 1e-12
-    d1x, d1y, d1z = q1[0] - p1[0], q1[1] - p1[1], q1[2] - p1[2]
-    d2x, d2y, d2z = q2[0] - p2[0], q2[1] - p2[1], q2[2] - p2[2]
-    rx, ry, rz = p1[0] - p2[0], p1[1] - p2[1], p1[2] - p2[2]
+    d1x, d1y, d1z = q1x - p1x, q1y - p1y, q1z - p1z
+    d2x, d2y, d2z = q2x - p2x, q2y - p2y, q2z - p2z
+    rx, ry, rz = p1x - p2x, p1y - p2y, p1z - p2z
     a = d1x * d1x + d1y * d1y + d1z * d1z
     e = d2x * d2x + d2y * d2y + d2z * d2z
     f = d2x * rx + d2y * ry + d2z * rz
@@ -570,9 +571,9 @@ def _segment_distance_py(p1, q1, p2, q2):
     if e <= eps and a > eps:
         sv = -c / a_safe
         sv = 0.0 if sv < 0.0 else (1.0 if sv > 1.0 else sv)
-    dx = (p1[0] + d1x * sv) - (p2[0] + d2x * t)
-    dy = (p1[1] + d1y * sv) - (p2[1] + d2y * t)
-    dz = (p1[2] + d1z * sv) - (p2[2] + d2z * t)
+    dx = (p1x + d1x * sv) - (p2x + d2x * t)
+    dy = (p1y + d1y * sv) - (p2y + d2y * t)
+    dz = (p1z + d1z * sv) - (p2z + d2z * t)
     return np.sqrt(dx * dx + dy * dy + dz * dz)
 
 
