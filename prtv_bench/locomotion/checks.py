@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from prtv_bench.locomotion.check_kernels import ground_margin
+from prtv_bench.locomotion.check_kernels import ground_margin, roll_clearance
 from prtv_bench.locomotion.check_kernels import support_margin as compiled_margin
 from prtv_bench.locomotion.kernels import instant_metrics
 from prtv_bench.locomotion.params import LocomotionParams
@@ -33,6 +33,7 @@ from prtv_bench.locomotion.trajectory import MOVING, PHASES, Trajectory
 from prtv_bench.locomotion.truss import (
     ANGLE_TRIPLES,
     FACE_ANGLE_MASK,
+    MEMBERS,
     NONADJACENT_PAIRS,
     manipulability,
     member_distances,
@@ -42,10 +43,11 @@ from prtv_bench.locomotion.truss import (
     node_weights,
     obstacle_boxes,
     obstacle_clearance,
+    obstacle_rings,
     support_margin,
 )
 from prtv_bench.plan import SupportPolygon
-from prtv_bench.workspace.model import Workspace
+from prtv_bench.workspace.model import Circle, Workspace
 
 #: Constraint names, in the order the report lists them.
 CONSTRAINTS = ("member_length", "member_speed", "node_angle", "face_angle", "manipulability",
@@ -374,15 +376,42 @@ def _clearance(traj: Trajectory, workspace: Workspace | None) -> tuple[np.ndarra
     for lo, hi in zip(starts, ends, strict=True):
         horizon[lo:hi] = traj.support_length_m[lo:hi].max()
     boxes = obstacle_boxes(workspace)
+    rings = obstacle_rings(workspace)
+    block_lo = np.r_[0, ends[:-1][np.diff(starts // _CLEARANCE_BLOCK) > 0]].astype(np.int64)
+    block_hi = np.r_[block_lo[1:], count].astype(np.int64)
+    compiled = _compiled_clearance(traj.poses, workspace, block_lo, block_hi, horizon,
+                                   boxes, rings)
+    if compiled is not None:
+        clearance, at = compiled
+        return np.where(clearance > horizon, np.inf, clearance), at
     lo = 0
     for hi in np.r_[ends[:-1][np.diff(starts // _CLEARANCE_BLOCK) > 0], count]:
         block = slice(int(lo), int(hi))
         value, at[block] = obstacle_clearance(traj.poses[block], workspace,
                                               horizon=float(horizon[block].max()),
-                                              boxes=boxes)
+                                              boxes=boxes, rings=rings)
         clearance[block] = np.where(value > horizon[block], np.inf, value)
         lo = hi
     return clearance, at
+
+
+def _compiled_clearance(poses, workspace, block_lo, block_hi, horizon, boxes, rings):
+    """_clearance's blocks measured in one compiled call (check_kernels.roll_clearance,
+    the same floats as obstacle_clearance per block), or None where the numpy code is in
+    use or an obstacle is neither a circle nor a polygon the compiled loop measures."""
+    is_circle = np.array([isinstance(o, Circle) for o in workspace.obstacles], dtype=bool)
+    ring, ring_lo, measured = rings
+    if not (is_circle | measured).all():
+        return None
+    centres = np.array([o.center if c else (0.0, 0.0)
+                        for o, c in zip(workspace.obstacles, is_circle, strict=True)],
+                       dtype=float).reshape(-1, 2)
+    radii = np.array([o.radius_m if c else 0.0
+                      for o, c in zip(workspace.obstacles, is_circle, strict=True)])
+    block_horizon = np.array([horizon[lo:hi].max() for lo, hi in
+                              zip(block_lo, block_hi, strict=True)])
+    return roll_clearance(poses, MEMBERS, block_lo, block_hi, block_horizon, boxes,
+                          is_circle, centres, radii, ring, ring_lo)
 
 
 #: instants measured together by _clearance (whole moves, so up to one move more)

@@ -14,7 +14,7 @@ from itertools import combinations
 
 import numpy as np
 
-from prtv_bench.locomotion.check_kernels import circle_clearance
+from prtv_bench.locomotion.check_kernels import circle_clearance, polygon_clearance
 from prtv_bench.workspace.model import Circle, Workspace
 
 N_NODES = 6
@@ -274,9 +274,32 @@ def obstacle_boxes(workspace: Workspace) -> np.ndarray:
     return np.asarray(shapely.bounds(workspace.geometries), dtype=float).reshape(-1, 4)
 
 
+def obstacle_rings(workspace: Workspace) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(ring (N, 2), ring_lo (n + 1,), measured (n,)) of the workspace's n obstacles, for
+    :func:`obstacle_clearance`'s ``rings``: the closed exterior ring of each valid polygon
+    without holes (a rectangle's as shapely builds it, in its vertex order: the distance
+    formulas are not symmetric in an edge's ends to the last bit), obstacle i's vertices at
+    ``ring[ring_lo[i]:ring_lo[i + 1]]``, and whether the compiled loop measures it (circles
+    have their own loop; any other geometry, an invalid polygon among them, whose inside
+    the winding number would not decide as GEOS does, is left to shapely)."""
+    rings = []
+    measured = np.zeros(len(workspace.obstacles), dtype=bool)
+    for i, obstacle in enumerate(workspace.obstacles):
+        geom = workspace.geometries[i]
+        if (not isinstance(obstacle, Circle) and geom.geom_type == "Polygon"
+                and not geom.interiors and geom.is_valid):
+            rings.append(np.asarray(geom.exterior.coords, dtype=float)[:, :2])
+            measured[i] = True
+        else:
+            rings.append(np.zeros((0, 2)))
+    ring_lo = np.concatenate([[0], np.cumsum([len(r) for r in rings])]).astype(np.int64)
+    ring = np.ascontiguousarray(np.concatenate(rings) if rings else np.zeros((0, 2)))
+    return ring, ring_lo, measured
+
+
 def obstacle_clearance(pose: np.ndarray, workspace: Workspace | None,
-                       horizon: float = np.inf, boxes: np.ndarray | None = None
-                       ) -> tuple[np.ndarray, np.ndarray]:
+                       horizon: float = np.inf, boxes: np.ndarray | None = None,
+                       rings: tuple | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Clearance of the members' ground projections to the obstacles, per pose.
 
     ``pose`` is (T, 6, 3). Returns ((T,) clearance, (T,) index of the closest member):
@@ -286,7 +309,10 @@ def obstacle_clearance(pose: np.ndarray, workspace: Workspace | None,
     exact; other obstacles use shapely distances. With a finite horizon only the
     obstacles whose bounding box comes within ``horizon`` of the poses' bounding box are
     measured (``boxes``: :func:`obstacle_boxes`, computed here when not given; a caller
-    that checks many batches of one workspace passes it once).
+    that checks many batches of one workspace passes it once, and ``rings``,
+    :func:`obstacle_rings`, likewise). Polygons without holes are measured by a compiled
+    loop where numba is in use (:func:`.check_kernels.polygon_clearance`: GEOS's formulas,
+    the same floats as shapely's distance, which measures the rest).
     """
     import shapely  # local: only needed with obstacles
 
@@ -325,9 +351,13 @@ def obstacle_clearance(pose: np.ndarray, workspace: Workspace | None,
         d = np.maximum(_point_segment_distance(centres[lo:hi, None, None, :], start, end)
                        - radii[lo:hi, None, None], 0.0)
         per_member = np.minimum(per_member, d.min(axis=0))
-    for idx in candidates:
-        if isinstance(workspace.obstacles[int(idx)], Circle):
-            continue
+    others = [int(i) for i in candidates if not isinstance(workspace.obstacles[int(i)], Circle)]
+    if others:
+        ring, ring_lo, measured = obstacle_rings(workspace) if rings is None else rings
+        which = np.array([i for i in others if measured[i]], dtype=np.int64)
+        if len(which) and polygon_clearance(start, end, ring, ring_lo, which, per_member):
+            others = [i for i in others if not measured[i]]
+    for idx in others:
         if lines is None:
             coords = np.stack([start, end], axis=-2).reshape(-1, 2, 2)
             lines = shapely.linestrings(coords)

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from prtv_bench.locomotion import LocomotionParams, check_kernels, kernels, simulate_plan
 from prtv_bench.locomotion import truss as T
 from prtv_bench.locomotion.synthetic import make_plan, strip
-from prtv_bench.workspace import Bounds, Circle, Workspace
+from prtv_bench.workspace import Bounds, Circle, PolygonObstacle, Rectangle, Workspace
 
 needs_numba = pytest.mark.skipif(kernels.backend() != "numba",
                                  reason="numba is not available (the numpy code is in use)")
@@ -76,6 +76,98 @@ def test_the_compiled_circle_clearance_is_the_numpy_one_bit_for_bit(circle_field
         monkeypatch.undo()
         assert np.array_equal(compiled[0], reference[0])
         assert np.array_equal(compiled[1], reference[1])
+
+
+def _star(rng, cx: float, cy: float, n: int) -> tuple:
+    """A simple star-shaped polygon (non-convex) of n vertices about (cx, cy)."""
+    angles = (np.arange(n) + rng.uniform(-0.3, 0.3, n)) * (2.0 * np.pi / n)
+    radii = rng.uniform(0.3, 1.5, n)
+    return tuple((float(cx + r * np.cos(a)), float(cy + r * np.sin(a)))
+                 for a, r in zip(angles, radii, strict=True))
+
+
+def _polygon_world(rng) -> Workspace:
+    """Rectangles, random star polygons and ws2's zigzag-like notch, side by side."""
+    obstacles = (Rectangle((0.0, 0.0), (2.0, 1.0)), Rectangle((3.0, -1.0), (3.5, 4.0)),
+                 PolygonObstacle(_star(rng, -2.0, 2.0, 7)),
+                 PolygonObstacle(_star(rng, 1.0, -3.0, 12)),
+                 PolygonObstacle(((0.0, 5.0), (2.0, 5.0), (2.0, 7.0), (1.0, 6.0), (0.0, 7.0))))
+    return Workspace(name="p", bounds=Bounds(-10, 10, -10, 10), start=(0, 0), goal=(1, 1),
+                     obstacles=obstacles)
+
+
+@needs_numba
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_the_compiled_polygon_distance_is_shapely_s_bit_for_bit(seed):
+    """Member shadows against rectangles and simple polygons, measured by the compiled
+    loop (GEOS's formulas): the floats of shapely.distance, on random shadows, shadows on a
+    half-metre grid (ends on edges and vertices, collinear with edges), shadows of zero
+    length and shadows inside; 0 exactly where shapely says they touch."""
+    import shapely
+
+    rng = np.random.default_rng(seed)
+    ws = _polygon_world(rng)
+    poses = np.concatenate([rng.uniform(-5, 6, (400, 6, 2)), np.zeros((400, 6, 1))], axis=2)
+    poses[:100] = np.round(poses[:100] * 2) / 2
+    poses[100:140, :, :2] = poses[100:140, :1, :2]
+    poses[140:160, :, :2] = rng.uniform(0.2, 0.8, (20, 6, 2))    # inside the first box
+    start, end = poses[:, T.MEMBERS[:, 0], :2], poses[:, T.MEMBERS[:, 1], :2]
+    ring, ring_lo, measured = T.obstacle_rings(ws)
+    assert measured.all()
+    got = np.full((len(poses), 12), np.inf)
+    assert check_kernels.polygon_clearance(start, end, ring, ring_lo,
+                                           np.arange(len(ws.obstacles)), got)
+    lines = shapely.linestrings(np.stack([start, end], axis=-2).reshape(-1, 2, 2))
+    want = np.full(len(lines), np.inf)
+    for geom in ws.geometries:
+        want = np.minimum(want, shapely.distance(lines, geom))
+    want = want.reshape(-1, 12)
+    assert (want == 0).any() and (want > 0).any()
+    assert np.array_equal(got, want)
+
+
+@needs_numba
+def test_a_roll_s_clearance_in_one_compiled_call_is_the_per_block_one(monkeypatch):
+    """The report measures a roll's clearance in one compiled call: the same clearance as
+    obstacle_clearance block by block, and the same closest member wherever the clearance
+    is finite, beside circles and polygons; an invalid polygon (which the compiled loop
+    does not measure) leaves the roll to the per-block code and shapely."""
+    from prtv_bench.locomotion import checks
+    from prtv_bench.locomotion.rolling import roll
+
+    plan = make_plan(strip([1.25] * 6, distortion=0.1, seed=2))
+    feet = np.concatenate([p.feet for p in plan.polygons])
+    low, high = feet.min(axis=0), feet.max(axis=0)
+    circles = tuple(Circle((float(x), float(high[1] + 0.9)), 0.5)
+                    for x in np.linspace(low[0], high[0], 4))
+    notch = PolygonObstacle(((float(low[0]), float(low[1] - 0.5)),
+                             (float(high[0]), float(low[1] - 0.5)),
+                             (float(high[0]), float(low[1] - 2.0)),
+                             (float(0.5 * (low[0] + high[0])), float(low[1] - 1.0)),
+                             (float(low[0]), float(low[1] - 2.0))))
+    ws = Workspace(name="w", bounds=Bounds(low[0] - 5, high[0] + 5, low[1] - 5, high[1] + 5),
+                   start=tuple(plan.polygons[0].center), goal=tuple(plan.polygons[-1].center),
+                   obstacles=circles + (notch,))
+    traj = roll(list(plan.polygons), LocomotionParams())
+    compiled = checks._clearance(traj, ws)
+    monkeypatch.setattr(check_kernels, "_roll_clearance", None)
+    blocks = checks._clearance(traj, ws)
+    finite = np.isfinite(blocks[0])
+    assert finite.any() and np.array_equal(compiled[0], blocks[0])
+    assert np.array_equal(compiled[1][finite], blocks[1][finite])
+    bowtie = PolygonObstacle(((float(low[0]), float(high[1] + 3)),
+                              (float(high[0]), float(high[1] + 4)),
+                              (float(high[0]), float(high[1] + 3)),
+                              (float(low[0]), float(high[1] + 4))))
+    bad = Workspace(name="b", bounds=ws.bounds, start=ws.start, goal=ws.goal,
+                    obstacles=ws.obstacles + (bowtie,))
+    assert not T.obstacle_rings(bad)[2][-1]
+    monkeypatch.undo()
+    assert checks._compiled_clearance(traj.poses, bad, np.zeros(1, dtype=np.int64),
+                                      np.ones(1, dtype=np.int64), np.ones(len(traj.poses)),
+                                      T.obstacle_boxes(bad), T.obstacle_rings(bad)) is None
+    assert np.array_equal(checks._clearance(traj, bad)[0], blocks[0])
 
 
 def test_a_roll_reports_the_same_without_the_compiled_checks(monkeypatch):
