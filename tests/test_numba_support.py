@@ -115,8 +115,11 @@ def test_compiled_modules_lists_every_module_whose_code_is_compiled(monkeypatch)
     sqp._build()
     assert sqp._sqp is not None
     import prtv_bench.locomotion.check_kernels as check_kernels
-    for name in ("_margin", "_circles", "_state"):
-        monkeypatch.setattr(check_kernels, name, getattr(check_kernels, name))
+    for name in ("_ground_margin", "_circles", "_polygons", "_roll_clearance", "_state",
+                 "_margin_of_jit", "_point_segment_jit", "_segment_segment_jit",
+                 "_ring_covers_jit", "_circle_segment_jit", "_polygon_segment_jit",
+                 "_ring_boxes_jit"):
+        monkeypatch.setattr(check_kernels, name, getattr(check_kernels, name))  # restored
     monkeypatch.setattr(check_kernels, "njit", recording)
     check_kernels._build()
     assert check_kernels._state == "numba"

@@ -1,17 +1,21 @@
 """Compiled loops of the report's per-instant checks (:mod:`.checks`): the stability margin
-and the clearance of the members' shadows to circular obstacles.
+and the clearance of the members' shadows to the obstacles.
 
 :func:`.checks.evaluate` measures every instant of a roll (about 40 per support polygon).
-Two of its measures were numpy passes over all instants whose cost was mostly the
-temporaries of small per-pair and per-circle steps: the signed distance of x_C to the
-contact hull (:func:`.truss.support_margin`, a pass per pair of contacts) and the distance
-of each member's shadow to each nearby circle (:func:`.truss.obstacle_clearance`, a pass per
-chunk of circles). The loops here compute the same formulas, in the same order, one instant
-at a time, so they give the same floats (``tests/locomotion/test_check_kernels.py``
-compares them with the numpy code bit for bit). The numpy code stays the fallback: with
-``PRTV_BENCH_NUMBA=0``, without numba or when a loop fails to compile, these functions
-return None and the caller runs it. Compiled on first use, cached on disk like the other
-kernels (:data:`prtv_bench.numba_support.COMPILED_MODULES`).
+Its stability margin and obstacle clearance were numpy passes whose cost was mostly
+temporaries and per-call overhead: the signed distance of x_C to the contact hull
+(:func:`.truss.support_margin`, a pass per pair of contacts, after sorting the instants by
+their contacts) and the distance of each member's shadow to each obstacle near its move
+(:func:`.truss.obstacle_clearance`, a numpy pass per block of instants for circles and a
+shapely distance per shadow for polygons). The loops here compute the same formulas in the
+same order, the whole roll in one call each, so they give the same floats
+(``tests/locomotion/test_check_kernels.py`` compares them with the numpy code and with
+``shapely.distance`` bit for bit). Polygons are measured with the formulas GEOS evaluates
+(the comp.graphics.algorithms FAQ, subjects 1.02 and 1.03, in GEOS's order of operations)
+and its containment rule (an end inside or on the polygon: 0). The numpy code stays the
+fallback: with ``PRTV_BENCH_NUMBA=0``, without numba or when a loop fails to compile, these
+functions return None (or False) and the caller runs it. Compiled on first use, cached on
+disk like the other kernels (:data:`prtv_bench.numba_support.COMPILED_MODULES`).
 """
 
 from __future__ import annotations
@@ -25,7 +29,6 @@ from prtv_bench.numba_support import njit, numba_disabled
 log = logging.getLogger(__name__)
 
 _EPS = 1e-12
-_margin = None
 _ground_margin = None
 _circles = None
 _polygons = None
@@ -67,12 +70,6 @@ def _margin_of_py(x, y, support, k):
             if dist < best:
                 best = dist
     return best
-
-
-def _support_margin_py(point, support, out):
-    """:func:`.truss.support_margin` of (T, 2) points in the hulls of (T, K, 2) contacts."""
-    for t in range(support.shape[0]):
-        out[t] = _margin_of_jit(point[t, 0], point[t, 1], support[t], support.shape[1])
 
 
 def _ground_margin_py(point, poses, ground, out):
@@ -297,7 +294,7 @@ def _roll_clearance_py(poses, ends, block_lo, block_hi, block_horizon, boxes, is
 
 
 def _build() -> None:
-    global _margin, _ground_margin, _circles, _polygons, _roll_clearance, _state
+    global _ground_margin, _circles, _polygons, _roll_clearance, _state
     global _margin_of_jit, _point_segment_jit, _segment_segment_jit, _ring_covers_jit
     global _circle_segment_jit, _polygon_segment_jit, _ring_boxes_jit
     if numba_disabled():
@@ -323,34 +320,19 @@ def _build() -> None:
                        np.zeros((2, 4)), np.array([True, False]), np.zeros((2, 2)),
                        np.ones(2), square, np.array([0, 0, 4], dtype=np.int64),
                        np.empty(1), np.empty(1, dtype=np.int64))
-        margin = njit(_support_margin_py)
         ground_margin = njit(_ground_margin_py)
         circles = njit(_circle_clearance_py)
-        margin(np.zeros((1, 2)), np.eye(3)[:, :2].reshape(1, 3, 2).copy(), np.empty(1))
         ground_margin(np.zeros((1, 2)), np.zeros((1, 6, 3)), np.ones((1, 6), dtype=np.bool_),
                       np.empty(1))
         circles(np.zeros((1, 12, 2)), np.ones((1, 12, 2)), np.zeros((1, 2)), np.ones(1),
                 np.full((1, 12), np.inf))
-        _margin, _ground_margin, _circles, _polygons = margin, ground_margin, circles, polygons
+        _ground_margin, _circles, _polygons = ground_margin, circles, polygons
         _roll_clearance = roll_clearance
         _state = "numba"
     except Exception as err:  # noqa: BLE001 - any failure to import or compile: numpy
         _state = "off"
         log.warning("compiled checks unavailable (%s: %s); the numpy code measures them",
                     type(err).__name__, err)
-
-
-def support_margin(point: np.ndarray, support: np.ndarray) -> np.ndarray | None:
-    """:func:`.truss.support_margin` of (T, 2) points and (T, K, 2) contacts from the
-    compiled loop (the same floats), or None when the numpy code is in use."""
-    if _state == "unset":
-        _build()
-    if _margin is None:
-        return None
-    out = np.empty(len(point))
-    _margin(np.ascontiguousarray(point, dtype=np.float64),
-            np.ascontiguousarray(support, dtype=np.float64), out)
-    return out
 
 
 def ground_margin(point: np.ndarray, poses: np.ndarray, ground: np.ndarray

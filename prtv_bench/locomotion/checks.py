@@ -26,7 +26,6 @@ from typing import Any
 import numpy as np
 
 from prtv_bench.locomotion.check_kernels import ground_margin, roll_clearance
-from prtv_bench.locomotion.check_kernels import support_margin as compiled_margin
 from prtv_bench.locomotion.kernels import instant_metrics
 from prtv_bench.locomotion.params import LocomotionParams
 from prtv_bench.locomotion.trajectory import MOVING, PHASES, Trajectory
@@ -353,8 +352,7 @@ def _stability(com: np.ndarray, poses: np.ndarray, ground: np.ndarray) -> np.nda
         rows = np.nonzero(contacts == k)[0]
         order = np.argsort(~ground[rows], axis=1, kind="stable")[:, :k]
         support = np.take_along_axis(poses[rows, :, :2], order[:, :, None], axis=1)
-        compiled = compiled_margin(com[rows], support)      # the same floats, or None
-        margin[rows] = support_margin(com[rows], support) if compiled is None else compiled
+        margin[rows] = support_margin(com[rows], support)
     return margin
 
 

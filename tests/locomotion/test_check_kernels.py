@@ -22,12 +22,17 @@ needs_numba = pytest.mark.skipif(kernels.backend() != "numba",
 @given(seed=st.integers(0, 2**32 - 1), k=st.sampled_from([3, 4]),
        spread=st.sampled_from([1e-6, 1.0, 1e3]))
 def test_the_compiled_support_margin_is_the_numpy_one_bit_for_bit(seed, k, spread):
+    """x_C's margin in the hull of k contacts, repeated and collinear ones included."""
     rng = np.random.default_rng(seed)
     support = rng.normal(scale=spread, size=(300, k, 2))
     support[:20, 2] = support[:20, 0]                  # repeated and collinear contacts
     support[20:40, 2] = 0.5 * (support[20:40, 0] + support[20:40, 1])
     point = rng.normal(scale=spread, size=(300, 2))
-    compiled = check_kernels.support_margin(point, support)
+    poses = rng.normal(scale=spread, size=(300, 6, 3))
+    poses[:, :k, :2] = support                         # the contacts are nodes 1..k
+    ground = np.zeros((300, 6), dtype=bool)
+    ground[:, :k] = True
+    compiled = check_kernels.ground_margin(point, poses, ground)
     assert compiled is not None
     assert np.array_equal(compiled, T.support_margin(point, support))
 
@@ -54,12 +59,12 @@ def test_the_compiled_ground_margin_is_the_report_s_numpy_margin_bit_for_bit(see
 
 
 def _numpy_stability(checks, com, poses, ground):
-    saved = check_kernels._ground_margin, check_kernels._margin
-    check_kernels._ground_margin = check_kernels._margin = None
+    saved = check_kernels._ground_margin
+    check_kernels._ground_margin = None
     try:
         return checks._stability(com, poses, ground)
     finally:
-        check_kernels._ground_margin, check_kernels._margin = saved
+        check_kernels._ground_margin = saved
 
 
 @needs_numba
@@ -171,21 +176,23 @@ def test_a_roll_s_clearance_in_one_compiled_call_is_the_per_block_one(monkeypatc
 
 
 def test_a_roll_reports_the_same_without_the_compiled_checks(monkeypatch):
-    """The report of a strip beside circles, with the compiled checks and with the numpy
-    code (as PRTV_BENCH_NUMBA=0 or a failed compile leaves it): the same margins and
-    clearances, to the last bit."""
+    """The report of a strip between circles and a wall, with the compiled checks and with
+    the numpy code and shapely (as PRTV_BENCH_NUMBA=0 or a failed compile leaves it): the
+    same margins and clearances, to the last bit."""
     plan = make_plan(strip([1.25] * 6, distortion=0.1, seed=2))
     feet = np.concatenate([p.feet for p in plan.polygons])
     low, high = feet.min(axis=0), feet.max(axis=0)
     circles = tuple(Circle((float(x), float(high[1] + 0.9)), 0.5)
                     for x in np.linspace(low[0], high[0], 8))
+    wall = Rectangle((float(low[0]), float(low[1] - 1.5)), (float(high[0]), float(low[1] - 0.6)))
     ws = Workspace(name="w", bounds=Bounds(low[0] - 5, high[0] + 5, low[1] - 5, high[1] + 5),
                    start=tuple(plan.polygons[0].center), goal=tuple(plan.polygons[-1].center),
-                   obstacles=circles)
+                   obstacles=circles + (wall,))
     first = simulate_plan(plan, LocomotionParams(), ws)
-    monkeypatch.setattr(check_kernels, "_margin", None)
     monkeypatch.setattr(check_kernels, "_ground_margin", None)
     monkeypatch.setattr(check_kernels, "_circles", None)
+    monkeypatch.setattr(check_kernels, "_polygons", None)
+    monkeypatch.setattr(check_kernels, "_roll_clearance", None)
     monkeypatch.setattr(check_kernels, "_state", "off")
     second = simulate_plan(plan, LocomotionParams(), ws)
     assert np.array_equal(first.series.stability_margin_m, second.series.stability_margin_m)
@@ -199,10 +206,8 @@ def test_a_roll_reports_the_same_without_the_compiled_checks(monkeypatch):
 def test_without_numba_the_compiled_checks_step_aside(monkeypatch):
     monkeypatch.setenv("PRTV_BENCH_NUMBA", "0")
     monkeypatch.setattr(check_kernels, "_state", "unset")
-    monkeypatch.setattr(check_kernels, "_margin", None)
-    monkeypatch.setattr(check_kernels, "_ground_margin", None)
-    monkeypatch.setattr(check_kernels, "_circles", None)
-    assert check_kernels.support_margin(np.zeros((1, 2)), np.eye(3)[None, :, :2]) is None
+    for name in ("_ground_margin", "_circles", "_polygons", "_roll_clearance"):
+        monkeypatch.setattr(check_kernels, name, None)
     assert check_kernels.ground_margin(np.zeros((1, 2)), np.zeros((1, 6, 3)),
                                        np.ones((1, 6), dtype=bool)) is None
     assert not check_kernels.circle_clearance(np.zeros((1, 12, 2)), np.ones((1, 12, 2)),
