@@ -140,6 +140,29 @@ def _check_coordinates(polygon: SupportPolygon, k: int) -> None:
                             field=f"polygons[{k}].feet")
 
 
+def _polygons_to_check(polygons) -> range:
+    """The polygons simulate_plan checks one by one (in order, so a plan with several bad
+    polygons is told about the first): from the first that one numpy pass over all of them
+    finds failing a check, else none. The pass applies the same tests to the same floats
+    (a 600-polygon plan took 15 ms one polygon at a time, before its roll)."""
+    try:
+        feet = np.array([p.feet for p in polygons], dtype=float)
+        length = np.array([p.nominal_length_m for p in polygons], dtype=float)
+    except (TypeError, ValueError):
+        return range(len(polygons))      # feet of other shapes: one at a time, as before
+    if feet.ndim != 3 or feet.shape[1:] != (3, 2):
+        return range(len(polygons))
+    with np.errstate(all="ignore"):
+        edges = np.linalg.norm(feet - np.roll(feet, 1, axis=1), axis=2) / length[:, None]
+        low, high = EDGE_RATIO_LIMITS
+        measured = np.isfinite(edges).all(axis=1) & (edges.min(axis=1) > 0)
+        bad = (~(length >= MIN_NOMINAL_LENGTH_M) | ~np.isfinite(feet).all(axis=(1, 2))
+               | ~(np.abs(feet) <= MAX_COORDINATE_M).all(axis=(1, 2))
+               | (measured & ((edges.max(axis=1) > high) | (edges.min(axis=1) < low))))
+    first = np.flatnonzero(bad)
+    return range(int(first[0]) if len(first) else len(polygons), len(polygons))
+
+
 def _check_size_describes(polygon: SupportPolygon, k: int) -> None:
     feet = np.asarray(polygon.feet, dtype=float)
     length = polygon.nominal_length_m
@@ -175,7 +198,8 @@ def simulate_plan(plan: Plan, params: LocomotionParams | None = None,
     params = params or LocomotionParams()
     if record_every < 1:
         raise ValueError("record_every must be >= 1")
-    for k, polygon in enumerate(plan.polygons):
+    for k in _polygons_to_check(plan.polygons):
+        polygon = plan.polygons[k]
         if not polygon.nominal_length_m >= MIN_NOMINAL_LENGTH_M:
             raise PlanFileError(
                 f"{polygon.nominal_length_m:g} m is below {MIN_NOMINAL_LENGTH_M:g} m, the "

@@ -259,6 +259,40 @@ def test_unsimulatable_plans_are_input_errors():
     assert isinstance(make_plan([a]), Plan)
 
 
+_CORRUPTIONS = {
+    "nan": ("feet", lambda poly: SupportPolygon(np.where([[True, False], [False, False],
+                                                          [False, False]], np.nan,
+                                                         poly.feet), poly.nominal_length_m)),
+    "far": ("feet", lambda poly: SupportPolygon(poly.feet + 2e9, poly.nominal_length_m)),
+    "tiny": ("nominal_length", lambda poly: SupportPolygon(poly.feet, 1e-9)),
+    "wrong size": ("nominal_length",
+                   lambda poly: SupportPolygon(poly.feet, 4.0 * poly.nominal_length_m)),
+}
+
+
+@settings(max_examples=30, deadline=None)
+@given(first=st.integers(0, 7), kind=st.sampled_from(sorted(_CORRUPTIONS)),
+       second=st.one_of(st.none(), st.integers(0, 7)),
+       other=st.sampled_from(sorted(_CORRUPTIONS)))
+def test_the_first_bad_polygon_of_a_plan_is_named(first, kind, second, other):
+    """A plan with one or two bad polygons (a NaN or far foot, a size below the smallest or
+    4x its edges): the error names the first of them, whichever checks they fail, as
+    checking the polygons one by one in order does."""
+    plan = make_plan(strip([1.0] * 8, seed=1))
+    polygons = list(plan.polygons)
+    field, corrupt = _CORRUPTIONS[kind]
+    polygons[first] = corrupt(polygons[first])
+    bad = {first: field}
+    if second is not None and second != first:
+        field2, corrupt2 = _CORRUPTIONS[other]
+        polygons[second] = corrupt2(polygons[second])
+        bad[second] = field2
+    with pytest.raises(PlanFileError) as info:
+        simulate_plan(make_plan(polygons))
+    k = min(bad)
+    assert info.value.field == f"polygons[{k}].{bad[k]}"
+
+
 # ---------------------------------------------------------------------------- invariants
 @settings(max_examples=12, deadline=None)
 @given(seed=st.integers(0, 10_000),
