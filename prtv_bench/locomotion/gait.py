@@ -307,15 +307,11 @@ class KeyframeGait:
         count = len(poses)
         if not count:
             return
-        mask = np.zeros((count, N_NODES), dtype=bool)
-        mask[:, ground] = True
-        if last_ground is not None:
-            mask[-1] = False
-            mask[-1, last_ground] = True
         out = self.out
         out.poses.append(poses)
         out.manip.append(np.full(count, math.nan) if manip is None else manip)
-        out.ground.append(mask)
+        out.ground.append(_node_bits(ground))
+        out.ground_last.append(-1 if last_ground is None else _node_bits(last_ground))
         out.counts.append(count)
         out.phase.append(phase)
         out.step.append(step)
@@ -355,14 +351,13 @@ class KeyframeGait:
         return self.out
 
     def _record_start(self, pose: np.ndarray, ground: list[int], length: float) -> None:
-        mask = np.zeros((1, N_NODES), dtype=bool)
-        mask[:, ground] = True
         self.out.poses.append(pose[None])
         self.out.manip.append(np.full(1, math.nan))
         self.out.counts.append(1)
         self.out.phase.append(START)
         self.out.step.append(0)
-        self.out.ground.append(mask)
+        self.out.ground.append(_node_bits(ground))
+        self.out.ground_last.append(-1)
         self.out.support.append(length)
         self.out.target.append(length)
 
@@ -553,6 +548,14 @@ class KeyframeGait:
         starts = poses[:, MEMBERS[:, 0], :2].reshape(-1, 2)
         ends = poses[:, MEMBERS[:, 1], :2].reshape(-1, 2)
         return segments_in_union(starts, ends, self.hull[k], self.hull[k + 1]), manip
+
+
+def _node_bits(nodes: list[int]) -> int:
+    """The nodes as a bit mask (bit n: node n), how GaitOutput records contacts."""
+    bits = 0
+    for node in nodes:
+        bits |= 1 << int(node)
+    return bits
 
 
 @dataclass

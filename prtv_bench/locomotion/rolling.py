@@ -73,7 +73,7 @@ def roll_keyframes(polygons: list[SupportPolygon], params: LocomotionParams) -> 
     return Trajectory(
         time_s=times, poses=poses, phase=np.repeat(np.array(out.phase, dtype=np.int8), counts),
         step=np.repeat(np.array(out.step, dtype=np.int32), counts),
-        ground=np.concatenate(out.ground),
+        ground=out.ground_mask(),
         support_length_m=np.repeat(np.array(out.support, dtype=float), counts),
         target_length_m=np.repeat(np.array(out.target, dtype=float), counts),
         weights=weights, landings=len(labels), landing_errors_m=np.zeros(len(labels)),

@@ -46,7 +46,7 @@ class GaitOutput:
     poses: list[np.ndarray]     # blocks of instants, (k, 6, 3) each
     phase: list[int]            # per block (as step, support, target: see counts)
     step: list[int]
-    ground: list[np.ndarray]    # the blocks' ground contacts, (k, 6) each
+    ground: list[int]           # the blocks' ground contacts, node bit masks (bit n: node n)
     support: list[float]
     target: list[float]
     infeasible_steps: list[dict]
@@ -65,3 +65,17 @@ class GaitOutput:
     manip: list = field(default_factory=list)
     #: the number of instants of each block
     counts: list = field(default_factory=list)
+    #: per block, the contacts of its last instant where they differ from the block's
+    #: (a landing ends on four feet; a node bit mask), else -1
+    ground_last: list = field(default_factory=list)
+
+    def ground_mask(self) -> np.ndarray:
+        """(T, 6) ground contacts of every instant, from the blocks' bit masks."""
+        counts = np.array(self.counts, dtype=np.int64)
+        bits = np.array(self.ground, dtype=np.int64)
+        mask = ((np.repeat(bits, counts)[:, None] >> np.arange(6)) & 1).astype(bool)
+        last = np.array(self.ground_last, dtype=np.int64)
+        ends = np.cumsum(counts) - 1
+        changed = last >= 0
+        mask[ends[changed]] = ((last[changed][:, None] >> np.arange(6)) & 1).astype(bool)
+        return mask
