@@ -258,16 +258,16 @@ class KeyframeProblem:
                  region: tuple[np.ndarray, np.ndarray], scale_m: float,
                  reference_length_m: float):
         self.base = np.array(base, dtype=float)
-        self.free = np.array(free, dtype=int)
-        self._free_nodes = [int(node) for node in free]
+        key = tuple([int(node) for node in free])
+        index = _free_index(key)
+        self.free = index[8]                    # the free nodes as an array (shared)
+        self._free_nodes = list(key)
         self.weights = np.asarray(weights, dtype=float)
         self.limits = limits
         self.support = support
         self.region = region
         self.scale = float(scale_m)
         self.l_ref = float(reference_length_m)
-        key = tuple(self.free.tolist())
-        index = _free_index(key)
         self.members, self.triples, self.face_triples, self.pairs = index[:4]
         self.block_slices, self.size = _layout(key, len(support[1]), len(region[1]))
         # the same problem as flat arrays, for the compiled kernel (:mod:`.kernels`)
