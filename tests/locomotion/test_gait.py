@@ -285,7 +285,8 @@ def test_an_optimum_that_misses_its_bounds_by_rounding_is_polished_not_dropped()
         return float(tight.values(tight.poses(x + t * direction))[0].min())
 
     lo, hi = 0.0, 1.0
-    assert worst_at(lo) > 0 > worst_at(hi)
+    # the optimum is on or inside its bounds (an active bound can sit at -1e-13 by rounding)
+    assert worst_at(lo) > -1e-9 and worst_at(hi) < -5e-7
     for _ in range(80):
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if worst_at(mid) > -5e-7 else (lo, mid)
