@@ -11,8 +11,21 @@ shapely distance per shadow for polygons). The loops here compute the same formu
 same order, the whole roll in one call each, so they give the same floats
 (``tests/locomotion/test_check_kernels.py`` compares them with the numpy code and with
 ``shapely.distance`` bit for bit). Polygons are measured with the formulas GEOS evaluates
-(the comp.graphics.algorithms FAQ, subjects 1.02 and 1.03, in GEOS's order of operations)
-and its containment rule (an end inside or on the polygon: 0). The numpy code stays the
+(the comp.graphics.algorithms FAQ, subjects 1.02 and 1.03, in GEOS's order of operations),
+and a shadow with an end inside or on a polygon is at 0.
+
+Where the two differ, by design: within rounding of a polygon's boundary (about 1e-16 of
+the coordinates). GEOS tests the containment of a line's first point only, with an exact
+orientation predicate, and skips an edge whose rounded bounding-box distance exceeds the
+best so far; this loop tests both ends with a floating-point cross product and skips an
+edge only beyond a 1e-9 slack. So a shadow that ends on or passes through a boundary to
+rounding can get 0 here and ~1e-16 from shapely, or the reverse (an adversarial review
+placed shadow ends within 3 ulps of diagonal edges: 0.3 % of them differed; none of
+random, grid-aligned, axis-aligned, zero-length or inside shadows did, nor any instant of
+the shipped workspaces' rolls). An instant's clearance is the minimum over its members,
+and each node starts one of them, so a node on a boundary mostly gives 0 either way.
+
+The numpy code stays the
 fallback: with ``PRTV_BENCH_NUMBA=0``, without numba or when a loop fails to compile, these
 functions return None (or False) and the caller runs it. Compiled on first use, cached on
 disk like the other kernels (:data:`prtv_bench.numba_support.COMPILED_MODULES`).
@@ -118,7 +131,7 @@ def _circle_clearance_py(start, end, centres, radii, per_member):
 
 def _point_segment_py(px, py, ax, ay, bx, by):
     """Distance of (px, py) to the segment a-b, by the comp.graphics.algorithms FAQ formulas
-    (subject 1.02) in the order GEOS evaluates them, so the same floats as shapely."""
+    (subject 1.02) in the order GEOS evaluates them (the same floats)."""
     if ax == bx and ay == by:
         return np.sqrt((px - ax) * (px - ax) + (py - ay) * (py - ay))
     length2 = (bx - ax) * (bx - ax) + (by - ay) * (by - ay)
@@ -192,8 +205,8 @@ def _polygon_segment_py(sx, sy, ex, ey, ring, ring_lo, which, box, best):
     """The lower of ``best`` and the distance of the shadow (sx, sy) → (ex, ey) to the
     polygons ``which`` (ring p: ``ring[ring_lo[p]:ring_lo[p + 1]]``, closed; ``box``: their
     _ring_boxes_py): 0 when an end lies inside or on one (GEOS's containment test), else
-    the nearest edge (_segment_segment_py; 0 where the shadow crosses it), as
-    ``shapely.distance`` measures it."""
+    the nearest edge (_segment_segment_py; 0 where the shadow crosses it): shapely's
+    distance, but within rounding of the boundary (the module docstring)."""
     x0, x1, y0, y1 = min(sx, ex), max(sx, ex), min(sy, ey), max(sy, ey)
     for w in range(which.shape[0]):
         lo, hi = ring_lo[which[w]], ring_lo[which[w] + 1]
@@ -372,7 +385,8 @@ def polygon_clearance(start: np.ndarray, end: np.ndarray, ring: np.ndarray,
     """Lower ``per_member`` (T, 12, C-contiguous float64, updated in place) to the member
     shadows' distance to the polygons ``which`` (closed rings ``ring[ring_lo[p]:ring_lo[p +
     1]]``, as :func:`.truss.obstacle_rings` builds them), from the compiled loop (the floats
-    of ``shapely.distance``); False (nothing done) when the numpy code is in use."""
+    of ``shapely.distance`` but within rounding of a boundary, see the module docstring);
+    False (nothing done) when the numpy code is in use."""
     if _state == "unset":
         _build()
     if _polygons is None:

@@ -312,7 +312,8 @@ def obstacle_clearance(pose: np.ndarray, workspace: Workspace | None,
     that checks many batches of one workspace passes it once, and ``rings``,
     :func:`obstacle_rings`, likewise). Polygons without holes are measured by a compiled
     loop where numba is in use (:func:`.check_kernels.polygon_clearance`: GEOS's formulas,
-    the same floats as shapely's distance, which measures the rest).
+    shapely's floats but within rounding of a polygon's boundary, where they can differ by
+    ~1e-16; shapely measures the rest).
     """
     import shapely  # local: only needed with obstacles
 

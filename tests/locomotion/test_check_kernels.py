@@ -108,7 +108,8 @@ def test_the_compiled_polygon_distance_is_shapely_s_bit_for_bit(seed):
     """Member shadows against rectangles and simple polygons, measured by the compiled
     loop (GEOS's formulas): the floats of shapely.distance, on random shadows, shadows on a
     half-metre grid (ends on edges and vertices, collinear with edges), shadows of zero
-    length and shadows inside; 0 exactly where shapely says they touch."""
+    length and shadows inside; 0 exactly where shapely says they touch. (Within rounding
+    of a diagonal edge the two may differ by ~1e-16: see check_kernels' docstring.)"""
     import shapely
 
     rng = np.random.default_rng(seed)
