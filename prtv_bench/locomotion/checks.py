@@ -382,14 +382,12 @@ def _clearance(traj: Trajectory, workspace: Workspace | None) -> tuple[np.ndarra
     if compiled is not None:
         clearance, at = compiled
         return np.where(clearance > horizon, np.inf, clearance), at
-    lo = 0
-    for hi in np.r_[ends[:-1][np.diff(starts // _CLEARANCE_BLOCK) > 0], count]:
+    for lo, hi in zip(block_lo, block_hi, strict=True):
         block = slice(int(lo), int(hi))
         value, at[block] = obstacle_clearance(traj.poses[block], workspace,
                                               horizon=float(horizon[block].max()),
                                               boxes=boxes, rings=rings)
         clearance[block] = np.where(value > horizon[block], np.inf, value)
-        lo = hi
     return clearance, at
 
 

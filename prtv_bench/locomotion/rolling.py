@@ -144,7 +144,7 @@ def _polygons_to_check(polygons) -> range:
     """The polygons simulate_plan checks one by one (in order, so a plan with several bad
     polygons is told about the first): from the first that one numpy pass over all of them
     finds failing a check, else none. The pass applies the same tests to the same floats
-    (a 600-polygon plan took 15 ms one polygon at a time, before its roll)."""
+    (0.24 against 9.5 ms one polygon at a time, on a 547-polygon plan, before its roll)."""
     try:
         feet = np.array([p.feet for p in polygons], dtype=float)
         length = np.array([p.nominal_length_m for p in polygons], dtype=float)
