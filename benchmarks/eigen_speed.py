@@ -106,7 +106,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"  ratio spectrum.py / {args.baseline}'s: {ratio:.2f}; the same extremes to the "
               f"bit: {bool(np.array_equal(got, old_got))}")
     sample = grams[:: max(1, len(grams) // 2000)]
-    counts = {"spectrum.py": _mean_passes(_spectrum_source("HEAD", worktree=True), sample)}
+    counts = {"spectrum.py": _mean_passes(_spectrum_source(None), sample)}
     if args.baseline:
         counts[args.baseline] = _mean_passes(_spectrum_source(args.baseline), sample)
     print(f"  pivot passes per matrix (mean of {len(sample)}): "
@@ -123,10 +123,10 @@ def _rolled_poses(path: str) -> np.ndarray:
     return roll(list(read_plan(path).polygons), LocomotionParams()).poses
 
 
-def _spectrum_source(ref: str, worktree: bool = False) -> str:
-    """spectrum.py's text in this checkout (``worktree``) or at git revision ``ref``."""
+def _spectrum_source(ref: str | None) -> str:
+    """spectrum.py's text at git revision ``ref``, or in this checkout (None)."""
     root = Path(__file__).resolve().parent.parent
-    if worktree:
+    if ref is None:
         return (root / "prtv_bench" / "locomotion" / "spectrum.py").read_text()
     return subprocess.run(["git", "-C", str(root), "show",
                            f"{ref}:prtv_bench/locomotion/spectrum.py"],

@@ -287,7 +287,10 @@ def _roll_clearance_py(poses, ends, block_lo, block_hi, block_horizon, boxes, is
             c_centres[c, 1] = centres[near_c[c], 1]
             c_radii[c] = radii[near_c[c]]
         which = near_p[:npg].copy()
-        pbox = _ring_boxes_jit(ring, ring_lo, which)
+        pbox = np.empty((npg, 4))           # their boxes: the obstacles' (the same floats)
+        for w in range(npg):
+            for c in range(4):
+                pbox[w, c] = boxes[which[w], c]
         for t in range(lo, hi):
             value = np.inf
             at = 0
