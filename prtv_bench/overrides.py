@@ -199,7 +199,9 @@ class ParamsModel(BaseModel):
     but names the bare field in errors.
     """
 
-    model_config = ConfigDict(strict=True, frozen=True, extra="forbid")
+    # defer_build: a model's validator is built when it first validates, so a command
+    # pays only for the models it uses (`plan`: 0.97 of the start-up, benchmarks/startup.py)
+    model_config = ConfigDict(strict=True, frozen=True, extra="forbid", defer_build=True)
 
     #: field path prefix of errors when :meth:`with_overrides` is given no ``where``
     override_where: ClassVar[str] = "parameters"

@@ -69,7 +69,8 @@ Interval = Annotated[list[Number], Field(min_length=2, max_length=2,
 
 
 class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    # validators built on first use, not at import (see ParamsModel in overrides.py)
+    model_config = ConfigDict(extra="forbid", frozen=True, defer_build=True)
 
 
 class BoundsSpec(_Model):
