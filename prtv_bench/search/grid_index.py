@@ -15,7 +15,12 @@ by the lowest flat index, with every operation one call of a small compiled loop
   before ring r once the best squared distance found is below ((r - 1)·h)², a lower bound
   of every point in ring r and beyond (also for border cells holding outside points: the
   clamping keeps index distance a lower bound of distance), with a relative slack far
-  above rounding, so no point that could tie or win is skipped.
+  above rounding, so no point that could tie or win is skipped;
+- the planned queries of a window (the objective points of the next iterations, drawn in
+  advance) are answered ``_CHUNK`` at a time in one call; until they are asked, an insert
+  replaces the answers it beats (nearer, or as near with a lower id) and a close marks the
+  answers it held to be found afresh, so every answer is still the argmin at the moment
+  the search asks for it, and a query costs no call of its own.
 
 :class:`~prtv_bench.search.tree.PolygonTree` switches to it once its tree is large (see
 ``tree._GRID_FROM``, ``tree._GRID_COLD_AFTER``); the plans are the same with either index
@@ -40,6 +45,9 @@ log = logging.getLogger(__name__)
 _MAX_CELLS = 4096
 #: relative slack of the ring bound against the rounding of the squared distances
 _RING_SLACK = 1e-9
+#: planned queries answered per compiled call; every insert then updates up to this many
+#: answers (with ~0.6 inserts per query on PRT's workspace 3, 32 keeps both costs small)
+_CHUNK = 32
 
 _compiled: tuple | None = None
 _state = "unset"        # "unset" | "numba" | "off"
@@ -60,8 +68,10 @@ def _axis_cell_py(v, origin, h, n):
 _axis_cell = _axis_cell_py
 
 
-def _insert_py(a, x, y, xy, nxt, prv, cell_of, head, geom, dims):
-    """Index alternative ``a`` at (x, y)."""
+def _insert_py(a, x, y, xy, nxt, prv, cell_of, head, geom, dims, qxy, ans, ansd, lo, hi):
+    """Index alternative ``a`` at (x, y); the planned answers ``ans[lo:hi]`` (squared
+    distances ``ansd``) of the queries ``qxy[lo:hi]`` become ``a`` where it is nearer, or as
+    near with a lower id: what the argmin over the grid would answer now."""
     xy[a, 0] = x
     xy[a, 1] = y
     nx = dims[0]
@@ -84,10 +94,21 @@ def _insert_py(a, x, y, xy, nxt, prv, cell_of, head, geom, dims):
     head[c] = a
     cell_of[a] = c
     dims[2] += 1
+    for t in range(lo, hi):
+        b = ans[t]
+        if b < -1:
+            continue                    # closed since it was planned: asked afresh
+        dx = x - qxy[t, 0]              # the float operations of _nearest_d_py
+        dy = y - qxy[t, 1]
+        d = dx * dx + dy * dy
+        if d < ansd[t] or (d == ansd[t] and a < b):
+            ans[t] = a
+            ansd[t] = d
 
 
-def _remove_py(a, nxt, prv, cell_of, head, dims):
-    """Take alternative ``a`` out of the index (nothing when it is not in it)."""
+def _remove_py(a, nxt, prv, cell_of, head, dims, ans, lo, hi):
+    """Take alternative ``a`` out of the index (nothing when it is not in it); a planned
+    answer ``ans[lo:hi]`` that was ``a`` becomes -2, to be asked afresh."""
     c = cell_of[a]
     if c < 0:
         return
@@ -100,13 +121,16 @@ def _remove_py(a, nxt, prv, cell_of, head, dims):
         prv[after] = before
     cell_of[a] = -1
     dims[2] -= 1
+    for t in range(lo, hi):
+        if ans[t] == a:
+            ans[t] = -2
 
 
-def _nearest_py(qx, qy, xy, nxt, head, geom, dims, slack):
-    """Flat id of the indexed alternative nearest to (qx, qy), lowest id among equal
-    squared distances; -1 when none is indexed."""
+def _nearest_d_py(qx, qy, xy, nxt, head, geom, dims, slack):
+    """(flat id of the indexed alternative nearest to (qx, qy), lowest id among equal
+    squared distances, or -1 when none is indexed; its squared distance)."""
     if dims[2] <= 0:
-        return -1
+        return -1, np.inf
     x0, y0, h = geom[0], geom[1], geom[2]
     nx, ny = dims[0], dims[1]
     i_min, i_max, j_min, j_max = dims[3], dims[4], dims[5], dims[6]
@@ -149,24 +173,43 @@ def _nearest_py(qx, qy, xy, nxt, head, geom, dims, slack):
                         best_d = d
                         best = a
                     a = nxt[a]
-    return best
+    return best, best_d
+
+
+#: what the loops below call: the compiled _nearest_d_py once _functions has built it
+_nearest_d = _nearest_d_py
+
+
+def _nearest_py(qx, qy, xy, nxt, head, geom, dims, slack):
+    """Flat id of the indexed alternative nearest to (qx, qy) (see _nearest_d_py)."""
+    return _nearest_d(qx, qy, xy, nxt, head, geom, dims, slack)[0]
+
+
+def _answer_py(lo, hi, qxy, ans, ansd, xy, nxt, head, geom, dims, slack):
+    """The answers (and squared distances) of the planned queries ``qxy[lo:hi]`` now."""
+    for t in range(lo, hi):
+        best, best_d = _nearest_d(qxy[t, 0], qxy[t, 1], xy, nxt, head, geom, dims, slack)
+        ans[t] = best
+        ansd[t] = best_d
 
 
 #: the loops uncompiled (the tests run them where numba is off)
-PLAIN_FUNCTIONS = (_insert_py, _remove_py, _nearest_py)
+PLAIN_FUNCTIONS = (_insert_py, _remove_py, _nearest_py, _answer_py)
 
 
 def _functions() -> tuple | None:
-    """(insert, remove, nearest) compiled, or None without numba (logged once)."""
+    """(insert, remove, nearest, answer) compiled, or None without numba (logged once)."""
     global _compiled, _state
     if _state == "unset":
         if numba_disabled():
             _state = "off"
         else:
             try:
-                global _axis_cell
-                _axis_cell = njit(_axis_cell_py)        # the callee first
-                fns = (njit(_insert_py), njit(_remove_py), njit(_nearest_py))
+                global _axis_cell, _nearest_d
+                _axis_cell = njit(_axis_cell_py)        # the callees first
+                _nearest_d = njit(_nearest_d_py)
+                fns = (njit(_insert_py), njit(_remove_py), njit(_nearest_py),
+                       njit(_answer_py))
                 _warm_up(*fns)
                 _compiled = fns
                 _state = "numba"
@@ -177,18 +220,20 @@ def _functions() -> tuple | None:
     return _compiled
 
 
-def _warm_up(insert, remove, nearest) -> None:
+def _warm_up(*functions) -> None:
     """Compile (or load from the cache) with the argument types of real calls."""
-    grid = GridAlternatives([0.5], [0.5], (0.0, 0.0, 1.0, 1.0), 4, (insert, remove, nearest))
+    grid = GridAlternatives([0.5], [0.5], (0.0, 0.0, 1.0, 1.0), 4, functions)
+    grid.plan(np.zeros(1), np.zeros(1), [False])
     grid.insert(0)
     grid.nearest(0.0, 0.0)
+    grid.next_nearest()
     grid.close(0)
 
 
 class GridAlternatives:
     """The open alternatives in a uniform grid over ``box`` (x_min, y_min, x_max, y_max);
     ``xs``/``ys``: the tree's alternative positions (read on insert); ``functions``: the
-    (insert, remove, nearest) loops, compiled or the plain ones; ``max_cells``: the most
+    (insert, remove, nearest, answer) loops, compiled or the plain ones; ``max_cells``: the most
     cells of the grid (``_MAX_CELLS``; fewer in the tests, to crowd the cells).
 
     Same interface as :class:`~prtv_bench.search.tree.OpenAlternatives` for the tree:
@@ -211,11 +256,15 @@ class GridAlternatives:
         # cells across, cells up, points indexed, occupied range (i_min, i_max, j_min, j_max)
         self._dims = np.array([nx, ny, 0, nx, -1, ny, -1], dtype=np.int64)
         self._head = np.full(nx * ny, -1, dtype=np.int64)
-        self._insert, self._remove, self._nearest = functions
+        self._insert, self._remove, self._nearest, self._answer = functions
         self._alloc(max(int(capacity), 16))
-        self._qx: list[float] = []
-        self._qy: list[float] = []
+        # the planned queries, their answers (-2: to be asked) and squared distances;
+        # answers [_j, _upto) are known and kept true by insert and close
+        self._qxy = np.zeros((0, 2))
+        self._ans = np.zeros(0, dtype=np.int64)
+        self._ansd = np.zeros(0)
         self._j = 0
+        self._upto = 0
 
     def _alloc(self, capacity: int) -> None:
         old = getattr(self, "_xy", None)
@@ -238,12 +287,14 @@ class GridAlternatives:
         if k >= len(self._xy):
             self._alloc(max(2 * len(self._xy), k + 1))
         self._insert(k, self._xs[k], self._ys[k], self._xy, self._nxt, self._prv,
-                     self._cell_of, self._head, self._geom, self._dims)
+                     self._cell_of, self._head, self._geom, self._dims, self._qxy, self._ans,
+                     self._ansd, self._j, self._upto)
 
     def close(self, k: int) -> None:
         """Forget alternative ``k`` (closed; nothing when it is not indexed)."""
         if k < len(self._cell_of):
-            self._remove(k, self._nxt, self._prv, self._cell_of, self._head, self._dims)
+            self._remove(k, self._nxt, self._prv, self._cell_of, self._head, self._dims,
+                         self._ans, self._j, self._upto)
 
     def nearest(self, qx: float, qy: float) -> int:
         """Nearest open alternative to (qx, qy), or -1."""
@@ -252,15 +303,29 @@ class GridAlternatives:
 
     def plan(self, qx: np.ndarray, qy: np.ndarray, goal: list[bool]) -> None:
         """The next queries, in order (answered one by one by :meth:`next_nearest`)."""
-        self._qx, self._qy = qx.tolist(), qy.tolist()
+        self._qxy = np.column_stack((np.asarray(qx, dtype=float), np.asarray(qy, dtype=float)))
+        self._ans = np.full(len(self._qxy), -2, dtype=np.int64)
+        self._ansd = np.full(len(self._qxy), np.inf)
         self._j = 0
+        self._upto = 0
 
     def next_nearest(self) -> int:
-        """Answer the next planned query."""
+        """Answer the next planned query: the answers of the next ``_CHUNK`` queries are
+        found in one compiled call, and kept true by :meth:`insert` (a nearer newcomer
+        replaces an answer) and :meth:`close` (a closed answer is asked afresh), so a query
+        costs no call of its own: the same answer as :meth:`nearest` at that moment."""
         j = self._j
+        if j >= self._upto:
+            self._upto = min(j + _CHUNK, len(self._ans))
+            self._answer(j, self._upto, self._qxy, self._ans, self._ansd, self._xy, self._nxt,
+                         self._head, self._geom, self._dims, _RING_SLACK)
+        a = self._ans.item(j)
+        if a == -2:                                 # its answer was closed since
+            self._answer(j, j + 1, self._qxy, self._ans, self._ansd, self._xy, self._nxt,
+                         self._head, self._geom, self._dims, _RING_SLACK)
+            a = self._ans.item(j)
         self._j = j + 1
-        return self._nearest(self._qx[j], self._qy[j], self._xy, self._nxt, self._head,
-                             self._geom, self._dims, _RING_SLACK)
+        return a
 
 
 def grid_index(xs: list[float], ys: list[float], is_open: bytearray,

@@ -129,6 +129,35 @@ def test_a_growing_tree_keeps_the_argmin_through_insert_and_close(functions):
         grid.close(k)
 
 
+def test_planned_answers_stay_the_argmin_while_the_tree_grows_and_closes(functions):
+    """Like the search, with windows longer than a chunk of answers and a recurring goal
+    point among the queries: each answer of ``next_nearest`` is the argmin at the moment it
+    is asked, though it was found chunks earlier and alternatives came and went since."""
+    rng = np.random.default_rng(11)
+    xs, ys, is_open = [], [], bytearray()
+    grid = GridAlternatives(xs, ys, (0.0, 0.0, 10.0, 10.0), 1, functions, 64)
+    goal = (9.0, 9.0)
+    asked = 0
+    for window in range(12):
+        m = int(rng.integers(1, 3 * grid_index._CHUNK))
+        q = rng.uniform(-2, 12, (m, 2))
+        q[rng.random(m) < 0.3] = goal                   # the goal point recurs
+        grid.plan(q[:, 0], q[:, 1], [False] * m)
+        for j in range(m):
+            k = grid.next_nearest()
+            assert k == brute_force(xs, ys, is_open, *q[j]), (window, j)
+            asked += 1
+            if k >= 0 and rng.random() < 0.5:           # a free polygon: close, add two
+                is_open[k] = 0
+                grid.close(k)
+            for _ in range(int(rng.integers(0, 3))):
+                xs.append(float(rng.uniform(-1, 11)))
+                ys.append(float(rng.uniform(-1, 11)))
+                is_open.append(1)
+                grid.insert(len(xs) - 1)
+    assert asked > 5 * grid_index._CHUNK
+
+
 def test_the_tree_moves_to_the_grid_only_when_it_is_large(monkeypatch):
     if COMPILED is None:
         pytest.skip("numba is off or unavailable")
