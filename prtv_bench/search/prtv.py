@@ -341,20 +341,27 @@ class _ObjectiveDraws:
     def peek(self, n: int) -> list[tuple[float, float] | None]:
         """The next ``n`` iterations' draws: (u_x, u_y) of a random objective point, or
         None for the goal."""
-        while len(self._records) - self._first < n:
-            if len(self._doubles) - self._next < 3:
-                rest = self._doubles[self._next:]
-                self._doubles = rest + self._rng.random(3 * max(n, 256)).tolist()
-                self._next = 0
-            u = self._doubles[self._next]
-            if u >= self._mixing:
-                self._records.append((self._doubles[self._next + 1],
-                                      self._doubles[self._next + 2]))
-                self._next += 3
-            else:
-                self._records.append(None)
-                self._next += 1
-        return self._records[self._first: self._first + n]
+        records, mixing = self._records, self._mixing
+        doubles, at = self._doubles, self._next
+        missing = n - (len(records) - self._first)
+        while missing > 0:
+            if len(doubles) - at < 3:
+                doubles = doubles[at:] + self._rng.random(3 * max(n, 256)).tolist()
+                at = 0
+            # parse until a record could run past the doubles drawn (or none is missing)
+            stop = min(len(doubles) - 2, at + 3 * missing)
+            while at < stop:
+                if doubles[at] >= mixing:
+                    records.append((doubles[at + 1], doubles[at + 2]))
+                    at += 3
+                else:
+                    records.append(None)
+                    at += 1
+                missing -= 1
+                if missing == 0:
+                    break
+        self._doubles, self._next = doubles, at
+        return records[self._first: self._first + n]
 
     def take(self, n: int) -> None:
         """The next ``n`` peeked iterations ran."""

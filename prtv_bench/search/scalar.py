@@ -20,6 +20,11 @@ EDGE_A = np.array([0, 1, 2])
 EDGE_B = np.array([1, 2, 0])
 EDGE_OPP = np.array([2, 0, 1])
 
+#: per edge, the flat-tuple offsets of its two feet and of the opposite one (EDGE_A, EDGE_B,
+#: EDGE_OPP times 2, as Python ints: indexing the arrays cost more than the arithmetic)
+_EDGE_OFFSETS = tuple((2 * int(a), 2 * int(b), 2 * int(c))
+                      for a, b, c in zip(EDGE_A, EDGE_B, EDGE_OPP, strict=True))
+
 #: a polygon's feet as a flat tuple (x0, y0, x1, y1, x2, y2)
 Feet = tuple[float, float, float, float, float, float]
 
@@ -44,7 +49,7 @@ def foot_alternatives(feet: Feet, nominal_length: float, first_edge: int = 0
         ex, ey = x2 - x1, y2 - y1
         norm = math.sqrt(ex * ex + ey * ey)
         half = 0.5 * norm
-        scale = max(math.sqrt(ey * ey + ex * ex), 1e-300)
+        scale = max(norm, 1e-300)   # make_foots' sqrt(ey² + ex²): a sum is commutative
         nx, ny = -ey / scale, ex / scale
         side = (mx - x3) * nx + (my - y3) * ny
         if side < 0:
@@ -81,7 +86,7 @@ def distort_foot_xy(ax: float, ay: float, ox: float, oy: float, margin_m: float,
 
 def edge_outward_normal_xy(feet: Feet, edge: int) -> tuple[float, float]:
     """:func:`edge_outward_normal` on a flat feet tuple."""
-    a, b, c = 2 * int(EDGE_A[edge]), 2 * int(EDGE_B[edge]), 2 * int(EDGE_OPP[edge])
+    a, b, c = _EDGE_OFFSETS[edge]
     x1, y1, x2, y2, x3, y3 = feet[a], feet[a + 1], feet[b], feet[b + 1], feet[c], feet[c + 1]
     dx, dy = x2 - x1, y2 - y1
     h = max(math.hypot(dx, dy), 1e-300)
