@@ -46,7 +46,8 @@ _MAX_CELLS = 4096
 #: relative slack of the ring bound against the rounding of the squared distances
 _RING_SLACK = 1e-9
 #: planned queries answered per compiled call; every insert then updates up to this many
-#: answers (with ~0.6 inserts per query on PRT's workspace 3, 32 keeps both costs small)
+#: answers (PRT on workspace 3 makes ~0.6 inserts per query; chunks of 8, 32 and 128 timed
+#: alike there, seeds 1-2 in 7 interleaved rounds)
 _CHUNK = 32
 
 _compiled: tuple | None = None

@@ -8,10 +8,12 @@ stopover and re-plans that segment (last paragraph of Sec. III-C). An alternativ
 produced a polygon is closed (expanding it again would only add a near-copy of that
 polygon); an alternative that collided stays open, as in the paper.
 
-How the loop is made fast without changing a plan: the objective points are
-drawn a window of iterations ahead (:class:`_ObjectiveDraws`, the same doubles in the same
-order), so the nearest-alternative queries of the window are answered by one batched
-KD-tree query plus running bests (:class:`~prtv_bench.search.tree.OpenAlternatives`); the
+How the loop is made fast without changing a plan: the objective points are drawn a
+window of iterations ahead (:class:`~prtv_bench.search.draws.ObjectiveDraws`, the same
+doubles in the same order), so the nearest-alternative queries of the window are answered
+by one batched KD-tree query plus running bests
+(:class:`~prtv_bench.search.tree.OpenAlternatives`), or, once the tree is large, by the
+compiled grid in chunks (:mod:`~prtv_bench.search.grid_index`); the
 geometry runs on Python floats through bit-identical scalar twins (polygons.py); and two
 kinds of iteration skip the polygon they would only find colliding: an alternative every
 foot of whose distortion disc collides (``CollisionChecker.always_hits``), and an
@@ -51,6 +53,7 @@ from prtv_bench.search.adaptive import (
     size_profile,
     step_band,
 )
+from prtv_bench.search.draws import ObjectiveDraws
 from prtv_bench.search.nominal import SegmentSchedule
 from prtv_bench.search.polygons import CollisionChecker, contains_point, initial_polygon
 from prtv_bench.search.scalar import contains_xy, distort_foot_xy, edge_outward_normal_xy
@@ -316,74 +319,6 @@ def _frozen(times: dict[str, float]) -> Mapping[str, float]:
 _WINDOW = 1024
 
 
-class _ObjectiveDraws:
-    """The doubles the search's ``rng.random()`` calls return, drawn ahead in blocks.
-
-    Algorithm 3 draws, per iteration, one double for the mixing test (lines 6-10) and, for
-    a random objective point, two more (``rng.uniform(low, high)`` is ``low + (high - low)
-    * random()`` per coordinate, bit for bit). Which doubles an iteration takes depends on
-    the doubles alone, so the objective points of many iterations can be known before the
-    tree is: the search plans its nearest-alternative queries a window at a time. Drawing
-    ahead does not change which doubles the iterations get; :meth:`sync` puts the
-    generator where one-at-a-time drawing would have left it.
-    """
-
-    def __init__(self, rng: np.random.Generator, mixing: float):
-        self._rng = rng
-        self._state = rng.bit_generator.state
-        self._mixing = mixing
-        self._doubles: list[float] = []
-        self._next = 0              # first double not yet parsed into an iteration
-        self._used = 0              # doubles taken by the iterations run so far
-        self._records: list[tuple[float, float] | None] = []   # parsed, not yet run
-        self._first = 0
-
-    def peek(self, n: int) -> list[tuple[float, float] | None]:
-        """The next ``n`` iterations' draws: (u_x, u_y) of a random objective point, or
-        None for the goal."""
-        records, mixing = self._records, self._mixing
-        doubles, at = self._doubles, self._next
-        missing = n - (len(records) - self._first)
-        while missing > 0:
-            if len(doubles) - at < 3:
-                doubles = doubles[at:] + self._rng.random(3 * max(n, 256)).tolist()
-                at = 0
-            # parse until a record could run past the doubles drawn (or none is missing)
-            stop = min(len(doubles) - 2, at + 3 * missing)
-            while at < stop:
-                if doubles[at] >= mixing:
-                    records.append((doubles[at + 1], doubles[at + 2]))
-                    at += 3
-                else:
-                    records.append(None)
-                    at += 1
-                missing -= 1
-                if missing == 0:
-                    break
-        self._doubles, self._next = doubles, at
-        return records[self._first: self._first + n]
-
-    def take(self, n: int) -> None:
-        """The next ``n`` peeked iterations ran."""
-        for rec in self._records[self._first: self._first + n]:
-            self._used += 1 if rec is None else 3
-        self._first += n
-        if self._first > 4096:
-            del self._records[: self._first]
-            self._first = 0
-
-    def sync(self) -> None:
-        """Leave the generator as if the iterations run had drawn their doubles one by
-        one (and nothing more)."""
-        self._rng.bit_generator.state = self._state
-        if self._used:
-            self._rng.random(self._used)
-        self._state = self._rng.bit_generator.state
-        self._used = 0
-        self._doubles, self._next = [], 0
-        self._records, self._first = [], 0
-
-
 class _PolygonSearch:
     """Algorithm 3 (PolygonSearch) with resets and backtracking."""
 
@@ -414,7 +349,7 @@ class _PolygonSearch:
         pairs the first segment restarts from, in turn, when it exhausts its resets (None:
         the paper's loop, retrying until the budgets end it)."""
         # segment_paths[i]: polygons of segment i, its root first (the previous end)
-        self._draws = _ObjectiveDraws(self.rng, self.p.mixing_factor)
+        self._draws = ObjectiveDraws(self.rng, self.p.mixing_factor)
         try:
             return self._run(root, l_init, targets, l_des, l_des_start, restarts)
         finally:
