@@ -70,9 +70,12 @@ _axis_cell = _axis_cell_py
 
 
 def _insert_py(a, x, y, xy, nxt, prv, cell_of, head, geom, dims, qxy, ans, ansd, lo, hi):
-    """Index alternative ``a`` at (x, y); the planned answers ``ans[lo:hi]`` (squared
-    distances ``ansd``) of the queries ``qxy[lo:hi]`` become ``a`` where it is nearer, or as
-    near with a lower id: what the argmin over the grid would answer now."""
+    """Index alternative ``a`` at (x, y) (nothing when it is indexed already); the planned
+    answers ``ans[lo:hi]`` (squared distances ``ansd``) of the queries ``qxy[lo:hi]``
+    become ``a`` where it is nearer, or as near with a lower id: what the argmin over the
+    grid would answer now."""
+    if cell_of[a] >= 0:
+        return                          # a second insert would link it into two lists
     xy[a, 0] = x
     xy[a, 1] = y
     nx = dims[0]
@@ -284,7 +287,10 @@ class GridAlternatives:
         return int(self._dims[2])
 
     def insert(self, k: int) -> None:
-        """Index the open alternative ``k`` (at ``xs[k]``, ``ys[k]``)."""
+        """Index the open alternative ``k`` (at ``xs[k]``, ``ys[k]``; nothing when it is
+        indexed already)."""
+        if k < 0:
+            raise ValueError(f"alternative ids are >= 0, got {k}")
         if k >= len(self._xy):
             self._alloc(max(2 * len(self._xy), k + 1))
         self._insert(k, self._xs[k], self._ys[k], self._xy, self._nxt, self._prv,
@@ -293,7 +299,7 @@ class GridAlternatives:
 
     def close(self, k: int) -> None:
         """Forget alternative ``k`` (closed; nothing when it is not indexed)."""
-        if k < len(self._cell_of):
+        if 0 <= k < len(self._cell_of):
             self._remove(k, self._nxt, self._prv, self._cell_of, self._head, self._dims,
                          self._ans, self._j, self._upto)
 

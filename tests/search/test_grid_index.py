@@ -158,6 +158,36 @@ def test_planned_answers_stay_the_argmin_while_the_tree_grows_and_closes(functio
     assert asked > 5 * grid_index._CHUNK
 
 
+def test_a_planned_answer_goes_to_a_lower_id_inserted_as_near(functions):
+    """Ties among planned answers follow the argmin's rule: an alternative inserted at the
+    same distance as the planned answer replaces it only when its id is lower."""
+    xs = [0.0, -1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0]
+    ys = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    grid = GridAlternatives(xs, ys, (-2.0, -2.0, 2.0, 2.0), 8, functions)
+    grid.insert(5)                          # (1, 0)
+    grid.plan(np.zeros(3), np.zeros(3), [False] * 3)
+    assert grid.next_nearest() == 5         # the chunk's answers are found: 5 for all
+    grid.insert(7)                          # (1, 0) again, a higher id: no change
+    grid.insert(1)                          # (-1, 0), as near, a lower id: it wins
+    assert grid.next_nearest() == 1
+    grid.close(1)
+    assert grid.next_nearest() == 5
+
+
+def test_a_second_insert_and_a_negative_close_change_nothing(functions):
+    xs, ys = [1.0, 2.0, 9.0], [1.0, 2.0, 9.0]
+    grid = GridAlternatives(xs, ys, (0.0, 0.0, 10.0, 10.0), 3, functions, 16)
+    for k in (0, 1, 2, 2):                  # 2 twice
+        grid.insert(k)
+    grid.close(-1)
+    assert grid.open_count == 3
+    assert grid.nearest(9.0, 9.0) == 2
+    grid.close(2)
+    assert grid.nearest(9.0, 9.0) == 1 and grid.open_count == 2
+    with pytest.raises(ValueError, match="ids are >= 0"):
+        grid.insert(-1)
+
+
 def test_the_tree_moves_to_the_grid_only_when_it_is_large(monkeypatch):
     if COMPILED is None:
         pytest.skip("numba is off or unavailable")
