@@ -251,11 +251,12 @@ def test_the_runner_draws_and_prints_nothing(graph):
 
 
 def test_the_dask_backend_imports_only_the_run_and_worker_modules_of_the_runner(graph):
-    """(and type-only imports under ``if TYPE_CHECKING:``, which are lazy edges of their own
-    kind here: they do not run)."""
+    """(and the watchdog, which the worker module imports too, and type-only imports under
+    ``if TYPE_CHECKING:``, which are lazy edges of their own kind here: they do not run)."""
     dask = f"{ROOT}.runner.dask_backend"
     runner_deps = {d for d in graph.eager[dask] if _in(d, "runner")}
-    assert runner_deps <= {f"{ROOT}.runner.runs", f"{ROOT}.runner.worker"}, runner_deps
+    assert runner_deps <= {f"{ROOT}.runner.runs", f"{ROOT}.runner.worker",
+                           f"{ROOT}.runner.watchdog"}, runner_deps
     assert f"{ROOT}.runner.batch" not in graph.lazy[dask]
 
 

@@ -67,9 +67,10 @@ from typing import TYPE_CHECKING, Any
 from prtv_bench import __version__
 from prtv_bench.errors import ConfigError, PrtvBenchError
 from prtv_bench.runner.runs import error_row, utc_now
+from prtv_bench.runner.watchdog import raise_if_interrupted
 from prtv_bench.runner.worker import execute_run, write_returned_files
 
-if TYPE_CHECKING:   # types only: the backend imports the run and worker modules, no more
+if TYPE_CHECKING:   # types only: the backend imports the run, watchdog and worker modules
     from prtv_bench.runner.config import Backend
     from prtv_bench.runner.events import ProgressSink
 
@@ -241,6 +242,7 @@ class DaskExecutor:
                     self._finish(fut, spec)
                 self.progress.tick()
                 self._abandon_overdue(inflight)
+                raise_if_interrupted()
         except BaseException:
             # Ctrl-C, or the cluster failed: every finished run is recorded already
             with contextlib.suppress(Exception):

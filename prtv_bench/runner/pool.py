@@ -41,6 +41,7 @@ from typing import Any
 from prtv_bench.plan import TIMEOUT
 from prtv_bench.runner.events import ProgressSink
 from prtv_bench.runner.runs import RunSpec, error_row, utc_now
+from prtv_bench.runner.watchdog import raise_if_interrupted
 from prtv_bench.runner.worker import describe_error, execute_run, isolated_main, worker_init
 
 log = logging.getLogger(__name__)
@@ -180,6 +181,7 @@ class LocalExecutor:
             futures = [pool.submit(run_isolated, spec) for spec in suspects]
             for fut in as_completed(futures):
                 self.record(fut.result())       # the store is written by this thread only
+                raise_if_interrupted()
 
     def _shutdown(self) -> None:
         if self._executor is not None:
@@ -213,6 +215,7 @@ class LocalExecutor:
             if not inflight:
                 break
             done, _ = wait(list(inflight), timeout=0.5, return_when=FIRST_COMPLETED)
+            raise_if_interrupted()
             for fut in done:
                 spec, _started = inflight.pop(fut)
                 try:

@@ -135,21 +135,47 @@ class Watchdog:
         os.kill(os.getpid(), signal.SIGKILL)
 
 
+#: set by a Ctrl-C or SIGTERM during a batch (see :func:`sigterm_as_interrupt`)
+_STOP = threading.Event()
+
+
+def raise_if_interrupted() -> None:
+    """Raise the KeyboardInterrupt of a Ctrl-C or SIGTERM that arrived during the batch.
+
+    Python raises a signal's exception wherever the main thread happens to be; when that
+    is a finalizer (``__del__``: dask's ``Future`` releases itself from one) the exception
+    is printed as "Exception ignored" and lost, and the batch would run on to its end (seen
+    once in CI). The executors' loops call this every pass, so a swallowed Ctrl-C still
+    stops the batch within one pass."""
+    if _STOP.is_set():
+        raise KeyboardInterrupt
+
+
 @contextlib.contextmanager
 def sigterm_as_interrupt() -> Iterator[None]:
-    """SIGTERM stops a batch like Ctrl-C (main thread only)."""
+    """SIGTERM stops a batch like Ctrl-C, and either is remembered for
+    :func:`raise_if_interrupted` (main thread only). A SIGINT that the process ignores
+    (started in the background of a non-interactive shell) stays ignored."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
 
     def handler(signum: int, frame: Any) -> None:
+        _STOP.set()
         raise KeyboardInterrupt
 
-    old = signal.signal(signal.SIGTERM, handler)
+    _STOP.clear()
+    old_term = signal.signal(signal.SIGTERM, handler)
+    old_int = signal.getsignal(signal.SIGINT)
+    if old_int is signal.default_int_handler:
+        signal.signal(signal.SIGINT, handler)
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, old)
+        signal.signal(signal.SIGTERM, old_term)
+        if old_int is signal.default_int_handler:
+            signal.signal(signal.SIGINT, old_int)
+        _STOP.clear()
 
 
-__all__ = ["HardTimeout", "Watchdog", "sigterm_as_interrupt"]
+__all__ = ["HardTimeout", "Watchdog", "raise_if_interrupted", "sigterm_as_interrupt"]

@@ -10,7 +10,13 @@ import time
 from pathlib import Path
 
 import pandas as pd
+import pytest
 from wallclock import wall_slack
+
+from prtv_bench.runner import execute_batch
+from prtv_bench.runner.config import load_run_config
+from prtv_bench.runner.events import NoProgress
+from prtv_bench.runner.watchdog import raise_if_interrupted, sigterm_as_interrupt
 
 from .batch_testkit import ROOT, cli_command, like_a_terminal, record_lines, write_config
 
@@ -91,6 +97,53 @@ def test_ctrl_c_keeps_finished_runs_and_says_how_to_resume(tmp_path):
     _, stderr = again.communicate(timeout=RESUME_S)
     assert again.returncode == 0, stderr
     _assert_each_run_once(out)
+
+
+class _LosesTheSignal:
+    """Sends this process SIGINT from its finalizer: Python runs the handler there, and the
+    KeyboardInterrupt it raises is printed as "Exception ignored" and lost."""
+
+    def __del__(self):
+        os.kill(os.getpid(), signal.SIGINT)
+
+
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
+def test_a_ctrl_c_that_python_swallows_is_raised_at_the_next_check():
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)    # as in a terminal
+    try:
+        with sigterm_as_interrupt():
+            raise_if_interrupted()              # nothing yet
+            _LosesTheSignal()                   # collected at once: the interrupt is lost
+            with pytest.raises(KeyboardInterrupt):
+                raise_if_interrupted()
+        raise_if_interrupted()                  # forgotten when the batch is over
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    finally:
+        signal.signal(signal.SIGINT, old)
+
+
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
+def test_a_ctrl_c_lost_in_a_finalizer_still_stops_the_batch(tmp_path):
+    """dask's Future releases itself from a finalizer, and a Ctrl-C landing there was lost:
+    in CI such a batch ran on to its end and exited 0. The batch remembers the signal and
+    stops within one pass of its loop, as interrupted."""
+    cfg = load_run_config(write_config(tmp_path, planners=["fake-slow"], seeds=list(range(6))))
+
+    class Progress(NoProgress):
+        sent = False
+
+        def update(self, row):
+            if not self.sent:
+                self.sent = True
+                _LosesTheSignal()
+
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        result = execute_batch(cfg, out=tmp_path / "out", jobs=2, progress=Progress())
+    finally:
+        signal.signal(signal.SIGINT, old)
+    assert result.interrupted
+    assert 1 <= len(record_lines(tmp_path / "out")) < N_RUNS
 
 
 def test_the_loky_manager_thread_dying_after_a_kill_prints_no_traceback():
