@@ -6,6 +6,7 @@ import json
 import os
 import signal
 import subprocess
+import threading
 import time
 from pathlib import Path
 
@@ -100,11 +101,14 @@ def test_ctrl_c_keeps_finished_runs_and_says_how_to_resume(tmp_path):
 
 
 class _LosesTheSignal:
-    """Sends this process SIGINT from its finalizer: Python runs the handler there, and the
-    KeyboardInterrupt it raises is printed as "Exception ignored" and lost."""
+    """Sends the main thread SIGINT from its finalizer: Python runs the handler there, and
+    the KeyboardInterrupt it raises is printed as "Exception ignored" and lost.
+    ``pthread_kill`` to this thread runs the handler before it returns (``os.kill`` of the
+    process could be taken by another thread, and the handler would run later, outside the
+    finalizer, where its KeyboardInterrupt would stop the test session)."""
 
     def __del__(self):
-        os.kill(os.getpid(), signal.SIGINT)
+        signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)
 
 
 @pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
