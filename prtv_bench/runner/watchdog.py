@@ -166,15 +166,16 @@ def sigterm_as_interrupt() -> Iterator[None]:
 
     _STOP.clear()
     old_term = signal.signal(signal.SIGTERM, handler)
-    old_int = signal.getsignal(signal.SIGINT)
-    if old_int is signal.default_int_handler:
+    # only Python's own Ctrl-C handler is replaced (an ignored SIGINT stays ignored)
+    take_int = signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    if take_int:
         signal.signal(signal.SIGINT, handler)
     try:
         yield
     finally:
         signal.signal(signal.SIGTERM, old_term)
-        if old_int is signal.default_int_handler:
-            signal.signal(signal.SIGINT, old_int)
+        if take_int:
+            signal.signal(signal.SIGINT, signal.default_int_handler)
         _STOP.clear()
 
 
